@@ -1,0 +1,1 @@
+"""Analyses that know no element: static, modal."""

@@ -1,0 +1,58 @@
+"""Linear static analysis on the free coordinates."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import SingularModelError
+from ..model import Model
+from ..solvers import factorize
+
+RIGID_NAMES = ("translation x", "translation y", "translation z", "rotation about x", "rotation about y", "rotation about z")
+
+
+def free_rigid_motions(model: Model, tol: float = 1e-8) -> list[str]:
+    """Names of the rigid motions (plate axes) that the constraints leave free.
+
+    A combination ``c`` of the six infinitesimal rigid motions ``R`` that
+    vanishes on every fixed coordinate is a zero-energy motion of the
+    reduced problem.
+    """
+    R = model.kernel.rigid_motions()  # (6, n_dofs)
+    R = R / np.linalg.norm(R, axis=1, keepdims=True)
+    fixed = R[:, model.fixed_mask]
+    s = np.linalg.svd(fixed.T, compute_uv=False) if fixed.size else np.zeros(0)
+    s = np.concatenate([s, np.zeros(6 - len(s))])
+    _, _, vt = np.linalg.svd(fixed.T if fixed.size else np.zeros((1, 6)), full_matrices=True)
+    null = vt[s <= tol] if fixed.size else np.eye(6)
+    names = [RIGID_NAMES[int(np.argmax(np.abs(c)))] for c in null]
+    return sorted(set(names), key=RIGID_NAMES.index)
+
+
+def linear_static(model: Model, load: np.ndarray, solver: str = "auto") -> np.ndarray:
+    """Solve ``K u = f`` about the reference configuration.
+
+    Parameters
+    ----------
+    load : (n_dofs,) array
+        Global generalized load vector (e.g. from ``Element.edge_load``).
+
+    Returns
+    -------
+    u : (n_dofs,) displacement increment on all coordinates (fixed ones zero).
+
+    Raises
+    ------
+    SingularModelError
+        When the constraints leave rigid motions free, naming them.
+    """
+    free = free_rigid_motions(model)
+    if free:
+        raise SingularModelError(
+            f"the static problem is not restrained: {', '.join(free)} free "
+            f"(boundary conditions {model.bc!r}, sub-problem {model.subproblem!r}); fix more edges"
+        )
+    K = model.reduce(model.stiffness())
+    f = model.reduce(load)
+    u = factorize(K, solver)(f)
+    return model.expand(u)

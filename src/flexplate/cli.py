@@ -1,0 +1,203 @@
+"""Command line: ``flexplate reproduce | modal | static | ritz``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .errors import FlexplateError
+
+
+def _positive_int(text):
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: an integer >= 1")
+    return v
+
+
+def _float(text):
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+
+
+def _add_material(p):
+    p.add_argument("--E", type=_float, default=1.0, help="Young's modulus [Pa] (default 1)")
+    p.add_argument("--nu", type=_float, default=0.3, help="Poisson's ratio (default 0.3)")
+    p.add_argument("--rho", type=_float, default=1.0, help="density [kg/m^3] (default 1)")
+    p.add_argument("--thickness", type=_float, default=0.01, help="plate thickness [m] (default 0.01)")
+
+
+def _parser():
+    ap = argparse.ArgumentParser(prog="flexplate", description=__doc__)
+    from . import __version__
+
+    ap.add_argument("--version", action="version", version=f"flexplate {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("reproduce", help="recompute the paper's Tables 1-10 beside the printed values")
+    p.add_argument("--out", default="flexplate-report", help="output folder (default ./flexplate-report)")
+    p.add_argument("--tables", default=None, help="comma-separated table numbers (default all: 1-10)")
+    p.add_argument("--quick", action="store_true", help="skip the slowest runs (ANCF fully parametrized 16x16)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    p = sub.add_parser("modal", help="eigenfrequencies of a rectangular plate")
+    p.add_argument("--element", default="dkt-spacar")
+    p.add_argument("--mesh", type=_positive_int, default=None, help="N for an N x N mesh")
+    p.add_argument("--nx", type=_positive_int, default=None)
+    p.add_argument("--ny", type=_positive_int, default=None)
+    p.add_argument("--bc", default="FFFF", help="four letters F/S/C for the edges x=0, y=0, x=a, y=b")
+    p.add_argument("--modes", type=_positive_int, default=10)
+    p.add_argument("--inplane", action="store_true", help="in-plane vibration (default transverse)")
+    p.add_argument("--pattern", default=None, help="triangle pattern: /, \\, diamond, star")
+    p.add_argument("--size", nargs=2, type=_float, default=(1.0, 1.0), metavar=("A", "B"))
+    _add_material(p)
+    p.add_argument("--json", default=None, help="write the result as JSON to this file")
+
+    p = sub.add_parser("static", help="the paper's cantilever test (Tables 1, 2)")
+    p.add_argument("--element", default="dkt-spacar")
+    p.add_argument("--mesh", type=_positive_int, default=4)
+    p.add_argument("--load", choices=("moment", "force"), default="moment")
+    p.add_argument("--nu", type=_float, default=0.3)
+    p.add_argument("--thickness", type=_float, default=0.01)
+    p.add_argument("--clean", action="store_true", help="without the paper's extra loaded-edge node constraint")
+    p.add_argument("--json", default=None)
+
+    p = sub.add_parser("ritz", help="Rayleigh-Ritz reference frequencies (the paper's Analytic columns)")
+    p.add_argument("--bc", default="FFFF")
+    p.add_argument("--modes", type=_positive_int, default=10)
+    p.add_argument("--inplane", action="store_true")
+    p.add_argument("--degree", type=_positive_int, default=15)
+    p.add_argument("--size", nargs=2, type=_float, default=(1.0, 1.0), metavar=("A", "B"))
+    _add_material(p)
+    p.add_argument("--json", default=None)
+    return ap
+
+
+def _modes_table(rows):
+    lines = [f"{'No.':>4} {'Omega':>12} {'omega [rad/s]':>15} {'f [Hz]':>13}  kind"]
+    for i, (Om, om, f, kind) in enumerate(rows, 1):
+        lines.append(f"{i:>4} {Om:12.6f} {om:15.6g} {f:13.6g}  {kind}")
+    return "\n".join(lines)
+
+
+def cmd_modal(args):
+    import numpy as np
+
+    from .analysis.modal import ModalSettings, modal
+    from .elements.base import element_class
+    from .io import write_json
+    from .material import Material, Section
+    from .mesh import rectangle_quads, rectangle_triangles
+    from .model import Model
+
+    cls = element_class(args.element)
+    nx = args.nx or args.mesh or 8
+    ny = args.ny or args.mesh or nx
+    a, b = args.size
+    bc = args.bc.upper()
+    sub = "inplane" if args.inplane else "transverse"
+    if cls.cell_type == "triangle":
+        from .paper.reproduce import pattern_for
+
+        pattern = args.pattern or pattern_for(bc, sub)
+        mesh = rectangle_triangles(nx, ny, a, b, pattern=pattern)
+    else:
+        pattern = "quad"
+        mesh = rectangle_quads(nx, ny, a, b)
+    section = Section(Material(args.E, args.nu, args.rho), args.thickness)
+    model = Model(mesh, cls, section, bc, sub)
+    res = modal(model, ModalSettings(n_modes=args.modes, kind="inplane" if args.inplane else "transverse"))
+    print(f"{cls.name}, {nx}x{ny} ({pattern}), {bc}, {sub}: {model.n_dofs_paper} dofs "
+          f"({model.n_free} free), {res.rigid_modes} rigid modes")
+    print(_modes_table(zip(res.Omega, res.omega, res.f, res.kind)))
+    if args.json:
+        write_json(args.json, {
+            "element": cls.name, "bc": bc, "mesh": {"nx": nx, "ny": ny, "pattern": pattern},
+            "size": [a, b], "thickness": args.thickness,
+            "material": {"E": args.E, "nu": args.nu, "rho": args.rho},
+            "dofs": model.n_dofs_paper, "free_dofs": model.n_free, "rigid_modes": res.rigid_modes,
+            "modes": [{"Omega": float(O), "omega": float(o), "f": float(f), "kind": k}
+                      for O, o, f, k in zip(res.Omega, res.omega, res.f, res.kind)],
+        })
+    return 0
+
+
+def cmd_static(args):
+    from .io import write_json
+    from .paper.cases import cantilever
+
+    r = cantilever(args.element, args.mesh, args.load, nu=args.nu, thickness=args.thickness,
+                   slip_node=not args.clean)
+    print(f"{args.element}, {args.mesh}x{args.mesh}, edge {args.load}: w/w_exact = {r.w:.6f}, "
+          f"phi/phi_exact = {r.phi:.6f} ({r.dofs} free dofs)")
+    if args.json:
+        write_json(args.json, {"element": args.element, "load": args.load,
+                               "mesh": {"nx": args.mesh, "ny": args.mesh}, "dofs": r.dofs,
+                               "w": r.w, "phi": r.phi, "w_raw": r.w_raw, "phi_raw": r.phi_raw})
+    return 0
+
+
+def cmd_ritz(args):
+    import numpy as np
+
+    from .io import write_json
+    from .material import Material, Section
+    from .reference import ritz
+
+    a, b = args.size
+    mat = Material(args.E, args.nu, args.rho)
+    sec = Section(mat, args.thickness)
+    fn = ritz.ritz_inplane if args.inplane else ritz.ritz_transverse
+    try:
+        r = fn(args.bc.upper(), aspect=b / a, nu=mat.nu, degree=args.degree, n_modes=args.modes)
+    except ValueError as exc:  # the reference module validates its own input
+        raise FlexplateError(str(exc)) from None
+    omega = np.asarray(r.omega(mat.E, mat.nu, mat.rho, sec.thickness, a))
+    kind = "inplane" if args.inplane else "transverse"
+    print(f"Rayleigh-Ritz, degree {args.degree}, {args.bc.upper()}, {kind}, b/a = {b / a:g}")
+    print(_modes_table((O, o, o / (2 * np.pi), kind) for O, o in zip(r.Omega, omega)))
+    if args.json:
+        write_json(args.json, {
+            "element": "ritz", "bc": args.bc.upper(), "mesh": {"degree": args.degree},
+            "size": [a, b], "thickness": sec.thickness,
+            "material": {"E": mat.E, "nu": mat.nu, "rho": mat.rho},
+            "dofs": None, "rigid_modes": r.rigid_modes,
+            "modes": [{"Omega": float(O), "omega": float(o), "f": float(o / (2 * np.pi)), "kind": kind}
+                      for O, o in zip(r.Omega, omega)],
+        })
+    return 0
+
+
+def cmd_reproduce(args):
+    from .paper.report import run_reproduce
+
+    tables = None
+    if args.tables:
+        try:
+            tables = tuple(int(t) for t in args.tables.split(","))
+        except ValueError:
+            raise FlexplateError(f"--tables {args.tables!r} is not allowed; allowed: comma-separated numbers 1-10")
+        bad = [t for t in tables if not 1 <= t <= 10]
+        if bad:
+            raise FlexplateError(f"--tables: table {bad[0]} does not exist; allowed: 1-10")
+    return run_reproduce(args.out, tables, quick=args.quick, quiet=args.quiet)
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return {"modal": cmd_modal, "static": cmd_static, "ritz": cmd_ritz, "reproduce": cmd_reproduce}[
+            args.command
+        ](args)
+    except FlexplateError as exc:
+        print(f"flexplate: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,203 @@
+"""The interface every plate element implements.
+
+An element class describes one formulation declaratively (cell type, nodal
+coordinates and their names, quadrature, which coordinates a boundary
+condition fixes) and, instantiated on a mesh and a section, evaluates its
+kernels batched over all cells at once: arrays ``(n_cells, ...)``, with the
+reference data (mapped shape-function derivatives, weights, constant
+matrices) computed once in ``__init__``.
+
+The analyses only use what is declared here; they never know which
+element they run.
+
+Global coordinates ``q`` are an ``(n_nodes * n_dofs_per_node,)`` vector,
+node-major: ``q[node * n + k]`` is coordinate ``dof_names[k]`` of ``node``.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+import numpy as np
+
+from ..errors import InputError
+from ..material import Section
+from ..mesh import Mesh
+
+
+class Element(ABC):
+    """Base class of the plate elements.
+
+    Class attributes (declarative)
+    ------------------------------
+    name : str
+        Name used on the command line (``--element``).
+    cell_type : str
+        ``"triangle"`` or ``"quad"``.
+    dof_names : tuple of str
+        Names of the coordinates of one node.
+    position_dofs : tuple of int
+        Indices of the three position (translation) coordinates in a node.
+    subproblems : dict
+        For ``"transverse"``, ``"inplane"`` and ``"full"``: the coordinates
+        fixed at every node in that sub-problem.
+    edge_conditions : dict
+        For each boundary letter (``"S"``, ``"C"``, ``"M"``) and each edge
+        direction (``"x"``: an edge along x, ``"y"``: along y): the
+        coordinates fixed at the edge's nodes. ``"F"`` fixes nothing.
+    paper_column : str
+        Column label of this element in the paper's tables.
+    """
+
+    name: ClassVar[str]
+    cell_type: ClassVar[str]
+    dof_names: ClassVar[tuple[str, ...]]
+    position_dofs: ClassVar[tuple[int, int, int]] = (0, 1, 2)
+    subproblems: ClassVar[dict[str, tuple[str, ...]]]
+    edge_conditions: ClassVar[dict[str, dict[str, tuple[str, ...]]]]
+    paper_column: ClassVar[str] = ""
+    constant_mass: ClassVar[bool] = False
+
+    def __init__(self, mesh: Mesh, section: Section):
+        if not isinstance(mesh, Mesh):
+            raise InputError(f"mesh must be a flexplate Mesh, got {type(mesh).__name__}")
+        if mesh.cell_type != self.cell_type:
+            raise InputError(
+                f"element {self.name!r} needs a {self.cell_type} mesh; this mesh has {mesh.cell_type}s"
+            )
+        self.mesh = mesh
+        self.section = section
+
+    # -- layout -------------------------------------------------------------
+    @property
+    def n_dofs_per_node(self) -> int:
+        return len(self.dof_names)
+
+    @property
+    def n_dofs(self) -> int:
+        return self.mesh.n_nodes * self.n_dofs_per_node
+
+    @property
+    def cell_dofs(self) -> np.ndarray:
+        """Global coordinate indices of each cell, (n_cells, dofs per cell)."""
+        n = self.n_dofs_per_node
+        return (self.mesh.cells[:, :, None] * n + np.arange(n)).reshape(self.mesh.n_cells, -1)
+
+    def dof_index(self, name: str) -> int:
+        try:
+            return self.dof_names.index(name)
+        except ValueError:
+            raise InputError(f"element {self.name!r} has no coordinate {name!r}; it has {self.dof_names}") from None
+
+    def gather(self, q: np.ndarray) -> np.ndarray:
+        """Cell coordinate arrays ``(n_cells, dofs per cell)`` from global ``q``."""
+        return np.asarray(q, dtype=float)[self.cell_dofs]
+
+    # -- kernels ---------------------------------------------------------
+    @abstractmethod
+    def initial_coordinates(self) -> np.ndarray:
+        """Global coordinates of the undeformed reference configuration."""
+
+    @abstractmethod
+    def strains(self, q: np.ndarray) -> np.ndarray:
+        """Generalized strains per cell (and Gauss point), zero in any rigid configuration."""
+
+    @abstractmethod
+    def strain_energy(self, q: np.ndarray) -> np.ndarray:
+        """Strain energy per cell, (n_cells,) [J]."""
+
+    @abstractmethod
+    def internal_force(self, q: np.ndarray) -> np.ndarray:
+        """Gradient of the strain energy per cell, (n_cells, dofs per cell)."""
+
+    @abstractmethod
+    def tangent(self, q: np.ndarray) -> np.ndarray:
+        """Hessian of the strain energy per cell, (n_cells, dofs per cell, dofs per cell)."""
+
+    def force_and_tangent(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Both at once (elements override this to share the work)."""
+        return self.internal_force(q), self.tangent(q)
+
+    @abstractmethod
+    def mass(self, q: np.ndarray) -> np.ndarray:
+        """Consistent mass matrices per cell, (n_cells, dofs per cell, dofs per cell)."""
+
+    def convective_force(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Velocity-quadratic inertia forces per cell (zero for a constant mass)."""
+        return np.zeros(self.cell_dofs.shape)
+
+    # -- loads and results ---------------------------------------------------
+    @abstractmethod
+    def edge_load(self, nodes: np.ndarray, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """Global load vector of a uniform line load along a straight edge.
+
+        Parameters
+        ----------
+        nodes : int array
+            The edge's nodes, in order along the edge.
+        force : (3,) float
+            Force per unit length in plate axes [N/m].
+        moment : (3,) float
+            Moment per unit length about the plate axes [N m/m].
+        """
+
+    @abstractmethod
+    def node_slopes(self, q: np.ndarray) -> np.ndarray:
+        """Transverse slopes (dw/dx, dw/dy) at the nodes, (n_nodes, 2), in plate axes."""
+
+    @abstractmethod
+    def linear_slopes(self, dq: np.ndarray) -> np.ndarray:
+        """Slopes (dw/dx, dw/dy), (n_nodes, 2), of a small increment ``dq`` about the reference state."""
+
+    @abstractmethod
+    def rigid_transform(self, q: np.ndarray, Q: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Coordinates after the rigid motion ``x -> Q x + t`` of configuration ``q``."""
+
+    def rigid_motions(self, eps: float = 1e-6) -> np.ndarray:
+        """The six infinitesimal rigid motions (translations, rotations about the
+        plate axes) about the reference configuration, (6, n_dofs)."""
+        from ..rotations import expmap
+
+        q0 = self.initial_coordinates()
+        out = []
+        for k in range(3):
+            t = self.mesh.frame[:, k] * eps
+            out.append((self.rigid_transform(q0, np.eye(3), t) - self.rigid_transform(q0, np.eye(3), -t)) / (2 * eps))
+        c = self.mesh.points.mean(axis=0)
+        for k in range(3):
+            w = self.mesh.frame[:, k] * eps
+            Qp, Qm = expmap(w[None])[0], expmap(-w[None])[0]
+            out.append(
+                (self.rigid_transform(q0, Qp, c - Qp @ c) - self.rigid_transform(q0, Qm, c - Qm @ c)) / (2 * eps)
+            )
+        return np.array(out)
+
+    def node_translations(self, q: np.ndarray) -> np.ndarray:
+        """Node positions (n_nodes, 3) contained in the coordinates ``q``."""
+        q = np.asarray(q, dtype=float).reshape(self.mesh.n_nodes, self.n_dofs_per_node)
+        return q[:, list(self.position_dofs)]
+
+
+ELEMENTS: dict[str, type[Element]] = {}
+
+
+def register(cls: type[Element]) -> type[Element]:
+    ELEMENTS[cls.name] = cls
+    for alias in getattr(cls, "aliases", ()):
+        ELEMENTS[alias] = cls
+    return cls
+
+
+def element_class(name: str) -> type[Element]:
+    """Element class by its command-line name."""
+    from . import dkt_spacar  # noqa: F401  (registers)
+
+    try:
+        from . import ancf_thin, ancf_full  # noqa: F401
+    except ImportError:
+        pass
+    try:
+        return ELEMENTS[name]
+    except KeyError:
+        raise InputError(f"unknown element {name!r}; allowed: {', '.join(sorted(ELEMENTS))}") from None

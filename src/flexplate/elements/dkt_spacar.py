@@ -1,0 +1,345 @@
+r"""SPACAR discrete Kirchhoff triangle with large displacements and rotations.
+
+Sec. 2 of Schwab, Gerstmayr & Meijaard (DETC2007-34754)::
+
+                 3
+                 o            nodes 1, 2, 3: position r_i and triad
+                / \             (e_x, e_y, e_z)_i = R_i (e_x, e_y, e_z)_base
+          l_2  /   \  l_1     edges l_1 = r3 - r2, l_2 = r1 - r3, l_3 = r2 - r1
+              /     \         L_i = 0 on edge i, 1 at node i
+             o-------o
+             1  l_3  2
+
+Nodal coordinates (6 per node): ``x, y, z`` (position, global axes) and
+``rx, ry, rz``, the rotation vector ``psi`` of ``R = R_base exp(skew(psi))``
+in the node's base frame (the plate frame), so ``rz`` is the drilling
+rotation, constrained in every sub-problem (Sec. 2.1).
+
+Generalized strains, invariant under any rigid motion:
+
+- in-plane, Eq. (1): ``e_i = (l_i.l_i - L_i^2) / (2 L_i)``, i = 1..3;
+- bending, Eq. (2): ``e4 = -ez2.l1, e5 = ez3.l1, e6 = -ez3.l2,
+  e7 = ez1.l2, e8 = -ez1.l3, e9 = ez2.l3``.
+
+Stiffness: in-plane ``S = F^-1`` with the flexibility of Eq. (9); bending
+``S_b = int B^T Ebar B dA`` (Eqs. 11-16) from the curvatures of the cubic
+field Eq. (3), integrated exactly by the edge-midpoint rule (the curvature
+is linear). Energy ``W = e^T S e / 2``; force ``f = D^T S e`` (17); tangent
+``K = D^T S D + sum_i s_i d2e_i/dx2`` (18), all derivatives analytic.
+
+Mass: ``M = C^T W C`` (26) with the mass coefficients W of Eq. (27) on the
+cubic interpolation (20) of positions and edge tangents (21); ``C`` depends
+on the rotations, hence the convective forces of Eq. (28):
+``h = C^T W (d2q/dx2 [xdot, xdot])``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..rotations import rotate_with_derivatives
+from .base import Element, register
+
+# Eq. (27): integer mass coefficients, factor rho h A / 10080, on
+# q = (x1, t13, t12, x2, t21, t23, x3, t32, t31)
+_W27_UPPER = [
+    [1936, 208, 208, 712, 76, 136, 712, 136, 76],
+    [0, 31, 19, 136, 13, 25, 76, 13, 11],
+    [0, 0, 31, 76, 11, 13, 136, 25, 13],
+    [0, 0, 0, 1936, 208, 208, 712, 76, 136],
+    [0, 0, 0, 0, 31, 19, 136, 13, 25],
+    [0, 0, 0, 0, 0, 31, 76, 11, 13],
+    [0, 0, 0, 0, 0, 0, 1936, 208, 208],
+    [0, 0, 0, 0, 0, 0, 0, 31, 19],
+    [0, 0, 0, 0, 0, 0, 0, 0, 31],
+]
+_u = np.array(_W27_UPPER, dtype=float)
+W27 = _u + np.triu(_u, 1).T
+
+# bending strains (2): (edge, node, sign), 0-based
+_BEND_EDGE = np.array([0, 0, 1, 1, 2, 2])
+_BEND_NODE = np.array([1, 2, 2, 0, 0, 1])
+_BEND_SIGN = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0])
+# edge e = r[_EDGE_PLUS[e]] - r[_EDGE_MINUS[e]]
+_EDGE_PLUS = np.array([2, 0, 1])
+_EDGE_MINUS = np.array([1, 2, 0])
+
+# Eq. (3): each bending shape function as L_p^2 L_s + L1 L2 L3 / 2, (p, s) 0-based
+_BEND_SHAPE = [(1, 2), (2, 1), (2, 0), (0, 2), (0, 1), (1, 0)]
+
+
+def _bending_hessians(L):
+    """Hessians in (L1, L2, L3) of the six functions of Eq. (3) at a point L."""
+    H = np.zeros((6, 3, 3))
+    prod = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            if i != j:
+                prod[i, j] = L[3 - i - j]
+    for k, (p, s) in enumerate(_BEND_SHAPE):
+        H[k, p, p] += 2.0 * L[s]
+        H[k, p, s] += 2.0 * L[p]
+        H[k, s, p] += 2.0 * L[p]
+        H[k] += 0.5 * prod
+    return H
+
+
+_MIDPOINTS = np.array([[0.0, 0.5, 0.5], [0.5, 0.0, 0.5], [0.5, 0.5, 0.0]])
+_HESS_AT_MIDPOINTS = np.stack([_bending_hessians(L) for L in _MIDPOINTS])  # (3, 6, 3, 3)
+
+
+@register
+class DKTSpacar(Element):
+    """SPACAR discrete Kirchhoff triangle (Sec. 2, Eqs. 1-28).
+
+    Parameters
+    ----------
+    mesh : Mesh
+        A triangle mesh.
+    section : Section
+        Material and thickness.
+    frames : (n_nodes, 3, 3) array, optional
+        Base frames of the nodal rotations; default the mesh's plate frame.
+    """
+
+    name = "dkt-spacar"
+    aliases = ("dkt", "spacar")
+    cell_type = "triangle"
+    paper_column = "SPACAR"
+    dof_names = ("x", "y", "z", "rx", "ry", "rz")
+    position_dofs = (0, 1, 2)
+    subproblems = {
+        "transverse": ("x", "y", "rz"),
+        "inplane": ("z", "rx", "ry", "rz"),
+        "full": ("rz",),
+    }
+    edge_conditions = {
+        "S": {"x": ("z", "ry"), "y": ("z", "rx")},
+        "C": {"x": ("x", "y", "z", "rx", "ry", "rz"), "y": ("x", "y", "z", "rx", "ry", "rz")},
+        "M": {"x": ("rx",), "y": ("ry",)},
+    }
+    quadrature = "bending: 3-point edge-midpoint rule (exact); mass: closed form Eq. (27)"
+
+    def __init__(self, mesh, section, frames=None):
+        super().__init__(mesh, section)
+        P = mesh.nodes[mesh.cells]  # (n, 3, 2) plate coordinates
+        xb, yb = P[..., 0], P[..., 1]
+        # Eq. (22): a_i = x_k - x_j, b_i = y_k - y_j for (i, j, k) cyclic
+        self.a = xb[:, [2, 0, 1]] - xb[:, [1, 2, 0]]
+        self.b = yb[:, [2, 0, 1]] - yb[:, [1, 2, 0]]
+        self.area = 0.5 * (self.a[:, 1] * self.b[:, 2] - self.a[:, 2] * self.b[:, 1])
+        self.length = np.hypot(self.a, self.b)  # L_i of edge i
+        mat, h = section.material, section.thickness
+        # Eq. (9)-(10): in-plane flexibility and its inverse
+        cos = (self.a[:, :, None] * self.a[:, None, :] + self.b[:, :, None] * self.b[:, None, :]) / (
+            self.length[:, :, None] * self.length[:, None, :]
+        )
+        F = (
+            self.length[:, :, None]
+            * self.length[:, None, :]
+            * ((1 + mat.nu) * cos**2 - mat.nu)
+            / (mat.E * self.area * h)[:, None, None]
+        )
+        self.S_membrane = np.linalg.inv(F)
+        # Eqs. (11)-(16): curvature of Eq. (3); dL_i/dx = -b_i/2A, dL_i/dy = a_i/2A
+        Dx = -self.b / (2 * self.area[:, None])
+        Dy = self.a / (2 * self.area[:, None])
+        H = _HESS_AT_MIDPOINTS
+        kx = np.einsum("ni,gkij,nj->ngk", Dx, H, Dx)
+        ky = np.einsum("ni,gkij,nj->ngk", Dy, H, Dy)
+        kxy2 = 2.0 * np.einsum("ni,gkij,nj->ngk", Dx, H, Dy)
+        self.B_curvature = np.stack([kx, ky, kxy2], 2)  # (n, 3 points, 3, 6)
+        Ebar = section.D * np.array([[1, mat.nu, 0], [mat.nu, 1, 0], [0, 0, (1 - mat.nu) / 2]])
+        self.S_bending = np.einsum("n,ngai,ab,ngbj->nij", self.area / 3.0, self.B_curvature, Ebar, self.B_curvature)
+        self.mass_coefficients = (mat.rho * h * self.area / 10080.0)[:, None, None] * W27
+        # tangent coefficients (alpha, beta) of Eq. (21): t = alpha e_x + beta e_y, slots A and B per node
+        n0 = np.arange(3)
+        tA = np.stack([self.a[:, (n0 + 2) % 3], self.b[:, (n0 + 2) % 3]], -1)
+        tB = -np.stack([self.a[:, (n0 + 1) % 3], self.b[:, (n0 + 1) % 3]], -1)
+        self.tangent_coefficients = np.stack([tA, tB], 2)  # (n, 3 nodes, 2 slots, 2)
+        if frames is None:
+            frames = np.broadcast_to(mesh.frame, (mesh.n_nodes, 3, 3))
+        self.frames = np.array(frames, dtype=float)
+
+    # -- configuration ------------------------------------------------------
+    def initial_coordinates(self):
+        q = np.zeros((self.mesh.n_nodes, 6))
+        q[:, :3] = self.mesh.points
+        return q.ravel()
+
+    def _split(self, q):
+        x = self.gather(q).reshape(-1, 3, 6)
+        return x[..., :3], x[..., 3:]
+
+    def _triad(self, q, axes=(2,), order=2):
+        """Rotated base axes and derivatives per cell node: lists over ``axes``."""
+        psi = np.asarray(q, dtype=float).reshape(-1, 6)[:, 3:]
+        y, dy, ddy = rotate_with_derivatives(psi, np.eye(3)[list(axes)])
+        Rb = self.frames
+        cells = self.mesh.cells
+        out = []
+        for m in range(len(axes)):
+            e = np.einsum("nij,nj->ni", Rb, y[:, m])[cells]
+            de = np.einsum("nij,njk->nik", Rb, dy[:, m])[cells]
+            dde = np.einsum("nij,njkl->nikl", Rb, ddy[:, m])[cells] if order > 1 else None
+            out.append((e, de, dde))
+        return out
+
+    # -- strains ------------------------------------------------------------
+    def _edges(self, r):
+        return r[:, _EDGE_PLUS] - r[:, _EDGE_MINUS]  # (n, 3, 3)
+
+    def strains(self, q):
+        """Generalized strains (n_cells, 9): Eq. (1) then Eq. (2)."""
+        r, _ = self._split(q)
+        (ez, _, _), = self._triad(q, order=1)
+        l = self._edges(r)
+        em = (np.einsum("nek,nek->ne", l, l) - self.length**2) / (2 * self.length)
+        eb = _BEND_SIGN * np.einsum("nbk,nbk->nb", ez[:, _BEND_NODE], l[:, _BEND_EDGE])
+        return np.concatenate([em, eb], axis=1)
+
+    def _stress(self, eps):
+        return np.concatenate(
+            [
+                np.einsum("nij,nj->ni", self.S_membrane, eps[:, :3]),
+                np.einsum("nij,nj->ni", self.S_bending, eps[:, 3:]),
+            ],
+            axis=1,
+        )
+
+    def strain_energy(self, q):
+        eps = self.strains(q)
+        return 0.5 * np.einsum("ni,ni->n", eps, self._stress(eps))
+
+    def _strain_jacobian(self, r, ez, G, l):
+        """D = d eps / d x, (n, 9, 3 nodes, 6)."""
+        n = len(r)
+        Dm = np.zeros((n, 9, 3, 6))
+        for e in range(3):
+            g = l[:, e] / self.length[:, e, None]
+            Dm[:, e, _EDGE_PLUS[e], :3] += g
+            Dm[:, e, _EDGE_MINUS[e], :3] -= g
+        for k in range(6):
+            e, nd, s = _BEND_EDGE[k], _BEND_NODE[k], _BEND_SIGN[k]
+            Dm[:, 3 + k, _EDGE_PLUS[e], :3] += s * ez[:, nd]
+            Dm[:, 3 + k, _EDGE_MINUS[e], :3] -= s * ez[:, nd]
+            Dm[:, 3 + k, nd, 3:] += s * np.einsum("nc,nci->ni", l[:, e], G[:, nd])
+        return Dm
+
+    def _kernel(self, q, want_tangent=True):
+        r, _ = self._split(q)
+        (ez, G, H), = self._triad(q, order=2 if want_tangent else 1)
+        l = self._edges(r)
+        em = (np.einsum("nek,nek->ne", l, l) - self.length**2) / (2 * self.length)
+        eb = _BEND_SIGN * np.einsum("nbk,nbk->nb", ez[:, _BEND_NODE], l[:, _BEND_EDGE])
+        eps = np.concatenate([em, eb], axis=1)
+        sig = self._stress(eps)
+        Dm = self._strain_jacobian(r, ez, G, l)
+        n = len(r)
+        f = np.einsum("nixa,ni->nxa", Dm, sig).reshape(n, 18)
+        if not want_tangent:
+            return f, None
+        D = Dm.reshape(n, 9, 18)
+        K = np.einsum("nik,nij,njl->nkl", D[:, :3], self.S_membrane, D[:, :3])
+        K += np.einsum("nik,nij,njl->nkl", D[:, 3:], self.S_bending, D[:, 3:])
+        Kg = np.zeros((n, 3, 6, 3, 6))
+        I3 = np.eye(3)
+        for e in range(3):
+            c = (sig[:, e] / self.length[:, e])[:, None, None] * I3
+            p, m = _EDGE_PLUS[e], _EDGE_MINUS[e]
+            Kg[:, p, :3, p, :3] += c
+            Kg[:, m, :3, m, :3] += c
+            Kg[:, p, :3, m, :3] -= c
+            Kg[:, m, :3, p, :3] -= c
+        for k in range(6):
+            e, nd, s = _BEND_EDGE[k], _BEND_NODE[k], _BEND_SIGN[k]
+            sk = (s * sig[:, 3 + k])[:, None, None]
+            p, m = _EDGE_PLUS[e], _EDGE_MINUS[e]
+            Gs = sk * G[:, nd]  # d ez / d psi, (n, 3, 3)
+            Kg[:, p, :3, nd, 3:] += Gs
+            Kg[:, m, :3, nd, 3:] -= Gs
+            Kg[:, nd, 3:, p, :3] += np.swapaxes(Gs, 1, 2)
+            Kg[:, nd, 3:, m, :3] -= np.swapaxes(Gs, 1, 2)
+            Kg[:, nd, 3:, nd, 3:] += sk * np.einsum("nc,ncij->nij", l[:, e], H[:, nd])
+        return f, K + Kg.reshape(n, 18, 18)
+
+    def internal_force(self, q):
+        return self._kernel(q, want_tangent=False)[0]
+
+    def tangent(self, q):
+        return self._kernel(q)[1]
+
+    def force_and_tangent(self, q):
+        return self._kernel(q)
+
+    # -- inertia ------------------------------------------------------------
+    def _tangent_vectors(self, q, order):
+        """Edge tangents (21) per cell node and slot with psi-derivatives."""
+        (ex, dex, ddex), (ey, dey, ddey) = self._triad(q, axes=(0, 1), order=order)
+        al = self.tangent_coefficients[..., 0]  # (n, 3, 2)
+        be = self.tangent_coefficients[..., 1]
+        t = al[..., None] * ex[:, :, None] + be[..., None] * ey[:, :, None]
+        dt = al[..., None, None] * dex[:, :, None] + be[..., None, None] * dey[:, :, None]
+        ddt = None
+        if order > 1:
+            ddt = al[..., None, None, None] * ddex[:, :, None] + be[..., None, None, None] * ddey[:, :, None]
+        return t, dt, ddt
+
+    def _C(self, dt):
+        """C = dq/dx of Eq. (24): (n, 9 slots, 3, 3 nodes, 6)."""
+        n = len(dt)
+        C = np.zeros((n, 3, 3, 3, 3, 6))  # node slot, {r, tA, tB}, comp, node, dof
+        for i in range(3):
+            C[:, i, 0, :, i, :3] = np.eye(3)
+            C[:, i, 1, :, i, 3:] = dt[:, i, 0]
+            C[:, i, 2, :, i, 3:] = dt[:, i, 1]
+        return C.reshape(n, 9, 3, 18)
+
+    def mass(self, q):
+        _, dt, _ = self._tangent_vectors(q, order=1)
+        C = self._C(dt)
+        return np.einsum("nsck,nst,ntcl->nkl", C, self.mass_coefficients, C)
+
+    def convective_force(self, q, v):
+        """Eq. (28) as ``C^T W (d2q/dx2 [v, v])``, (n_cells, 18)."""
+        _, dt, ddt = self._tangent_vectors(q, order=2)
+        C = self._C(dt)
+        w = self.gather(v).reshape(-1, 3, 6)[..., 3:]  # psi-dot per cell node
+        qc = np.zeros((len(w), 3, 3, 3))
+        qc[:, :, 1:] = np.einsum("nsmcij,nsi,nsj->nsmc", ddt, w, w)
+        qc = qc.reshape(len(w), 9, 3)
+        return np.einsum("nsck,nst,ntc->nk", C, self.mass_coefficients, qc)
+
+    # -- loads and results ------------------------------------------------------
+    def edge_load(self, nodes, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0)):
+        """Lumped line load: each node takes half of its adjacent segments' lengths."""
+        nodes = np.asarray(nodes)
+        P = self.mesh.nodes[nodes]
+        seg = np.linalg.norm(np.diff(P, axis=0), axis=1)
+        w = np.zeros(len(nodes))
+        w[:-1] += seg / 2
+        w[1:] += seg / 2
+        out = np.zeros((self.mesh.n_nodes, 6))
+        out[nodes, :3] += w[:, None] * (self.mesh.frame @ np.asarray(force, float))
+        out[nodes, 3:] += w[:, None] * np.asarray(moment, float)
+        return out.ravel()
+
+    def node_slopes(self, q):
+        psi = np.asarray(q, dtype=float).reshape(-1, 6)[:, 3:]
+        y, _, _ = rotate_with_derivatives(psi, np.eye(3)[[2]])
+        n = np.einsum("nij,nj->ni", self.frames, y[:, 0]) @ self.mesh.frame  # normal in plate axes
+        return np.column_stack([-n[:, 0] / n[:, 2], -n[:, 1] / n[:, 2]])
+
+    def rigid_transform(self, q, Q, t):
+        from ..rotations import expmap, logmap
+
+        x = np.array(q, dtype=float).reshape(-1, 6)
+        x[:, :3] = x[:, :3] @ np.asarray(Q).T + t
+        Rb = self.frames
+        x[:, 3:] = logmap(np.swapaxes(Rb, 1, 2) @ Q @ Rb @ expmap(x[:, 3:]))
+        return x.ravel()
+
+    def linear_slopes(self, dq):
+        """Slopes (dw/dx, dw/dy) of a small increment ``dq`` about the reference state."""
+        psi = np.asarray(dq, dtype=float).reshape(-1, 6)[:, 3:]
+        return np.column_stack([-psi[:, 1], psi[:, 0]])

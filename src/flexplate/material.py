@@ -1,0 +1,88 @@
+"""Material and plate section, validated on construction."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .errors import InputError
+
+
+def _check_number(name: str, value, allowed: str, ok) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {value!r} is not a number; allowed: {allowed}") from None
+    if not math.isfinite(v) or not ok(v):
+        raise InputError(f"{name} = {value!r} is not allowed; allowed: {allowed}")
+    return v
+
+
+@dataclass(frozen=True)
+class Material:
+    """Linear elastic isotropic material.
+
+    Parameters
+    ----------
+    E : float
+        Young's modulus [Pa], > 0.
+    nu : float
+        Poisson's ratio [-], -1 < nu < 0.5.
+    rho : float
+        Mass density [kg/m^3], > 0.
+    """
+
+    E: float = 1.0
+    nu: float = 0.3
+    rho: float = 1.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "E", _check_number("E", self.E, "E > 0", lambda v: v > 0))
+        object.__setattr__(
+            self, "nu", _check_number("nu", self.nu, "-1 < nu < 0.5", lambda v: -1 < v < 0.5)
+        )
+        object.__setattr__(self, "rho", _check_number("rho", self.rho, "rho > 0", lambda v: v > 0))
+
+    @property
+    def G(self) -> float:
+        """Shear modulus [Pa]."""
+        return self.E / (2.0 * (1.0 + self.nu))
+
+
+@dataclass(frozen=True)
+class Section:
+    """A plate of uniform thickness made of one material.
+
+    Parameters
+    ----------
+    material : Material
+    thickness : float
+        Plate thickness h [m], > 0.
+    """
+
+    material: Material
+    thickness: float
+
+    def __post_init__(self):
+        if not isinstance(self.material, Material):
+            raise InputError(f"material = {self.material!r} is not a flexplate.Material")
+        object.__setattr__(
+            self,
+            "thickness",
+            _check_number("thickness", self.thickness, "thickness > 0", lambda v: v > 0),
+        )
+
+    @property
+    def D(self) -> float:
+        """Bending stiffness E h^3 / (12 (1 - nu^2)) [N m]."""
+        m = self.material
+        return m.E * self.thickness**3 / (12.0 * (1.0 - m.nu**2))
+
+    def plane_stress(self):
+        """Plane-stress matrix D2 of Eq. (41) [Pa], acting on (e_xx, e_yy, 2 e_xy)."""
+        import numpy as np
+
+        m = self.material
+        return (m.E / (1.0 - m.nu**2)) * np.array(
+            [[1.0, m.nu, 0.0], [m.nu, 1.0, 0.0], [0.0, 0.0, 0.5 * (1.0 - m.nu)]]
+        )

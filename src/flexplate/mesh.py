@@ -1,0 +1,257 @@
+"""Plate meshes: frozen dataclasses of arrays with named node sets.
+
+A mesh is planar: node coordinates ``(x, y)`` in the plate's own frame,
+placed in space by an orthonormal ``frame`` (columns: the plate's x, y and
+normal axes in global coordinates) and an ``origin``. Named node sets
+(``x0``, ``y0``, ``x1``, ``y1`` for the edges x = 0, y = 0, x = a, y = b of
+a rectangle) carry boundary conditions and loads by name.
+
+Triangle patterns for structured rectangles (cell (i, j) has corners
+``(x0, y0)`` at lower left and ``(x1, y1)`` at upper right)::
+
+    "/"        diagonal (x0, y0)-(x1, y1) in every cell    |/|/|
+    "\\"        diagonal (x0, y1)-(x1, y0) in every cell    |\\|\\|
+    "diamond"  each diagonal perpendicular to the ray from the plate centre:
+               the diagonals form the nested squares |x-a/2|/a + |y-b/2|/b = const
+    "star"     each diagonal along the ray from the plate centre (mirror of
+               "/" about both mid-lines)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Mapping
+
+import numpy as np
+
+from .errors import InputError, MeshError
+
+PATTERNS = ("/", "\\", "diamond", "star")
+_PATTERN_ALIASES = {"one-way": "/", "right": "/", "left": "\\", "one-way-back": "\\", "backslash": "\\"}
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """A planar plate mesh.
+
+    Parameters
+    ----------
+    nodes : (n_nodes, 2) array
+        Node coordinates in the plate plane [m].
+    cells : (n_cells, 3 or 4) int array
+        Counter-clockwise connectivity (triangles or quadrilaterals).
+    node_sets : mapping of str to int arrays
+        Named node sets, e.g. the edges ``x0``, ``y0``, ``x1``, ``y1``.
+    frame : (3, 3) array
+        Orthonormal placement of the plate axes in space (columns).
+    origin : (3,) array
+        Position of the plate's (0, 0) in space [m].
+    structured : (nx, ny) or None
+        Cell counts when the mesh is a structured rectangle.
+    pattern : str
+        Triangle pattern name, or ``"quad"``, or ``"unstructured"``.
+    """
+
+    nodes: np.ndarray
+    cells: np.ndarray
+    node_sets: Mapping[str, np.ndarray] = field(default_factory=dict)
+    frame: np.ndarray = field(default_factory=lambda: np.eye(3))
+    origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    structured: tuple[int, int] | None = None
+    pattern: str = "unstructured"
+
+    def __post_init__(self):
+        nodes = np.ascontiguousarray(self.nodes, dtype=float)
+        if nodes.ndim != 2 or nodes.shape[1] != 2 or len(nodes) == 0:
+            raise MeshError(f"nodes must be an (n, 2) array of plate coordinates, got shape {nodes.shape}")
+        if not np.all(np.isfinite(nodes)):
+            raise MeshError("nodes contain NaN or infinite coordinates")
+        try:
+            cells = np.ascontiguousarray(self.cells, dtype=np.int64)
+        except (TypeError, ValueError):
+            raise MeshError("cells must be an integer connectivity array") from None
+        if cells.ndim != 2 or cells.shape[1] not in (3, 4) or len(cells) == 0:
+            raise MeshError(f"cells must be an (n, 3) or (n, 4) array, got shape {cells.shape}")
+        if cells.min() < 0 or cells.max() >= len(nodes):
+            raise MeshError(f"cells refer to node indices outside 0..{len(nodes) - 1}")
+        frame = np.asarray(self.frame, dtype=float)
+        if frame.shape != (3, 3) or not np.allclose(frame.T @ frame, np.eye(3), atol=1e-10) or np.linalg.det(frame) < 0:
+            raise InputError("frame must be a proper rotation matrix (orthonormal columns, det = +1)")
+        sets = {}
+        for name, idx in dict(self.node_sets).items():
+            idx = np.asarray(idx, dtype=np.int64)
+            if idx.size and (idx.min() < 0 or idx.max() >= len(nodes)):
+                raise MeshError(f"node set {name!r} refers to nodes outside 0..{len(nodes) - 1}")
+            idx.setflags(write=False)
+            sets[name] = idx
+        for arr in (nodes, cells, frame):
+            arr.setflags(write=False)
+        object.__setattr__(self, "nodes", nodes)
+        object.__setattr__(self, "cells", cells)
+        object.__setattr__(self, "frame", frame)
+        object.__setattr__(self, "origin", np.asarray(self.origin, dtype=float).reshape(3))
+        object.__setattr__(self, "node_sets", MappingProxyType(sets))
+        self._check_cells()
+
+    # -- validation -------------------------------------------------------
+    def _check_cells(self):
+        x = self.nodes[self.cells]  # (n, k, 2)
+        k = self.cells.shape[1]
+        if k == 3:
+            area = 0.5 * _cross2(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
+            corner = area[:, None]
+        else:
+            # every corner must turn left for a convex, counter-clockwise quad
+            corner = np.stack(
+                [0.5 * _cross2(x[:, (i + 1) % 4] - x[:, i], x[:, (i + 3) % 4] - x[:, i]) for i in range(4)], 1
+            )
+        scale = np.max(np.ptp(self.nodes, axis=0)) ** 2
+        bad = np.nonzero(np.min(corner, axis=1) <= 1e-12 * scale)[0]
+        if bad.size:
+            c = bad[0]
+            what = "zero-area" if abs(np.min(corner[c])) <= 1e-12 * scale else "inverted (clockwise)"
+            raise MeshError(
+                f"cell {c} (nodes {self.cells[c].tolist()}) is {what}: signed area {np.min(corner[c]):.3g}; "
+                f"cells must be counter-clockwise with positive area ({bad.size} bad cell(s) in all)"
+            )
+        used = np.zeros(len(self.nodes), bool)
+        used[self.cells.ravel()] = True
+        if not used.all():
+            raise MeshError(f"node {int(np.argmin(used))} is not used by any cell ({int((~used).sum())} unused nodes)")
+
+    # -- properties -------------------------------------------------------
+    @property
+    def n_nodes(self) -> int:
+        return len(self.nodes)
+
+    @property
+    def n_cells(self) -> int:
+        return len(self.cells)
+
+    @property
+    def cell_type(self) -> str:
+        return "triangle" if self.cells.shape[1] == 3 else "quad"
+
+    @property
+    def size(self) -> tuple[float, float]:
+        """Bounding-box lengths (a, b) in the plate plane [m]."""
+        lo, hi = self.nodes.min(0), self.nodes.max(0)
+        return float(hi[0] - lo[0]), float(hi[1] - lo[1])
+
+    @property
+    def points(self) -> np.ndarray:
+        """Node positions in space, (n_nodes, 3) [m]."""
+        return self.origin + self.nodes @ self.frame[:, :2].T
+
+    def node_set(self, name: str) -> np.ndarray:
+        """Nodes of a named set; unknown names are an error listing the known ones."""
+        try:
+            return self.node_sets[name]
+        except KeyError:
+            raise InputError(f"unknown node set {name!r}; this mesh has {sorted(self.node_sets)}") from None
+
+    def placed(self, frame=None, origin=None) -> "Mesh":
+        """The same mesh placed with another frame and origin (a rigid motion)."""
+        return Mesh(
+            self.nodes,
+            self.cells,
+            dict(self.node_sets),
+            np.eye(3) if frame is None else frame,
+            np.zeros(3) if origin is None else origin,
+            self.structured,
+            self.pattern,
+        )
+
+
+def _cross2(u, v):
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def _check_counts(nx, ny):
+    for name, n in (("nx", nx), ("ny", ny)):
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise InputError(f"{name} = {n!r} is not allowed; allowed: an integer >= 1")
+
+
+def _rect_nodes(nx, ny, a, b):
+    for name, v in (("a", a), ("b", b)):
+        if not (isinstance(v, (int, float, np.floating)) and np.isfinite(v) and v > 0):
+            raise InputError(f"plate size {name} = {v!r} is not allowed; allowed: a length > 0")
+    # exact fractions so that mid-lines and edges are hit exactly
+    x = a * np.arange(nx + 1) / nx
+    y = b * np.arange(ny + 1) / ny
+    X, Y = np.meshgrid(x, y)
+    nodes = np.column_stack([X.ravel(), Y.ravel()])
+    idx = np.arange((nx + 1) * (ny + 1)).reshape(ny + 1, nx + 1)
+    sets = {"x0": idx[:, 0], "x1": idx[:, -1], "y0": idx[0, :], "y1": idx[-1, :]}
+    return nodes, idx, sets
+
+
+def rectangle_quads(nx: int, ny: int | None = None, a: float = 1.0, b: float | None = None) -> Mesh:
+    """Structured mesh of ``nx`` x ``ny`` quadrilaterals on [0, a] x [0, b]."""
+    ny = nx if ny is None else ny
+    b = a if b is None else b
+    _check_counts(nx, ny)
+    nodes, idx, sets = _rect_nodes(nx, ny, a, b)
+    c = np.column_stack(
+        [idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()]
+    )
+    return Mesh(nodes, c, sets, structured=(nx, ny), pattern="quad")
+
+
+def rectangle_triangles(
+    nx: int, ny: int | None = None, a: float = 1.0, b: float | None = None, pattern: str = "/"
+) -> Mesh:
+    """Structured triangle mesh: each of ``nx`` x ``ny`` cells split by one diagonal.
+
+    Parameters
+    ----------
+    pattern : str
+        ``"/"``, ``"\\\\"``, ``"diamond"`` or ``"star"`` (see the module docstring).
+    """
+    ny = nx if ny is None else ny
+    b = a if b is None else b
+    _check_counts(nx, ny)
+    pattern = _PATTERN_ALIASES.get(pattern, pattern)
+    if pattern not in PATTERNS:
+        raise InputError(f"pattern = {pattern!r} is not known; allowed: {', '.join(PATTERNS)}")
+    nodes, idx, sets = _rect_nodes(nx, ny, a, b)
+    n00, n10 = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel()
+    n11, n01 = idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
+    I, J = np.meshgrid(np.arange(nx), np.arange(ny))
+    # signs of the cell centre relative to the plate centre (0 on a mid-line)
+    sx = np.sign(2 * I.ravel() + 1 - nx)
+    sy = np.sign(2 * J.ravel() + 1 - ny)
+    if pattern == "/":
+        slash = np.ones(nx * ny, bool)
+    elif pattern == "\\":
+        slash = np.zeros(nx * ny, bool)
+    elif pattern == "diamond":
+        slash = sx * sy < 0
+    else:  # star
+        slash = sx * sy >= 0
+    t_slash = np.stack([np.column_stack([n00, n10, n11]), np.column_stack([n00, n11, n01])], 1)
+    t_back = np.stack([np.column_stack([n00, n10, n01]), np.column_stack([n10, n11, n01])], 1)
+    tri = np.where(slash[:, None, None], t_slash, t_back).reshape(-1, 3)
+    return Mesh(nodes, tri, sets, structured=(nx, ny), pattern=pattern)
+
+
+def from_arrays(nodes, cells, node_sets: Mapping[str, np.ndarray] | None = None, tol: float = 1e-9) -> Mesh:
+    """A mesh from node and connectivity arrays.
+
+    The bounding-box edges ``x0``, ``y0``, ``x1``, ``y1`` are added as node
+    sets (nodes within ``tol`` times the plate size of the edge) unless given.
+    """
+    nodes = np.asarray(nodes, dtype=float)
+    if nodes.ndim == 2 and nodes.shape[1] == 3:
+        if np.ptp(nodes[:, 2]) > tol * max(np.ptp(nodes[:, :2]), 1e-300):
+            raise MeshError("nodes with 3 coordinates must lie in the plane z = const")
+        nodes = nodes[:, :2]
+    sets = dict(node_sets or {})
+    if nodes.ndim == 2 and nodes.shape[1] == 2 and len(nodes):
+        lo, hi = nodes.min(0), nodes.max(0)
+        t = tol * max(np.ptp(nodes, axis=0).max(), 1e-300)
+        for name, col, val in (("x0", 0, lo[0]), ("x1", 0, hi[0]), ("y0", 1, lo[1]), ("y1", 1, hi[1])):
+            sets.setdefault(name, np.nonzero(np.abs(nodes[:, col] - val) <= t)[0])
+    return Mesh(nodes, cells, sets)

@@ -1,0 +1,91 @@
+"""The paper's analyses as functions: each table is a set of runs.
+
+Sec. 4 of DETC2007-34754 and NOTES on what the tables imply: mesh patterns,
+boundary conditions and the cantilever's side-edge constraint.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..analysis.modal import ModalSettings, modal
+from ..analysis.static import linear_static
+from ..material import Material, Section
+from ..mesh import rectangle_quads, rectangle_triangles
+from ..model import Model
+from ..reference.closed_form import cantilever_exact
+
+#: thickness of the paper's runs: only the ANCF fully parametrized element depends on it (h/l)
+PAPER_THICKNESS = 0.01
+
+
+def paper_mesh(element_cls, n: int, pattern: str = "/", size=(1.0, 1.0)):
+    """The structured mesh of an element: triangles with a pattern, or quads."""
+    a, b = size
+    if element_cls.cell_type == "triangle":
+        return rectangle_triangles(n, n, a, b, pattern=pattern)
+    return rectangle_quads(n, n, a, b)
+
+
+@dataclass(frozen=True)
+class CantileverResult:
+    """Mean normalized tip displacement and rotation (Tables 1, 2)."""
+
+    w: float
+    phi: float
+    w_raw: float
+    phi_raw: float
+    dofs: int
+
+
+def cantilever(
+    element: str,
+    n: int,
+    load: str = "moment",
+    nu: float = 0.3,
+    thickness: float = PAPER_THICKNESS,
+    slip_node: bool = True,
+    E: float = 1.0,
+) -> CantileverResult:
+    """The static test of Sec. 4: square plate clamped at x = 0, loaded at x = l.
+
+    Side edges y = 0 and y = l carry the cylindrical-bending condition (zero
+    normal slope, letter ``M``). ``slip_node`` also fixes the normal slope at
+    the loaded-edge node next to the corner (l, l): the printed SPACAR values
+    need it (an off-by-one in the original model's node range, NOTES.md);
+    ``slip_node=False`` gives the clean variant.
+
+    Parameters
+    ----------
+    load : "moment" or "force"
+        Unit distributed edge moment or transverse edge force [per length].
+    """
+    from ..elements.base import element_class
+
+    cls = element_class(element)
+    mesh = paper_mesh(cls, n, "/")
+    sec = Section(Material(E, nu, 1.0), thickness)
+    extra = ()
+    edge = mesh.node_set("x1")
+    if slip_node and cls.cell_type == "triangle":
+        # the node (l, l - h) on the loaded edge, for pattern "/"
+        extra = ((int(edge[-2]), cls.edge_conditions["M"]["x"][0]),)
+    model = Model(mesh, cls, sec, "CMFM", "transverse", extra)
+    el = model.kernel
+    if load == "moment":
+        f = el.edge_load(edge, moment=(0.0, -1.0, 0.0))
+        M, F = 1.0, 0.0
+    elif load == "force":
+        f = el.edge_load(edge, force=(0.0, 0.0, 1.0))
+        M, F = 0.0, 1.0
+    else:
+        from ..errors import InputError
+
+        raise InputError(f"load = {load!r} is not allowed; allowed: moment, force")
+    u = linear_static(model, f)
+    w = (el.node_translations(u) @ mesh.frame)[edge, 2].mean()
+    phi = el.linear_slopes(u)[edge, 0].mean()
+    w_ex, phi_ex = cantilever_exact(M, F, mesh.size[0], E, nu, thickness)
+    return CantileverResult(w / w_ex, phi / phi_ex, float(w), float(phi), model.n_free)

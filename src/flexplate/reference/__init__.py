@@ -1,0 +1,25 @@
+"""Reference solutions: Rayleigh-Ritz "Analytic" columns and closed forms."""
+
+from .ritz import (
+    RitzResult,
+    convergence,
+    paper_degree,
+    parse_bc,
+    ritz_inplane,
+    ritz_transverse,
+    square_diagonal_classes,
+)
+from .closed_form import cantilever_exact, iguchi_family, ssss_omega
+
+__all__ = [
+    "RitzResult",
+    "ritz_transverse",
+    "ritz_inplane",
+    "paper_degree",
+    "convergence",
+    "parse_bc",
+    "square_diagonal_classes",
+    "ssss_omega",
+    "cantilever_exact",
+    "iguchi_family",
+]

@@ -1,0 +1,120 @@
+"""Closed-form reference values and the Iguchi mode family.
+
+* :func:`ssss_omega` -- simply supported rectangle, Navier solution.
+* :func:`cantilever_exact` -- cylindrical bending of a cantilever strip,
+  Eq. (44) of DETC2007-34754.
+* :func:`iguchi_family` -- free square plate, modes symmetric about both
+  mid-lines and antisymmetric about the diagonals (Iguchi 1953), computed with
+  the Rayleigh-Ritz machinery restricted to that class.
+"""
+
+from __future__ import annotations
+
+
+import numpy as np
+
+from .ritz import square_diagonal_classes
+
+__all__ = ["ssss_omega", "cantilever_exact", "iguchi_family"]
+
+
+def ssss_omega(n_modes: int = 10, aspect: float = 1.0) -> np.ndarray:
+    """Dimensionless eigenfrequencies of a simply supported rectangular plate.
+
+    ``omega_mn = pi^2 (m^2/a^2 + n^2/b^2) sqrt(D/(rho h))``, hence with
+    ``omega0 = pi^2 sqrt(D/(rho h a^4))``: ``Omega = m^2 + n^2 (a/b)^2``.
+
+    Parameters
+    ----------
+    n_modes : int
+        Number of modes.
+    aspect : float
+        ``b/a`` [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n_modes,)`` Omega [-], ascending, repeated values kept
+        (multiplicities).
+    """
+    if not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
+        raise ValueError(f"n_modes={n_modes!r} must be a positive integer")
+    if not (np.isfinite(aspect) and aspect > 0):
+        raise ValueError(f"aspect={aspect!r} must be positive")
+    r = 1.0 / float(aspect) ** 2
+    # enough half-waves: the n_modes lowest values have m^2 <= cutoff, n^2 r <= cutoff
+    mmax = n_modes
+    while True:
+        m = np.arange(1, mmax + 1)
+        vals = np.sort((m[:, None] ** 2 + r * m[None, :] ** 2).ravel())
+        cut = vals[n_modes - 1]
+        if (mmax + 1) ** 2 > cut and r * (mmax + 1) ** 2 > cut:
+            return vals[:n_modes]
+        mmax *= 2
+
+
+def cantilever_exact(M: float, F: float, l: float, E: float, nu: float, h: float):
+    """Tip deflection and rotation of a cantilever strip, Eq. (44).
+
+    Cylindrical bending of a plate strip of length ``l`` clamped at ``x = 0``
+    (infinitely wide, i.e. plate bending stiffness per unit width), loaded at
+    the free edge by a distributed moment ``M`` and a distributed force ``F``.
+
+    Parameters
+    ----------
+    M : float
+        Edge moment per unit edge length [N m / m].
+    F : float
+        Edge transverse force per unit edge length [N / m].
+    l : float
+        Length of the strip [m].
+    E : float
+        Young's modulus [Pa].
+    nu : float
+        Poisson ratio [-].
+    h : float
+        Thickness [m].
+
+    Returns
+    -------
+    w : float
+        Tip deflection ``M l^2/(2D) + F l^3/(3D)`` [m].
+    phi : float
+        Tip rotation ``M l/D + F l^2/(2D)`` [rad].
+    """
+    if not (-1.0 < nu < 0.5):
+        raise ValueError(f"nu={nu!r} out of range: need -1 < nu < 0.5")
+    if min(l, E, h) <= 0:
+        raise ValueError("l, E and h must be positive")
+    D = E * h**3 / (12.0 * (1.0 - nu**2))
+    w = M * l**2 / (2.0 * D) + F * l**3 / (3.0 * D)
+    phi = M * l / D + F * l**2 / (2.0 * D)
+    return w, phi
+
+
+def iguchi_family(n_modes: int = 5, degree: int = 21, nu: float = 0.3) -> np.ndarray:
+    """Free square plate: modes symmetric about the mid-lines, antisymmetric about the diagonals.
+
+    Rayleigh-Ritz restricted to the class "SS" (symmetric about ``x = a/2``
+    and ``y = a/2``) and, within it, antisymmetric under the swap ``x <-> y``
+    (both diagonals are nodal lines).  Iguchi (1953) reports for this family
+    Omega = 1.98550, 6.62316, 11.86565, 16.36387, 29.75996.
+
+    Parameters
+    ----------
+    n_modes : int
+        Number of modes of the family.
+    degree : int
+        Maximal exponent per direction (21 is converged to ~1e-9 for the
+        first five).
+    nu : float
+        Poisson ratio [-] (Iguchi and the paper: 0.3).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n_modes,)`` Omega = omega/omega0 [-], ascending.
+    """
+    return square_diagonal_classes("FFFF", nu=nu, degree=degree, n_modes=n_modes)["SS-"]
+
+

@@ -1,0 +1,177 @@
+"""Rotation vector parametrization and its exact first and second derivatives.
+
+A node's orientation is ``R = R_base @ exp(skew(psi))``: ``R_base`` is a
+per-node reference frame (the undeformed plate frame, or a frame the
+dynamics re-bases to) and ``psi`` the rotation vector, expressed in the
+body frame, that the analyses update additively. The map is smooth for
+``|psi| < 2 pi``; re-basing keeps ``psi`` small in long runs.
+
+``exp(skew(psi)) = I + a(phi) S + b(phi) S^2`` with ``S = skew(psi)`` and
+``phi = |psi|``. Derivatives of the coefficient functions are written with
+``c = a'/phi``, ``d = b'/phi``, ``e = c'/phi``, ``f = d'/phi``; all six are
+even, entire functions of ``phi``, evaluated by their Taylor series where
+the closed forms would cancel digits.
+"""
+
+from __future__ import annotations
+
+from math import factorial
+
+import numpy as np
+
+_NTERMS = 14
+_SERIES_LIMIT = 2.0
+
+
+def _series_coefficients():
+    k = np.arange(_NTERMS + 2)
+    sign = (-1.0) ** k
+    f1 = np.array([1.0 / factorial(2 * j + 1) for j in k])
+    f2 = np.array([1.0 / factorial(2 * j + 2) for j in k])
+    # coefficients of x**m, x = phi**2
+    a = sign * f1
+    b = sign * f2
+    c = (sign * 2 * k * f1)[1:]
+    d = (sign * 2 * k * f2)[1:]
+    e = (sign * 2 * k * (2 * k - 2) * f1)[2:]
+    f = (sign * 2 * k * (2 * k - 2) * f2)[2:]
+    return [s[:_NTERMS] for s in (a, b, c, d, e, f)]
+
+
+_COEFFS = _series_coefficients()
+
+
+def _horner(coef, x):
+    out = np.zeros_like(x)
+    for cm in coef[::-1]:
+        out = out * x + cm
+    return out
+
+
+def coefficient_functions(phi):
+    """Return ``(a, b, c, d, e, f)`` of the exponential map at angles ``phi``."""
+    phi = np.asarray(phi, dtype=float)
+    x = phi * phi
+    small = phi < _SERIES_LIMIT
+    out = [_horner(cf, x) for cf in _COEFFS]
+    if np.any(~small):
+        p = phi[~small]
+        s, co = np.sin(p), np.cos(p)
+        closed = (
+            s / p,
+            (1 - co) / p**2,
+            (p * co - s) / p**3,
+            (p * s + 2 * co - 2) / p**4,
+            (-(p**2) * s - 3 * p * co + 3 * s) / p**5,
+            (p**2 * co - 5 * p * s - 8 * co + 8) / p**6,
+        )
+        for o, cval in zip(out, closed):
+            o[~small] = cval
+    return tuple(out)
+
+
+def skew(v):
+    """Skew-symmetric matrices of vectors ``v`` (..., 3) -> (..., 3, 3)."""
+    v = np.asarray(v, dtype=float)
+    z = np.zeros(v.shape[:-1])
+    return np.stack(
+        [
+            np.stack([z, -v[..., 2], v[..., 1]], -1),
+            np.stack([v[..., 2], z, -v[..., 0]], -1),
+            np.stack([-v[..., 1], v[..., 0], z], -1),
+        ],
+        -2,
+    )
+
+
+def expmap(psi):
+    """Rotation matrices ``exp(skew(psi))`` for rotation vectors (..., 3)."""
+    psi = np.asarray(psi, dtype=float)
+    a, b, *_ = coefficient_functions(np.linalg.norm(psi, axis=-1))
+    S = skew(psi)
+    return np.eye(3) + a[..., None, None] * S + b[..., None, None] * (S @ S)
+
+
+def logmap(R):
+    """Rotation vectors of rotation matrices (..., 3, 3), angle in [0, pi]."""
+    R = np.asarray(R, dtype=float)
+    cos = np.clip((np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+    phi = np.arccos(cos)
+    w = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1)
+    a = coefficient_functions(phi)[0]
+    out = w / (2.0 * np.where(a > 1e-8, a, 1.0))[..., None]
+    near_pi = phi > np.pi - 1e-6
+    if np.any(near_pi):
+        # axis from the symmetric part: R + I = 2 n n^T at phi = pi
+        B = (R[near_pi] + np.eye(3)) / 2.0
+        col = np.argmax(np.einsum("...ii->...i", B), axis=-1)
+        n = B[np.arange(len(col)), :, col]
+        n /= np.linalg.norm(n, axis=-1, keepdims=True)
+        sgn = np.sign(np.einsum("...i,...i->...", n, w[near_pi]))
+        sgn[sgn == 0] = 1.0
+        out[near_pi] = n * (phi[near_pi] * sgn)[:, None]
+    return out
+
+
+def rotate_with_derivatives(psi, v):
+    """Rotate body vectors and differentiate with respect to psi.
+
+    Parameters
+    ----------
+    psi : (n, 3) array
+        Rotation vectors [rad].
+    v : (m, 3) array
+        Body-fixed vectors to rotate (e.g. the unit triad).
+
+    Returns
+    -------
+    y : (n, m, 3)
+        ``exp(skew(psi)) @ v``.
+    dy : (n, m, 3, 3)
+        ``dy[..., :, i] = d y / d psi_i``.
+    ddy : (n, m, 3, 3, 3)
+        ``ddy[..., :, i, j] = d^2 y / d psi_i d psi_j``.
+    """
+    psi = np.asarray(psi, dtype=float)
+    v = np.asarray(v, dtype=float)
+    phi = np.linalg.norm(psi, axis=-1)
+    a, b, c, d, e, f = (x[:, None] for x in coefficient_functions(phi))
+    P = psi[:, None, :]  # (n, 1, 3)
+    V = v[None, :, :]  # (1, m, 3)
+    pv = np.einsum("nmk,nmk->nm", np.broadcast_to(P, (len(psi), len(v), 3)), np.broadcast_to(V, (len(psi), len(v), 3)))
+    pp = (phi * phi)[:, None]
+    g1 = np.cross(P, V)  # psi x v
+    g2 = P * pv[..., None] - V * pp[..., None]  # psi x (psi x v)
+    y = V + a[..., None] * g1 + b[..., None] * g2
+    I = np.eye(3)
+    dg1 = -skew(v)[None]  # (1, m, 3, 3): d(psi x v)/dpsi
+    dg2 = (
+        pv[..., None, None] * I
+        + P[..., :, None] * V[..., None, :]
+        - 2.0 * V[..., :, None] * P[..., None, :]
+    )
+    Pc = P[..., None, :]  # broadcast over the row index of a matrix
+    dy = (
+        (c[..., None, None] * Pc) * g1[..., :, None]
+        + a[..., None, None] * dg1
+        + (d[..., None, None] * Pc) * g2[..., :, None]
+        + b[..., None, None] * dg2
+    )
+    # second derivatives, index order [..., component, i, j]
+    ddg2 = (
+        I[None, None, :, :, None] * V[..., None, None, :]
+        + I[None, None, :, None, :] * V[..., None, :, None]
+        - 2.0 * V[..., :, None, None] * I[None, None, None, :, :]
+    )
+    Pi = P[..., None, :, None]
+    Pj = P[..., None, None, :]
+    dij = I[None, None, None]
+    sym = lambda T: T + np.swapaxes(T, -1, -2)  # noqa: E731
+    ddy = (
+        (e[..., None, None, None] * Pi * Pj + c[..., None, None, None] * dij) * g1[..., :, None, None]
+        + c[..., None, None, None] * sym(dg1[..., :, :, None] * Pj)
+        + (f[..., None, None, None] * Pi * Pj + d[..., None, None, None] * dij) * g2[..., :, None, None]
+        + d[..., None, None, None] * sym(dg2[..., :, :, None] * Pj)
+        + b[..., None, None, None] * ddg2
+    )
+    return y, dy, ddy

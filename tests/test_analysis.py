@@ -1,0 +1,107 @@
+"""Analyses and constraints, element-agnostic checks, on the DKT."""
+
+import numpy as np
+import pytest
+
+from flexplate.analysis.modal import ModalSettings, modal
+from flexplate.analysis.static import free_rigid_motions, linear_static
+from flexplate.errors import InputError, MeshError, SingularModelError
+from flexplate.material import Material, Section
+from flexplate.mesh import from_arrays, rectangle_quads, rectangle_triangles
+from flexplate.model import Model
+from flexplate.reference.closed_form import ssss_omega
+from flexplate.rotations import expmap
+
+
+def test_free_3d_plate_has_exactly_six_zero_frequencies(section):
+    model = Model(rectangle_triangles(3, pattern="/"), "dkt-spacar", section, "FFFF", "full")
+    K = model.reduce(model.stiffness()).toarray()
+    M = model.reduce(model.mass()).toarray()
+    import scipy.linalg as sla
+
+    lam = np.sort(sla.eigh(K, M, eigvals_only=True))
+    scale = model.omega_transverse**2
+    assert np.all(np.abs(lam[:6]) < 1e-9 * scale)
+    assert lam[6] > 1e-2 * scale
+
+
+def test_rotated_model_gives_the_same_frequencies(section):
+    mesh = rectangle_triangles(4, pattern="/")
+    Q = expmap(np.array([[0.3, -1.1, 0.7]]))[0]
+    base = modal(Model(mesh, "dkt-spacar", section, "FFFF", "full"), ModalSettings(12))
+    rot = modal(Model(mesh.placed(Q, [1.0, -2.0, 0.5]), "dkt-spacar", section, "FFFF", "full"), ModalSettings(12))
+    np.testing.assert_allclose(rot.omega, base.omega, rtol=1e-9)
+    assert rot.kind == base.kind
+    assert base.rigid_modes == rot.rigid_modes == 6
+
+
+def test_ssss_converges_towards_navier(section):
+    errs = []
+    for n in (4, 8, 16):
+        r = modal(Model(rectangle_triangles(n, pattern="diamond"), "dkt-spacar", section, "SSSS"), ModalSettings(1))
+        errs.append(abs(r.Omega[0] - ssss_omega(1)[0]))
+    assert errs[0] > errs[1] > errs[2] and errs[2] < 2e-2
+
+
+def test_modal_units(section):
+    model = Model(rectangle_triangles(4, 4, 2.0, 1.0), "dkt-spacar", section, "CCCC")
+    r = modal(model, ModalSettings(3))
+    np.testing.assert_allclose(r.Omega, r.omega / model.omega_transverse)
+    np.testing.assert_allclose(r.f, r.omega / (2 * np.pi))
+    # mass-orthonormal shapes
+    M = model.mass()
+    np.testing.assert_allclose(r.shapes.T @ M @ r.shapes, np.eye(3), atol=1e-9)
+
+
+def test_sparse_and_dense_paths_agree(section):
+    model = Model(rectangle_triangles(10, pattern="/"), "dkt-spacar", section, "FFFF")
+    a = modal(model, ModalSettings(8, dense_limit=10_000))
+    b = modal(model, ModalSettings(8, dense_limit=0))
+    np.testing.assert_allclose(a.Omega, b.Omega, rtol=1e-10)
+
+
+def test_static_unrestrained_names_free_motions(section):
+    model = Model(rectangle_triangles(2), "dkt-spacar", section, "FFFF")
+    assert free_rigid_motions(model) == ["translation z", "rotation about x", "rotation about y"]
+    with pytest.raises(SingularModelError, match="translation z"):
+        linear_static(model, np.zeros(model.kernel.n_dofs))
+    model = Model(rectangle_triangles(2), "dkt-spacar", section, "SFFF")
+    assert free_rigid_motions(model) == ["rotation about y"]  # the hinge x = 0
+    assert free_rigid_motions(Model(rectangle_triangles(2), "dkt-spacar", section, "CFFF")) == []
+
+
+def test_free_dof_counts_of_the_tables(section):
+    mesh = rectangle_triangles(16, pattern="diamond")
+    for sub, per_node in (("transverse", 3), ("inplane", 2)):
+        assert Model(mesh, "dkt-spacar", section, "FFFF", sub).n_dofs_paper == 289 * per_node
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda: Material(E=-1.0), "E = -1.0"),
+        (lambda: Material(nu=0.5), "nu = 0.5"),
+        (lambda: Material(nu="a"), "not a number"),
+        (lambda: Material(rho=0.0), "rho"),
+        (lambda: Section(Material(), -0.1), "thickness = -0.1"),
+        (lambda: Section(Material(), 0.0), "thickness"),
+        (lambda: rectangle_triangles(0), "nx = 0"),
+        (lambda: rectangle_triangles(2, pattern="zigzag"), "pattern"),
+        (lambda: Model(rectangle_triangles(2), "dkt-spacar", Section(Material(), 0.1), "FFF"), "four letters"),
+        (lambda: Model(rectangle_triangles(2), "dkt-spacar", Section(Material(), 0.1), "XFFF"), "four letters"),
+        (lambda: Model(rectangle_triangles(2), "nope", Section(Material(), 0.1)), "unknown element"),
+        (lambda: Model(rectangle_quads(2), "dkt-spacar", Section(Material(), 0.1)), "triangle mesh"),
+    ],
+)
+def test_bad_input_has_a_clear_message(make, match):
+    with pytest.raises(InputError, match=match):
+        make()
+
+
+def test_degenerate_and_inverted_cells_are_rejected():
+    with pytest.raises(MeshError, match="zero-area"):
+        from_arrays([[0, 0], [1, 0], [2, 0], [0, 1]], [[0, 1, 2], [0, 1, 3]])
+    with pytest.raises(MeshError, match="inverted"):
+        from_arrays([[0, 0], [1, 0], [0, 1]], [[0, 2, 1]])
+    with pytest.raises(MeshError, match="not used"):
+        from_arrays([[0, 0], [1, 0], [0, 1], [5, 5]], [[0, 1, 2]])

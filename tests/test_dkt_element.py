@@ -1,0 +1,210 @@
+"""Element-level tests of the SPACAR DKT (Sec. 2), each against an independent value."""
+
+from fractions import Fraction
+from math import factorial
+
+import numpy as np
+import pytest
+
+from flexplate.elements.dkt_spacar import W27, DKTSpacar
+from flexplate.material import Material, Section
+from flexplate.mesh import from_arrays, rectangle_triangles
+from flexplate.rotations import expmap, logmap, rotate_with_derivatives
+
+
+def _one(nodes=((0.0, 0.0), (1.1, 0.2), (0.3, 0.9)), E=2.0, nu=0.3, rho=1.5, h=0.1):
+    return DKTSpacar(from_arrays(nodes, [[0, 1, 2]]), Section(Material(E, nu, rho), h))
+
+
+# --- Eq. (27) from Eq. (20) and (15), in rational arithmetic ----------------------------
+def _poly_mul(p, q):
+    out = {}
+    for (a, ca) in p.items():
+        for (b, cb) in q.items():
+            k = tuple(x + y for x, y in zip(a, b))
+            out[k] = out.get(k, 0) + ca * cb
+    return out
+
+
+def _integrate(p):
+    # Eq. (15): int L1^a L2^b L3^c dA = 2 a! b! c! / (a+b+c+2)! A
+    return sum(c * Fraction(2 * factorial(a) * factorial(b) * factorial(d), factorial(a + b + d + 2))
+               for (a, b, d), c in p.items())
+
+
+def _shape_functions_20():
+    """Rows of Eq. (20) as corrected in NOTES: node i, next j, previous k."""
+    half = Fraction(1, 2)
+    rows = []
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+
+        e = lambda *pairs: tuple(sum(p for (n, p) in pairs if n == m) for m in range(3))  # noqa: E731
+        P = (1, 1, 1)
+        pos = {e((i, 3)): 1, e((i, 2), (j, 1)): 3, e((i, 2), (k, 1)): 3}
+        pos[P] = pos.get(P, 0) + 2
+        tj = {e((i, 2), (j, 1)): 1, P: half}
+        tk = {e((i, 2), (k, 1)): 1, P: half}
+        rows += [pos, tj, tk]
+    return rows
+
+
+def test_mass_coefficients_eq27_from_shape_functions():
+    N = _shape_functions_20()
+    W = [[_integrate(_poly_mul(a, b)) * 10080 for b in N] for a in N]
+    assert [[int(w) for w in row] for row in W] == W27.astype(int).tolist()
+    assert all(w.denominator == 1 for row in W for w in row)
+
+
+def test_shape_functions_partition_of_unity():
+    N = _shape_functions_20()
+    total = {}
+    for row in N[0::3]:
+        for k, c in row.items():
+            total[k] = total.get(k, 0) + c
+    # sum of the position functions equals (L1 + L2 + L3)^3 = 1
+    cube = {}
+    for a in range(4):
+        for b in range(4 - a):
+            c = 3 - a - b
+            cube[(a, b, c)] = Fraction(factorial(3), factorial(a) * factorial(b) * factorial(c))
+    assert {k: v for k, v in total.items() if v} == cube
+
+
+# --- rigid-motion invariance ------------------------------------------------------------
+def test_rigid_motion_gives_zero_strain_and_force(rng):
+    el = _one()
+    q0 = el.initial_coordinates()
+    for _ in range(5):
+        Q = expmap(rng.normal(size=(1, 3)) * 2.0)[0]
+        q = el.rigid_transform(q0, Q, rng.normal(size=3) * 3)
+        assert np.abs(el.strains(q)).max() < 1e-13
+        assert np.abs(el.internal_force(q)).max() < 1e-13
+
+
+def test_strains_of_a_deformed_element_are_rotation_invariant(rng):
+    el = _one()
+    q = el.initial_coordinates() + rng.normal(size=18) * 0.2
+    Q = expmap(np.array([[0.4, -2.1, 1.3]]))[0]
+    qr = el.rigid_transform(q, Q, np.array([1.0, 2.0, 3.0]))
+    np.testing.assert_allclose(el.strains(qr), el.strains(q), atol=1e-12)
+    np.testing.assert_allclose(el.strain_energy(qr), el.strain_energy(q), rtol=1e-12)
+
+
+# --- force and tangent from one energy ------------------------------------------------
+@pytest.mark.parametrize("scale", [0.05, 0.5])
+def test_force_and_tangent_match_finite_differences(rng, scale):
+    el = _one()
+    q = el.initial_coordinates() + rng.normal(size=18) * scale
+    f, K = el.force_and_tangent(q)
+    h = 1e-6
+    fd = np.zeros(18)
+    Kfd = np.zeros((18, 18))
+    for i in range(18):
+        d = np.zeros(18)
+        d[i] = h
+        fd[i] = (el.strain_energy(q + d) - el.strain_energy(q - d))[0] / (2 * h)
+        Kfd[:, i] = (el.internal_force(q + d) - el.internal_force(q - d))[0] / (2 * h)
+    assert np.abs(fd - f[0]).max() < 1e-7 * np.abs(f).max()
+    assert np.abs(Kfd - K[0]).max() < 1e-6 * np.abs(K).max()
+    np.testing.assert_allclose(K[0], K[0].T, atol=1e-14 * np.abs(K).max())
+
+
+def test_inplane_stiffness_equals_constant_strain_triangle():
+    """Eqs. (9)-(10) against the textbook CST stiffness (B^T D B A h)."""
+    el = _one()
+    K = el.tangent(el.initial_coordinates())[0]
+    idx = [0, 1, 6, 7, 12, 13]
+    x = el.mesh.nodes
+    A = el.area[0]
+    b = [x[1, 1] - x[2, 1], x[2, 1] - x[0, 1], x[0, 1] - x[1, 1]]
+    c = [x[2, 0] - x[1, 0], x[0, 0] - x[2, 0], x[1, 0] - x[0, 0]]
+    B = np.zeros((3, 6))
+    for i in range(3):
+        B[0, 2 * i], B[1, 2 * i + 1] = b[i], c[i]
+        B[2, 2 * i], B[2, 2 * i + 1] = c[i], b[i]
+    B /= 2 * A
+    Kcst = B.T @ el.section.plane_stress() @ B * A * el.section.thickness
+    np.testing.assert_allclose(K[np.ix_(idx, idx)], Kcst, atol=1e-12 * np.abs(Kcst).max())
+
+
+def test_constant_curvature_energy_one_way_patch():
+    """w = x^2/2 (kappa_x = 1) on a one-way mesh: energy D/2 * area exactly."""
+    mesh = rectangle_triangles(3, 2, 1.5, 1.0, pattern="/")
+    sec = Section(Material(3.0, 0.25, 1.0), 0.2)
+    el = DKTSpacar(mesh, sec)
+    q = el.initial_coordinates().reshape(-1, 6)
+    X = mesh.nodes
+    # small amplitude: the energy of the linearized state scales with amp^2
+    amp = 1e-5
+    q[:, 2] = amp * X[:, 0] ** 2 / 2
+    q[:, 4] = -amp * X[:, 0]  # slope dw/dx = -ry
+    W = el.strain_energy(q.ravel()).sum()
+    assert W == pytest.approx(0.5 * sec.D * amp**2 * 1.5, rel=1e-6)
+
+
+# --- mass and inertia -------------------------------------------------------------------
+def test_mass_carries_plate_mass_and_is_rotation_invariant(rng):
+    el = _one()
+    q0 = el.initial_coordinates()
+    M = el.mass(q0)[0]
+    ones = np.zeros(18)
+    ones[[2, 8, 14]] = 1.0  # unit translation along z
+    assert ones @ M @ ones == pytest.approx(1.5 * 0.1 * el.area[0], rel=1e-14)
+    # a rigid rotation of the configuration leaves the kinetic energy of a
+    # co-rotated velocity unchanged
+    Q = expmap(np.array([[0.7, -1.2, 2.0]]))[0]
+    qr = el.rigid_transform(q0, Q, np.zeros(3))
+    v = rng.normal(size=18)
+    # velocities: positions rotate with Q; body-frame angular rates are unchanged by a left rotation
+    vr = v.reshape(3, 6).copy()
+    vr[:, :3] = vr[:, :3] @ Q.T
+    psi0, psir = q0.reshape(3, 6)[:, 3:], qr.reshape(3, 6)[:, 3:]
+    # map rotation-vector rates through the body angular velocity
+    from flexplate.rotations import expmap as E
+
+    def body_rate(psi, dpsi, h=1e-7):
+        R1, R0 = E((psi + h * dpsi)[None])[0], E((psi - h * dpsi)[None])[0]
+        W = E(psi[None])[0].T @ (R1 - R0) / (2 * h)
+        return np.array([W[2, 1], W[0, 2], W[1, 0]])
+
+    for i in range(3):
+        w = body_rate(psi0[i], v.reshape(3, 6)[i, 3:])
+        # solve for the rate at psir that gives the same body angular velocity
+        J = np.column_stack([body_rate(psir[i], e) for e in np.eye(3)])
+        vr[i, 3:] = np.linalg.solve(J, w)
+    T0 = v @ M @ v
+    Tr = vr.ravel() @ el.mass(qr)[0] @ vr.ravel()
+    assert Tr == pytest.approx(T0, rel=1e-7)
+
+
+def test_convective_forces_equal_eq28_by_finite_differences(rng):
+    el = _one()
+    q = el.initial_coordinates() + rng.normal(size=18) * 0.4
+    v = rng.normal(size=18)
+    h = 1e-6
+    dM = np.zeros((18, 18, 18))  # dM[:, :, k] = dM/dx_k
+    for k in range(18):
+        d = np.zeros(18)
+        d[k] = h
+        dM[:, :, k] = (el.mass(q + d)[0] - el.mass(q - d)[0]) / (2 * h)
+    h28 = np.einsum("ijk,j,k->i", dM, v, v) - 0.5 * np.einsum("jki,j,k->i", dM, v, v)
+    hc = el.convective_force(q, v)[0]
+    assert np.abs(hc - h28).max() < 1e-6 * np.abs(h28).max()
+
+
+def test_rotation_derivatives_match_finite_differences(rng):
+    psi = np.vstack([rng.normal(size=(4, 3)) * 2, [[1e-9, 0, 0], [0.0, 0.0, 0.0], [2.5, 1.0, -0.2]]])
+    y, dy, ddy = rotate_with_derivatives(psi, np.eye(3))
+    h = 1e-6
+    for i in range(3):
+        d = np.zeros(3)
+        d[i] = h
+        yp, dyp, _ = rotate_with_derivatives(psi + d, np.eye(3))
+        ym, dym, _ = rotate_with_derivatives(psi - d, np.eye(3))
+        assert np.abs((yp - ym) / (2 * h) - dy[..., i]).max() < 1e-8
+        assert np.abs((dyp - dym) / (2 * h) - ddy[..., i]).max() < 1e-8
+    R = expmap(psi)
+    np.testing.assert_allclose(R[:, :, 2], y[:, 2], atol=1e-14)
+    np.testing.assert_allclose(expmap(logmap(R)), R, atol=1e-13)
+    np.testing.assert_allclose(R @ np.swapaxes(R, 1, 2), np.broadcast_to(np.eye(3), R.shape), atol=1e-14)
