@@ -413,8 +413,17 @@ def test_inplane_rejects_simple_support_and_bad_kind():
 
 
 def test_speed_per_column():
+    """Each table column well under a second (best of 3, cold 1-D cache; the
+    machine may be shared, typical time is a few milliseconds)."""
     import time
+
+    from flexplate.reference.ritz import _basis_1d, _cross_1d
     for t in range(3, 11):
-        t0 = time.perf_counter()
-        _solve(t, paper_degree(t))
-        assert time.perf_counter() - t0 < 0.5
+        best = math.inf
+        for _ in range(3):
+            _basis_1d.cache_clear()
+            _cross_1d.cache_clear()
+            t0 = time.perf_counter()
+            _solve(t, paper_degree(t))
+            best = min(best, time.perf_counter() - t0)
+        assert best < 0.5, (t, best)

@@ -289,7 +289,8 @@ def _split_eig(K: np.ndarray, M: np.ndarray, sigma: float) -> np.ndarray:
 
 
 def _min_degree(kind: str, k: tuple[int, int, int, int]) -> int:
-    """Smallest admissible degree: the factor plus a non-trivial polynomial."""
+    """Smallest admissible degree: one trial function per direction (the factor
+    itself), and at least quadratic for bending (linear w has no strain)."""
     need = max(k[0] + k[2], k[1] + k[3])
     return max(need, 2 if kind == "transverse" else 1)
 
@@ -610,7 +611,9 @@ def convergence(bc: str, *, kind: str = "transverse", degrees=range(5, 22, 2),
     kind : {"transverse", "inplane"}
         Which problem.
     degrees : iterable of int
-        Degrees to evaluate; a degree too low for ``n_modes`` raises.
+        Degrees to evaluate.  Degrees whose trial space is too small for the
+        boundary conditions or for ``n_modes`` elastic modes (e.g. 5 for
+        CCCC) are left out of the result.
     nu : float
         Poisson ratio [-].
     n_modes : int
@@ -630,5 +633,23 @@ def convergence(bc: str, *, kind: str = "transverse", degrees=range(5, 22, 2),
         fun = ritz_inplane
     else:
         raise ValueError(f"kind={kind!r}: expected 'transverse' or 'inplane'")
-    return {int(p): fun(bc, aspect=aspect, nu=nu, degree=int(p), n_modes=n_modes).Omega
-            for p in degrees}
+    k = parse_bc(bc)
+    if kind == "inplane":
+        if 1 in k:
+            fun(bc)  # raises the in-plane bc error
+        k = tuple(1 if ke == 2 else 0 for ke in k)
+    nx, ny = (k[0] + k[2]), (k[1] + k[3])
+    out: dict[int, np.ndarray] = {}
+    for p in degrees:
+        p = int(p)
+        if p < _min_degree(kind, k) or p > _MAX_DEGREE:
+            continue
+        ncomp = 1 if kind == "transverse" else 2
+        if ncomp * (p - nx + 1) * (p - ny + 1) - 3 < n_modes:
+            continue  # certainly too small (at most 3 rigid modes)
+        try:
+            out[p] = fun(bc, aspect=aspect, nu=nu, degree=p, n_modes=n_modes).Omega
+        except ValueError as exc:
+            if "degree too low" not in str(exc):
+                raise
+    return out
