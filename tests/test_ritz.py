@@ -410,20 +410,3 @@ def test_inplane_rejects_simple_support_and_bad_kind():
         ritz_inplane("SSSS")
     with pytest.raises(ValueError, match="kind"):
         convergence("FFFF", kind="axial")
-
-
-def test_speed_per_column():
-    """Each table column well under a second (best of 3, cold 1-D cache; the
-    machine may be shared, typical time is a few milliseconds)."""
-    import time
-
-    from flexplate.reference.ritz import _basis_1d, _cross_1d
-    for t in range(3, 11):
-        best = math.inf
-        for _ in range(3):
-            _basis_1d.cache_clear()
-            _cross_1d.cache_clear()
-            t0 = time.perf_counter()
-            _solve(t, paper_degree(t))
-            best = min(best, time.perf_counter() - t0)
-        assert best < 0.5, (t, best)

@@ -113,6 +113,67 @@ def logmap(R):
     return out
 
 
+def _gc_hc(phi):
+    """``gc = (phi - sin phi)/phi^3`` and ``hc = gc'/phi``, for the Jacobian."""
+    phi = np.asarray(phi, dtype=float)
+    x = phi * phi
+    k = np.arange(_NTERMS + 1)
+    f3 = np.array([1.0 / factorial(2 * j + 3) for j in k])
+    gc = _horner(((-1.0) ** k * f3)[:_NTERMS], x)
+    hc = _horner(((-1.0) ** k * 2 * k * f3)[1:], x)
+    big = phi >= _SERIES_LIMIT
+    if np.any(big):
+        p = phi[big]
+        gc[big] = (p - np.sin(p)) / p**3
+        hc[big] = (p * (1 - np.cos(p)) - 3 * (p - np.sin(p))) / p**5
+    return gc, hc
+
+
+def _apply_series(psi, v, a, b, c, d, e=None, f=None, order=2):
+    """``y = v + a psi x v + b psi x (psi x v)`` for coefficient functions
+    ``a(phi), b(phi)`` with ``c = a'/phi``, ``d = b'/phi`` (``e = c'/phi``,
+    ``f = d'/phi`` for the second derivatives), and its psi-derivatives."""
+    a, b, c, d = (x[:, None] for x in (a, b, c, d))
+    P = psi[:, None, :]  # (n, 1, 3)
+    V = np.broadcast_to(v[None, :, :], (len(psi), len(v), 3))
+    pv = np.einsum("nmk,nmk->nm", np.broadcast_to(P, V.shape), V)
+    pp = np.einsum("nk,nk->n", psi, psi)[:, None]
+    g1 = np.cross(P, V)  # psi x v
+    g2 = P * pv[..., None] - V * pp[..., None]  # psi x (psi x v)
+    y = V + a[..., None] * g1 + b[..., None] * g2
+    I = np.eye(3)
+    dg1 = -skew(v)[None]  # d(psi x v)/dpsi
+    dg2 = pv[..., None, None] * I + P[..., :, None] * V[..., None, :] - 2.0 * V[..., :, None] * P[..., None, :]
+    Pc = P[..., None, :]
+    dy = (
+        (c[..., None, None] * Pc) * g1[..., :, None]
+        + a[..., None, None] * dg1
+        + (d[..., None, None] * Pc) * g2[..., :, None]
+        + b[..., None, None] * dg2
+    )
+    if order < 2:
+        return y, dy
+    e, f = e[:, None], f[:, None]
+    # second derivatives, index order [..., component, i, j]
+    ddg2 = (
+        I[None, None, :, :, None] * V[..., None, None, :]
+        + I[None, None, :, None, :] * V[..., None, :, None]
+        - 2.0 * V[..., :, None, None] * I[None, None, None, :, :]
+    )
+    Pi = P[..., None, :, None]
+    Pj = P[..., None, None, :]
+    dij = I[None, None, None]
+    sym = lambda T: T + np.swapaxes(T, -1, -2)  # noqa: E731
+    ddy = (
+        (e[..., None, None, None] * Pi * Pj + c[..., None, None, None] * dij) * g1[..., :, None, None]
+        + c[..., None, None, None] * sym(dg1[..., :, :, None] * Pj)
+        + (f[..., None, None, None] * Pi * Pj + d[..., None, None, None] * dij) * g2[..., :, None, None]
+        + d[..., None, None, None] * sym(dg2[..., :, :, None] * Pj)
+        + b[..., None, None, None] * ddg2
+    )
+    return y, dy, ddy
+
+
 def rotate_with_derivatives(psi, v):
     """Rotate body vectors and differentiate with respect to psi.
 
@@ -133,45 +194,38 @@ def rotate_with_derivatives(psi, v):
         ``ddy[..., :, i, j] = d^2 y / d psi_i d psi_j``.
     """
     psi = np.asarray(psi, dtype=float)
-    v = np.asarray(v, dtype=float)
+    coeff = coefficient_functions(np.linalg.norm(psi, axis=-1))
+    return _apply_series(psi, np.asarray(v, dtype=float), *coeff, order=2)
+
+
+def moment_to_generalized(psi, m_body, follower: bool):
+    """Generalized force on ``psi`` of a nodal moment, and its psi-derivative.
+
+    With ``R = R_base exp(skew(psi))`` a virtual rotation is
+    ``delta theta_body = J_r(psi) delta psi`` (right Jacobian
+    ``J_r(psi) = J_l(-psi)``, ``J_l = I + b S + gc S^2``). A follower
+    moment fixed in the body, ``m_body``, does the work
+    ``m_body . J_r dpsi``: ``g = J_l(psi) m_body``; a dead moment ``m``
+    (spatial) has ``m_body0 = R_base^T m`` and, since ``J_l`` commutes with
+    ``exp``, ``g = J_r(psi) m_body0 = J_l(-psi) m_body0``.
+
+    Parameters
+    ----------
+    psi : (n, 3) rotation vectors
+    m_body : (n, 3) moments in the base frame [N m]
+    follower : bool
+
+    Returns
+    -------
+    g : (n, 3), dg : (n, 3, 3) with ``dg[:, :, i] = dg/dpsi_i``
+    """
+    psi = np.asarray(psi, dtype=float)
     phi = np.linalg.norm(psi, axis=-1)
-    a, b, c, d, e, f = (x[:, None] for x in coefficient_functions(phi))
-    P = psi[:, None, :]  # (n, 1, 3)
-    V = v[None, :, :]  # (1, m, 3)
-    pv = np.einsum("nmk,nmk->nm", np.broadcast_to(P, (len(psi), len(v), 3)), np.broadcast_to(V, (len(psi), len(v), 3)))
-    pp = (phi * phi)[:, None]
-    g1 = np.cross(P, V)  # psi x v
-    g2 = P * pv[..., None] - V * pp[..., None]  # psi x (psi x v)
-    y = V + a[..., None] * g1 + b[..., None] * g2
-    I = np.eye(3)
-    dg1 = -skew(v)[None]  # (1, m, 3, 3): d(psi x v)/dpsi
-    dg2 = (
-        pv[..., None, None] * I
-        + P[..., :, None] * V[..., None, :]
-        - 2.0 * V[..., :, None] * P[..., None, :]
-    )
-    Pc = P[..., None, :]  # broadcast over the row index of a matrix
-    dy = (
-        (c[..., None, None] * Pc) * g1[..., :, None]
-        + a[..., None, None] * dg1
-        + (d[..., None, None] * Pc) * g2[..., :, None]
-        + b[..., None, None] * dg2
-    )
-    # second derivatives, index order [..., component, i, j]
-    ddg2 = (
-        I[None, None, :, :, None] * V[..., None, None, :]
-        + I[None, None, :, None, :] * V[..., None, :, None]
-        - 2.0 * V[..., :, None, None] * I[None, None, None, :, :]
-    )
-    Pi = P[..., None, :, None]
-    Pj = P[..., None, None, :]
-    dij = I[None, None, None]
-    sym = lambda T: T + np.swapaxes(T, -1, -2)  # noqa: E731
-    ddy = (
-        (e[..., None, None, None] * Pi * Pj + c[..., None, None, None] * dij) * g1[..., :, None, None]
-        + c[..., None, None, None] * sym(dg1[..., :, :, None] * Pj)
-        + (f[..., None, None, None] * Pi * Pj + d[..., None, None, None] * dij) * g2[..., :, None, None]
-        + d[..., None, None, None] * sym(dg2[..., :, :, None] * Pj)
-        + b[..., None, None, None] * ddg2
-    )
-    return y, dy, ddy
+    _, b, _, d, _, _ = coefficient_functions(phi)
+    gc, hc = _gc_hc(phi)
+    s = 1.0 if follower else -1.0
+    y, dy = _apply_series(psi, np.eye(3), s * b, gc, s * d, hc, order=1)
+    # y[n, m] = J_l(s psi) e_m: apply to m_body by linearity
+    g = np.einsum("nmk,nm->nk", y, m_body)
+    dg = np.einsum("nmki,nm->nki", dy, m_body)
+    return g, dg

@@ -191,7 +191,7 @@ def register(cls: type[Element]) -> type[Element]:
 
 def element_class(name: str) -> type[Element]:
     """Element class by its command-line name."""
-    from . import dkt_spacar  # noqa: F401  (registers)
+    from . import dkt_spacar, dkt_batoz  # noqa: F401  (registers)
 
     try:
         from . import ancf_thin, ancf_full  # noqa: F401
@@ -201,3 +201,19 @@ def element_class(name: str) -> type[Element]:
         return ELEMENTS[name]
     except KeyError:
         raise InputError(f"unknown element {name!r}; allowed: {', '.join(sorted(ELEMENTS))}") from None
+
+
+ONE_WAY_PATTERNS = ("/", "\\")
+
+
+def default_triangle(mesh: Mesh) -> str:
+    """Triangle element to use on ``mesh`` when the user names none.
+
+    ``"dkt-spacar"`` (the paper's element, Eq. (3)) on structured one-way
+    meshes, the only ones on which its bending field passes the patch test;
+    ``"dkt-batoz"`` (same strains and large-rotation kernel, DKT bending
+    field, passes the patch test on any mesh) everywhere else.
+    """
+    if mesh.structured is not None and mesh.pattern in ONE_WAY_PATTERNS:
+        return "dkt-spacar"
+    return "dkt-batoz"
