@@ -116,7 +116,15 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None) -> Mo
     solve = None
     while True:
         if n <= settings.dense_limit or nev >= n - 1:
-            lam, vec = eig_dense(K, M)
+            # shift-invert form M v = mu (K - sigma M) v, lam = sigma + 1/mu: the low
+            # eigenvalues come out accurate relative to the shift (not to the largest one),
+            # so rigid modes of stiff elements stay below rigid_tol
+            mu, vec = eig_dense(M, K - sigma * M)
+            with np.errstate(divide="ignore"):
+                lam = np.where(mu > 0, sigma + 1.0 / np.where(mu > 0, mu, 1.0), np.inf)
+            vec = vec / np.sqrt(np.abs(mu))[None, :]
+            order = np.argsort(lam)
+            lam, vec = lam[order], vec[:, order]
             complete = True
         else:
             if solve is None:

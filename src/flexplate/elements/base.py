@@ -127,7 +127,43 @@ class Element(ABC):
         """Velocity-quadratic inertia forces per cell (zero for a constant mass)."""
         return np.zeros(self.cell_dofs.shape)
 
+    def rebase(self, q: np.ndarray) -> np.ndarray:
+        """Absorb the current rotations into the element's reference frames.
+
+        Elements with rotation coordinates (the DKT) re-base their nodal
+        frames to the current orientation and return ``q`` with zero rotation
+        coordinates, so that rotation increments and the drilling constraint
+        always refer to the current triad. Others return ``q`` unchanged.
+        """
+        return q
+
+    def state(self):
+        """Extra configuration state beyond ``q`` (the DKT's nodal frames), or None."""
+        return None
+
+    def set_state(self, state) -> None:
+        """Restore what :meth:`state` returned."""
+
     # -- loads and results ---------------------------------------------------
+    def gravity_force(self, q: np.ndarray, g) -> tuple[np.ndarray, np.ndarray | None]:
+        """Generalized gravity force per cell and its q-derivative (None: constant).
+
+        ``f = M(q) t_g`` with ``t_g`` the uniform translation ``g`` [m/s^2]: exact
+        for any consistent mass; elements whose mass depends on ``q`` override
+        this to add the derivative.
+        """
+        t = np.zeros((self.mesh.n_nodes, self.n_dofs_per_node))
+        t[:, list(self.position_dofs)] = np.asarray(g, dtype=float)
+        return np.einsum("nij,nj->ni", self.mass(q), self.gather(t.ravel())), None
+
+    def pressure_force(self, q: np.ndarray, p: float) -> tuple[np.ndarray, np.ndarray]:
+        """Follower pressure ``p`` [Pa] on the deformed mid-surface (along its normal):
+        force per cell and its q-derivative."""
+        from ..errors import InputError
+
+        raise InputError(f"element {self.name!r} does not provide pressure loads")
+
+
     @abstractmethod
     def edge_load(self, nodes: np.ndarray, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0)) -> np.ndarray:
         """Global load vector of a uniform line load along a straight edge.

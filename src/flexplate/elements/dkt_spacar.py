@@ -108,6 +108,7 @@ class DKTSpacar(Element):
     paper_column = "SPACAR"
     dof_names = ("x", "y", "z", "rx", "ry", "rz")
     position_dofs = (0, 1, 2)
+    rotation_dofs = (3, 4, 5)
     subproblems = {
         "transverse": ("x", "y", "rz"),
         "inplane": ("z", "rx", "ry", "rz"),
@@ -310,6 +311,40 @@ class DKTSpacar(Element):
         qc = qc.reshape(len(w), 9, 3)
         return np.einsum("nsck,nst,ntc->nk", C, self.mass_coefficients, qc)
 
+    def gravity_force(self, q, g):
+        """``f = C^T W g_slots``: the rotation rows depend on the tangents (21)."""
+        _, dt, ddt = self._tangent_vectors(q, order=2)
+        C = self._C(dt)
+        gs = np.zeros((len(dt), 3, 3, 3))
+        gs[:, :, 0] = np.asarray(g, dtype=float)
+        Wg = np.einsum("nst,ntc->nsc", self.mass_coefficients, gs.reshape(len(dt), 9, 3))
+        f = np.einsum("nsck,nsc->nk", C, Wg)
+        K = np.zeros((len(dt), 3, 6, 3, 6))
+        Wt = Wg.reshape(len(dt), 3, 3, 3)[:, :, 1:]  # (n, node, slot, comp)
+        for i in range(3):
+            K[:, i, 3:, i, 3:] = np.einsum("nmc,nmcij->nij", Wt[:, i], ddt[:, i])
+        return f, K.reshape(len(dt), 18, 18)
+
+    def pressure_force(self, q, p):
+        """Lumped follower pressure: each node takes p/6 (r2 - r1) x (r3 - r1)."""
+        r, _ = self._split(q)
+        u, v = r[:, 1] - r[:, 0], r[:, 2] - r[:, 0]
+        a = np.cross(u, v) * (p / 6.0)
+        n = len(r)
+        f = np.zeros((n, 3, 6))
+        f[:, :, :3] = a[:, None, :]
+        # d(u x v) = du x v - dv x u; du/dr = (-1, 1, 0), dv/dr = (-1, 0, 1)
+        from ..rotations import skew
+
+        Sv, Su = skew(v), skew(u)
+        du = np.array([-1.0, 1.0, 0.0])
+        dv = np.array([-1.0, 0.0, 1.0])
+        K = np.zeros((n, 3, 6, 3, 6))
+        blocks = (p / 6.0) * (-du[:, None, None, None] * Sv[None] + dv[:, None, None, None] * Su[None])
+        for j in range(3):
+            K[:, :, :3, j, :3] = blocks[j][:, None]
+        return f.reshape(n, 18), K.reshape(n, 18, 18)
+
     # -- loads and results ------------------------------------------------------
     def edge_load(self, nodes, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0)):
         """Lumped line load: each node takes half of its adjacent segments' lengths."""
@@ -329,6 +364,20 @@ class DKTSpacar(Element):
         y, _, _ = rotate_with_derivatives(psi, np.eye(3)[[2]])
         n = np.einsum("nij,nj->ni", self.frames, y[:, 0]) @ self.mesh.frame  # normal in plate axes
         return np.column_stack([-n[:, 0] / n[:, 2], -n[:, 1] / n[:, 2]])
+
+    def rebase(self, q):
+        from ..rotations import expmap
+
+        x = np.array(q, dtype=float).reshape(-1, 6)
+        self.frames = self.frames @ expmap(x[:, 3:])
+        x[:, 3:] = 0.0
+        return x.ravel()
+
+    def state(self):
+        return self.frames.copy()
+
+    def set_state(self, state):
+        self.frames = np.array(state, dtype=float)
 
     def rigid_transform(self, q, Q, t):
         from ..rotations import expmap, logmap

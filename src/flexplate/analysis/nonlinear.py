@@ -1,0 +1,295 @@
+"""Nonlinear statics: Newton-Raphson with load stepping, line search,
+adaptive step cutting, and Crisfield's cylindrical arc-length method.
+
+Equilibrium of the free coordinates: ``r(q, lam) = f_int(q) - lam f_ext(q) = 0``
+with the exact tangent ``K_t(q) - lam df_ext/dq``. The solver knows no element.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import FlexplateError, InputError
+from ..loads import evaluate_loads
+from ..model import Model
+from ..solvers import factorize
+
+
+class ConvergenceError(FlexplateError):
+    """Newton's method failed even after cutting the step to the minimum."""
+
+
+@dataclass(frozen=True)
+class NewtonSettings:
+    """Settings of the nonlinear static solver.
+
+    Parameters
+    ----------
+    n_steps : int
+        Initial number of equal load increments up to ``target``.
+    target : float
+        Final load factor.
+    tol : float
+        Converged when ``|r| <= tol * |f_ext|`` on the free coordinates.
+    max_iter : int
+        Newton iterations per increment before the increment is cut.
+    max_cuts : int
+        Halvings of an increment before giving up.
+    line_search : bool
+        Backtrack on ``|r|`` when a full Newton step increases it.
+    arc_length : bool
+        Follow the path by arc length (limit points) instead of load control.
+    arc_length_radius : float or None
+        Arc-length increment [m-like]; default from the first load step.
+    max_increments : int
+        Bound on arc-length increments.
+    extrapolate : bool
+        Start each increment from the secant extrapolation of the last two
+        converged states (load control).
+    solver : str
+        Factorization backend.
+    """
+
+    n_steps: int = 10
+    target: float = 1.0
+    tol: float = 1e-9
+    max_iter: int = 25
+    max_cuts: int = 10
+    line_search: bool = True
+    arc_length: bool = False
+    arc_length_radius: float | None = None
+    max_increments: int = 500
+    extrapolate: bool = True
+    solver: str = "auto"
+
+    def __post_init__(self):
+        if self.n_steps < 1 or self.max_iter < 1:
+            raise InputError("n_steps and max_iter must be >= 1")
+
+
+@dataclass
+class StaticPath:
+    """Equilibrium path: load factors, configurations and Newton residual histories.
+
+    ``frames`` holds the element's extra state per configuration (the DKT's
+    nodal frames after re-basing; None for ANCF): ``q`` and its frames together
+    define a configuration.
+    """
+
+    load_factors: list = field(default_factory=list)
+    states: list = field(default_factory=list)
+    residuals: list = field(default_factory=list)
+    frames: list = field(default_factory=list)
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.states[-1]
+
+
+class _Problem:
+    def __init__(self, model: Model, loads, solver):
+        self.model, self.loads, self.solver = model, list(loads), solver
+        self.free = model.free
+
+    def residual_and_tangent(self, q, lam, tangent=True):
+        m = self.model
+        fe, Ke = evaluate_loads(m, self.loads, q)
+        if tangent:
+            fi_e, K_e = m.kernel.force_and_tangent(q)
+            K = m.assembler.matrix(K_e)
+            if Ke is not None:
+                K = K - lam * Ke
+            K = K[self.free][:, self.free]
+        else:
+            fi_e, K = m.kernel.internal_force(q), None
+        fi = m.assembler.vector(fi_e)
+        r = (fi - lam * fe)[self.free]
+        return r, K, fe[self.free]
+
+
+def _check_finite(vec, what):
+    if not np.all(np.isfinite(vec)):
+        raise ConvergenceError(f"{what} is not finite (NaN or Inf)")
+
+
+def _newton(prob: _Problem, q, lam, s: NewtonSettings, ref):
+    """Newton at fixed load factor; returns (q, history) or (None, history)."""
+    hist = []
+    free = prob.free
+    for _ in range(s.max_iter):
+        r, K, _ = prob.residual_and_tangent(q, lam)
+        nr = np.linalg.norm(r)
+        hist.append(nr / ref)
+        if not np.isfinite(nr):
+            return None, hist
+        if nr <= s.tol * ref:
+            return q, hist
+        try:
+            du = -factorize(K, s.solver)(r)
+        except RuntimeError:
+            return None, hist
+        if not np.all(np.isfinite(du)):
+            return None, hist
+        alpha = 1.0
+        if s.line_search:
+            for _ in range(6):
+                qt = q.copy()
+                qt[free] += alpha * du
+                rt, _, _ = prob.residual_and_tangent(qt, lam, tangent=False)
+                if np.isfinite(np.linalg.norm(rt)) and np.linalg.norm(rt) < nr:
+                    break
+                alpha *= 0.5
+            else:
+                alpha = 1.0
+        q = q.copy()
+        q[free] += alpha * du
+    r, _, _ = prob.residual_and_tangent(q, lam, tangent=False)
+    hist.append(np.linalg.norm(r) / ref)
+    return (q, hist) if hist[-1] <= s.tol else (None, hist)
+
+
+def solve_static(model: Model, loads, settings: NewtonSettings = NewtonSettings(), q0=None) -> StaticPath:
+    """Follow the equilibrium path from ``q0`` (default: reference) under ``lam * loads``.
+
+    Raises
+    ------
+    ConvergenceError
+        With the load factor reached, when an increment cannot be cut further.
+    """
+    prob = _Problem(model, loads, settings.solver)
+    q = (model.q0 if q0 is None else np.asarray(q0, float)).copy()
+    _, _, fe = prob.residual_and_tangent(q, 0.0, tangent=False)
+    ref = max(np.linalg.norm(fe) * abs(settings.target), 1e-300)
+    path = StaticPath([0.0], [q.copy()], [[]], [model.kernel.state()])
+    if settings.arc_length:
+        return _arc_length(prob, q, settings, ref, path)
+    lam = 0.0
+    dlam = settings.target / settings.n_steps
+    cuts = 0
+    while lam < settings.target - 1e-14 * abs(settings.target):
+        step = min(dlam, settings.target - lam)
+        start = q
+        if settings.extrapolate and len(path.states) > 1:
+            # secant predictor along the path: far better than the tangent
+            # predictor for large rotations, which stretches every chord
+            k = step / (path.load_factors[-1] - path.load_factors[-2])
+            start = q + k * (q - path.states[-2])
+        qn, hist = _newton(prob, start, lam + step, settings, ref)
+        if qn is None:
+            cuts += 1
+            if cuts > settings.max_cuts:
+                raise ConvergenceError(
+                    f"Newton failed at load factor {lam + step:.6g} (last converged {lam:.6g}) after "
+                    f"{settings.max_cuts} step cuts; residual history {['%.2e' % h for h in hist[-5:]]}"
+                )
+            dlam = step / 2
+            continue
+        lam = lam + step
+        q = model.kernel.rebase(qn)
+        path.load_factors.append(lam)
+        path.states.append(q.copy())
+        path.residuals.append(hist)
+        path.frames.append(model.kernel.state())
+        if len(hist) <= 8:
+            # an easy increment: grow back towards the initial step size
+            dlam = min(step * 2.0, settings.target / settings.n_steps)
+        cuts = 0
+    return path
+
+
+def _arc_length(prob: _Problem, q, s: NewtonSettings, ref, path):
+    """Crisfield's cylindrical arc length: ``|dq|^2 = dl^2`` on the free coordinates."""
+    free = prob.free
+    lam = 0.0
+    r, K, fe = prob.residual_and_tangent(q, lam)
+    dq_t = factorize(K, s.solver)(fe)
+    dl = s.arc_length_radius or np.linalg.norm(dq_t) * s.target / s.n_steps
+    prev = dq_t / np.linalg.norm(dq_t)
+    for _ in range(s.max_increments):
+        if lam >= s.target:
+            break
+        for _cut in range(s.max_cuts + 1):
+            r, K, fe = prob.residual_and_tangent(q, lam)
+            solve = factorize(K, s.solver)
+            dq_t = solve(fe)
+            sign = 1.0 if dq_t @ prev >= 0 else -1.0
+            dlam = sign * dl / np.linalg.norm(dq_t)
+            Dq = dlam * dq_t
+            Dlam = dlam
+            hist = []
+            ok = False
+            for _it in range(s.max_iter):
+                qt = q.copy()
+                qt[free] += Dq
+                r, K, fe = prob.residual_and_tangent(qt, lam + Dlam)
+                hist.append(np.linalg.norm(r) / ref)
+                if hist[-1] <= s.tol:
+                    ok = True
+                    break
+                solve = factorize(K, s.solver)
+                dq_r, dq_t = -solve(r), solve(fe)
+                # |Dq + dq_r + x dq_t|^2 = dl^2
+                a = dq_t @ dq_t
+                b = 2 * dq_t @ (Dq + dq_r)
+                c = (Dq + dq_r) @ (Dq + dq_r) - dl**2
+                disc = b * b - 4 * a * c
+                if disc < 0:
+                    break
+                roots = ((-b + np.sqrt(disc)) / (2 * a), (-b - np.sqrt(disc)) / (2 * a))
+                cand = [Dq + dq_r + x * dq_t for x in roots]
+                k = int(np.argmax([cd @ Dq for cd in cand]))
+                Dq, Dlam = cand[k], Dlam + roots[k]
+            if ok:
+                break
+            dl /= 2
+        else:
+            raise ConvergenceError(f"arc length failed after load factor {lam:.6g}")
+        q = prob.model.kernel.rebase(qt)
+        lam = lam + Dlam
+        prev = Dq / np.linalg.norm(Dq)
+        path.load_factors.append(lam)
+        path.states.append(q.copy())
+        path.residuals.append(hist)
+        path.frames.append(prob.model.kernel.state())
+    return path
+
+
+def linear_buckling(model: Model, loads, n_modes: int = 4, solver: str = "auto"):
+    """Critical load factors of ``(K + lam K_sigma) phi = 0`` about the reference state.
+
+    ``K_sigma`` is the derivative of the tangent along the linear response
+    ``u`` to the reference load, ``(K_t(q0 + u) - K_t(q0 - u)) / 2``: exact
+    where the tangent is quadratic along ``u`` (ANCF Green strains; DKT
+    membrane prestress, whose ``u`` carries no rotations).
+
+    Returns
+    -------
+    lam : (n_modes,) ascending positive critical load factors
+    shapes : (n_dofs, n_modes)
+    """
+    import scipy.linalg as sla
+    import scipy.sparse.linalg as spla
+
+    from .static import linear_static
+
+    q0 = model.q0
+    f, _ = evaluate_loads(model, loads, q0)
+    u = linear_static(model, f, solver)
+    K0 = model.reduce(model.stiffness(q0))
+    Ks = model.reduce((model.stiffness(q0 + u) - model.stiffness(q0 - u)) * 0.5)
+    n = K0.shape[0]
+    # K phi = -lam Ks phi  <=>  Ks phi = mu K phi with mu = -1/lam; largest |mu| first
+    if n <= 400:
+        mu, vec = sla.eigh(-Ks.toarray(), K0.toarray())
+    else:
+        solve = factorize(K0, solver)
+        op = spla.LinearOperator((n, n), matvec=lambda x: solve(-(Ks @ x)), dtype=float)
+        mu, vec = spla.eigs(op, k=min(n - 2, 3 * n_modes + 4), which="LR")
+        mu, vec = mu.real, vec.real
+    pos = mu > 1e-12 * np.abs(mu).max()
+    lam = 1.0 / mu[pos]
+    order = np.argsort(lam)[:n_modes]
+    return lam[order], model.expand(vec[:, pos][:, order])

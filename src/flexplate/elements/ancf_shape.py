@@ -1,0 +1,437 @@
+r"""Shared machinery of the ANCF plate elements (Sec. 3 of DETC2007-34754).
+
+Reference element and nodal coordinates::
+
+        eta
+         ^
+     4 o-----------o 3        corners (xi_i, eta_i) = (-1,-1), (1,-1), (1,1), (-1,1),
+       |           |          counter-clockwise as in mesh.rectangle_quads
+       |     +---> xi         per node: r, r_x, r_y   (thin plate, Eq. 31)
+       |           |                    r, r_x, r_y, r_z (fully parametrized, Eq. 30)
+     1 o-----------o 2
+
+**In-plane field.** Each component of r is interpolated with the 12-term
+incomplete cubic (the Adini/ACM space of refs. [12], [18])::
+
+    {1, xi, eta, xi^2, xi eta, eta^2, xi^3, xi^2 eta, xi eta^2, eta^3, xi^3 eta, xi eta^3}
+
+The shape functions are *derived* here, in rational arithmetic, from the 12
+nodal interpolation conditions on the reference square: at each corner the
+value and the two reference slopes r_xi, r_eta. The physical slopes enter
+through the (affine) cell map X = X_c + J xi, Eq. (33)-(34):
+``r_xi = J00 r_x + J10 r_y``, ``r_eta = J01 r_x + J11 r_y``; for a rectangle of
+size a x b, ``J = diag(a/2, b/2)``, so ``r_x = r_xi * 2/a``. Derivatives with
+respect to the plate coordinates use ``d/dX = J^-T d/dxi``.
+
+**Transverse field** (fully parametrized element only): ``zeta h/2 * sum_i
+L_i(xi, eta) r_z^(i)`` with the bilinear L_i, zeta in [-1, 1], so the nodal
+``r_z`` is the gradient with respect to the physical thickness coordinate z.
+
+Every interpolated quantity is a sum ``sum_a N_a(X) e_a`` of scalar shape
+functions times nodal *vectors* e_a (3 global components each); vector
+``a = node * n_slots + slot`` with slots (r, r_x, r_y[, r_z]), so the cell
+coordinate index is ``3 a + component``: exactly the node-major layout of
+``dof_names`` = (x, y, z, x_x, y_x, z_x, ...).
+
+This module also holds the parts the two elements share: the Green-strain
+kernel for a linear law in Voigt notation (energy, gradient and Hessian
+including the geometric part), the constant mass Eq. (35), consistent edge
+loads, slopes and rigid motions.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from functools import lru_cache
+
+import numpy as np
+
+from ..errors import InputError, MeshError
+from .base import Element
+
+#: exponents (p, q) of xi^p eta^q, in the order of the paper's list
+MONOMIALS = ((0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2), (3, 0), (2, 1), (1, 2), (0, 3), (3, 1), (1, 3))
+#: reference corners, counter-clockwise
+CORNERS = ((-1, -1), (1, -1), (1, 1), (-1, 1))
+
+
+def _falling(p: int, d: int) -> int:
+    """p (p-1) ... (p-d+1): the coefficient of d/dx^d x^p."""
+    out = 1
+    for k in range(d):
+        out *= p - k
+    return out
+
+
+def _solve_rational(A, B):
+    """Solve A X = B exactly (Gauss-Jordan over Fractions)."""
+    n = len(A)
+    M = [list(map(Fraction, A[i])) + list(map(Fraction, B[i])) for i in range(n)]
+    for c in range(n):
+        piv = next(r for r in range(c, n) if M[r][c] != 0)
+        M[c], M[piv] = M[piv], M[c]
+        pv = M[c][c]
+        M[c] = [v / pv for v in M[c]]
+        for r in range(n):
+            if r != c and M[r][c] != 0:
+                f = M[r][c]
+                M[r] = [a - f * b for a, b in zip(M[r], M[c])]
+    return [row[n:] for row in M]
+
+
+@lru_cache(maxsize=1)
+def cubic_coefficients() -> tuple[tuple[Fraction, ...], ...]:
+    """Monomial coefficients of the 12 reference shape functions, exact.
+
+    Row ``m`` (monomial) and column ``k`` (nodal condition ``3 i + kind``,
+    kind 0: value, 1: d/dxi, 2: d/deta at corner i): ``N_k = sum_m C[m][k] P_m``.
+    Built from the interpolation conditions V C = I with
+    ``V[3 i + kind][m] = (d^kind P_m)(corner i)``.
+    """
+    V = []
+    for xi, eta in CORNERS:
+        for dx, dy in ((0, 0), (1, 0), (0, 1)):
+            V.append(
+                [
+                    _falling(p, dx) * _falling(q, dy) * Fraction(xi) ** max(p - dx, 0) * Fraction(eta) ** max(q - dy, 0)
+                    if p >= dx and q >= dy
+                    else Fraction(0)
+                    for p, q in MONOMIALS
+                ]
+            )
+    I = [[Fraction(int(i == j)) for j in range(12)] for i in range(12)]
+    C = _solve_rational(V, I)
+    return tuple(tuple(r) for r in C)
+
+
+_C_CUBIC = np.array(cubic_coefficients(), dtype=float)  # (12 monomials, 12 functions)
+#: derivative orders evaluated: value, xi, eta, xixi, xieta, etaeta
+DERIVS = ((0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2))
+
+
+def cubic_reference(pts: np.ndarray, derivs=DERIVS) -> np.ndarray:
+    """Reference cubic shape functions and derivatives at points.
+
+    Returns ``(len(derivs), ..., 4 nodes, 3 kinds)``; kinds: value, xi-slope,
+    eta-slope functions of each corner.
+    """
+    pts = np.asarray(pts, dtype=float)
+    xi, eta = pts[..., 0], pts[..., 1]
+    out = []
+    for dx, dy in derivs:
+        P = np.stack(
+            [
+                _falling(p, dx) * _falling(q, dy) * xi ** max(p - dx, 0) * eta ** max(q - dy, 0)
+                if p >= dx and q >= dy
+                else np.zeros_like(xi)
+                for p, q in MONOMIALS
+            ],
+            -1,
+        )
+        out.append((P @ _C_CUBIC).reshape(pts.shape[:-1] + (4, 3)))
+    return np.stack(out)
+
+
+def bilinear_reference(pts: np.ndarray) -> np.ndarray:
+    """Bilinear L_i and derivatives (value, xi, eta): ``(3, ..., 4)``."""
+    pts = np.asarray(pts, dtype=float)
+    xi, eta = pts[..., 0, None], pts[..., 1, None]
+    ci = np.array(CORNERS, dtype=float)
+    a, b = 1 + xi * ci[:, 0], 1 + eta * ci[:, 1]
+    return np.stack([a * b / 4, ci[:, 0] * b / 4, a * ci[:, 1] / 4])
+
+
+def gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre points and weights on [-1, 1]."""
+    return np.polynomial.legendre.leggauss(int(n))
+
+
+def gauss_square(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Tensor Gauss rule on [-1, 1]^2: points (n^2, 2), weights (n^2,)."""
+    x, w = gauss(n)
+    X, Y = np.meshgrid(x, x, indexing="ij")
+    return np.column_stack([X.ravel(), Y.ravel()]), np.outer(w, w).ravel()
+
+
+class CellMaps:
+    """Affine maps X = X_c + J xi of parallelogram cells (rectangles in the paper).
+
+    Attributes: ``J`` (n, 2, 2) with ``J[:, alpha, k] = dX_alpha/dxi_k``,
+    ``Jinv``, ``detJ`` (n,), ``centre`` (n, 2).
+    """
+
+    def __init__(self, mesh):
+        P = mesh.nodes[mesh.cells]  # (n, 4, 2)
+        skew = P[:, 0] + P[:, 2] - P[:, 1] - P[:, 3]
+        scale = np.max(np.ptp(mesh.nodes, axis=0))
+        bad = np.nonzero(np.abs(skew).max(axis=1) > 1e-10 * scale)[0]
+        if bad.size:
+            raise MeshError(
+                f"cell {bad[0]} (nodes {mesh.cells[bad[0]].tolist()}) is not a parallelogram; the ANCF plate "
+                "elements need rectangular (at least parallelogram) cells"
+            )
+        self.J = np.stack([(P[:, 1] - P[:, 0]) / 2, (P[:, 3] - P[:, 0]) / 2], axis=2)
+        self.detJ = np.linalg.det(self.J)
+        self.Jinv = np.linalg.inv(self.J)
+        self.centre = P.mean(axis=1)
+
+    def slot_map(self, cells=slice(None)) -> np.ndarray:
+        """T (n, 3 slots, 3 kinds): physical slot functions from reference kinds.
+
+        ``N_r = N_val``; ``N_{r_x} = J00 N_xi + J01 N_eta``; ``N_{r_y} = J10 N_xi + J11 N_eta``.
+        """
+        J = self.J[cells]
+        T = np.zeros(J.shape[:1] + (3, 3))
+        T[:, 0, 0] = 1.0
+        T[:, 1, 1:] = J[:, 0, :]
+        T[:, 2, 1:] = J[:, 1, :]
+        return T
+
+
+def mapped_cubic(maps: CellMaps, pts: np.ndarray, cells=slice(None), second: bool = True):
+    """Physical shape functions of the 12 nodal vectors (node-major, slots r, r_x, r_y).
+
+    ``pts``: (P, 2) common to all cells or (n, P, 2) per cell.
+    Returns N (n, P, 12), G (n, P, 12, 2) = dN/dX, and if ``second``
+    H (n, P, 12, 3) = (N_xx, N_yy, 2 N_xy).
+    """
+    R = cubic_reference(pts, DERIVS if second else DERIVS[:3])  # (d, [n,] P, 4, 3)
+    T = maps.slot_map(cells)
+    Ji = maps.Jinv[cells]
+    if R.ndim == 4:
+        phys = np.einsum("dpik,nsk->dnpis", R, T)
+    else:
+        phys = np.einsum("dnpik,nsk->dnpis", R, T)
+    n, P = phys.shape[1], phys.shape[2]
+    phys = phys.reshape(len(R), n, P, 12)
+    N = phys[0]
+    dref = np.stack([phys[1], phys[2]], -1)  # (n, P, 12, 2): d/dxi_k
+    G = np.einsum("npak,nkq->npaq", dref, Ji)
+    if not second:
+        return N, G, None
+    # d2/dX_al dX_be = Jinv[k, al] Jinv[l, be] d2/dxi_k dxi_l
+    d2 = np.stack([np.stack([phys[3], phys[4]], -1), np.stack([phys[4], phys[5]], -1)], -2)  # (n,P,12,2,2)
+    H2 = np.einsum("npakl,nkq,nlr->npaqr", d2, Ji, Ji)
+    H = np.stack([H2[..., 0, 0], H2[..., 1, 1], 2.0 * H2[..., 0, 1]], -1)
+    return N, G, H
+
+
+def mapped_bilinear(maps: CellMaps, pts: np.ndarray, cells=slice(None)):
+    """Bilinear L_i (n, P, 4) and dL/dX (n, P, 4, 2)."""
+    R = bilinear_reference(pts)  # (3, [n,] P, 4)
+    Ji = maps.Jinv[cells]
+    n = Ji.shape[0]
+    if R.ndim == 3:
+        R = np.broadcast_to(R[:, None], (3, n) + R.shape[1:])
+    dref = np.stack([R[1], R[2]], -1)
+    return np.array(R[0]), np.einsum("npik,nkq->npiq", dref, Ji)
+
+
+# --- the Green-strain kernel of a linear law in Voigt notation ---------------------------------
+#: Voigt pairs: 2-D (xx, yy, xy), 3-D (xx, yy, zz, yz, xz, xy) as Eq. (36)'s engineering strains
+VOIGT = {2: ((0, 0), (1, 1), (0, 1)), 3: ((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1))}
+
+
+def green_strains(F: np.ndarray) -> np.ndarray:
+    """Engineering Green strains (Voigt) from the deformation gradient F (..., 3, dim)."""
+    dim = F.shape[-1]
+    C = np.einsum("...ci,...cj->...ij", F, F)
+    return np.stack([0.5 * (C[..., i, i] - 1.0) if i == j else C[..., i, j] for i, j in VOIGT[dim]], -1)
+
+
+def green_kernel(G, F, wt, D, want_tangent=True):
+    """Energy, gradient and Hessian of ``W = sum_p wt_p eps_p^T D eps_p / 2``.
+
+    Parameters
+    ----------
+    G : (n, P, A, dim) dN_a/dX at the points
+    F : (n, P, 3, dim) deformation gradient (global component, material direction)
+    wt : (n, P) integration weights (|J| dV)
+    D : (nv, nv) material matrix on the Voigt strains
+
+    Returns energy (n,), force (n, 3A) and tangent (n, 3A, 3A) or None.
+    With ``B[s, a, c] = d eps_s / d e_ac`` (normal: ``G_ai F_ci``; shear:
+    ``G_ai F_cj + G_aj F_ci``), ``f = sum wt B^T sigma`` and
+    ``K = sum wt (B^T D B + delta_cd G_a S G_b^T)`` with S the 2nd Piola-Kirchhoff
+    tensor of ``sigma = D eps``.
+    """
+    dim = F.shape[-1]
+    pairs = VOIGT[dim]
+    eps = green_strains(F)
+    sig = np.einsum("st,npt->nps", D, eps)
+    energy = 0.5 * np.einsum("np,nps,nps->n", wt, eps, sig)
+    B = np.stack(
+        [
+            np.einsum("npa,npc->npac", G[..., i], F[..., i])
+            if i == j
+            else np.einsum("npa,npc->npac", G[..., i], F[..., j]) + np.einsum("npa,npc->npac", G[..., j], F[..., i])
+            for i, j in pairs
+        ],
+        2,
+    )  # (n, P, nv, A, 3)
+    n, P, nv, A, _ = B.shape
+    f = np.einsum("np,nps,npsx->nx", wt, sig, B.reshape(n, P, nv, 3 * A))
+    if not want_tangent:
+        return energy, f, None
+    Bf = B.reshape(n, P, nv, 3 * A)
+    DB = np.einsum("st,nptx->npsx", D, Bf) * wt[:, :, None, None]
+    K = np.einsum("npsx,npsy->nxy", Bf, DB, optimize=True)
+    S = np.zeros((n, P, dim, dim))
+    for s, (i, j) in enumerate(pairs):
+        S[..., i, j] = sig[..., s]
+        S[..., j, i] = sig[..., s]
+    GSG = np.einsum("np,npai,npij,npbj->nab", wt, G, S, G, optimize=True)
+    K = K.reshape(n, A, 3, A, 3)
+    K += GSG[:, :, None, :, None] * np.eye(3)[None, None, :, None, :]
+    return energy, f, K.reshape(n, 3 * A, 3 * A)
+
+
+def isotropic_voigt(lam: float, mu: float, dim: int) -> np.ndarray:
+    """Isotropic linear law on the Voigt strains of ``VOIGT[dim]`` (shear entries engineering)."""
+    nn = dim
+    ns = len(VOIGT[dim]) - nn
+    D = np.zeros((nn + ns, nn + ns))
+    D[:nn, :nn] = lam
+    D[range(nn), range(nn)] += 2 * mu
+    D[range(nn, nn + ns), range(nn, nn + ns)] = mu
+    return D
+
+
+# --- the shared element base ---------------------------------------------------------------------
+class ANCFPlate(Element):
+    """Common part of the ANCF plate elements: layout, mass, loads, slopes, rigid motions.
+
+    Subclasses set ``slots`` (number of nodal vectors per node: 3 or 4) and
+    implement the strain energy.
+    """
+
+    cell_type = "quad"
+    position_dofs = (0, 1, 2)
+    constant_mass = True
+    slots: int = 3
+    #: Gauss points per direction of the exact mass integration (integrand degree 6 per direction)
+    mass_gauss = 4
+
+    def __init__(self, mesh, section):
+        super().__init__(mesh, section)
+        self.maps = CellMaps(mesh)
+        self._mass_cells = None
+
+    # -- layout -----------------------------------------------------------------------------
+    @property
+    def n_vectors(self) -> int:
+        return 4 * self.slots
+
+    def _vectors(self, q) -> np.ndarray:
+        """Nodal vectors per cell, (n_cells, 4 * slots, 3)."""
+        return self.gather(q).reshape(self.mesh.n_cells, self.n_vectors, 3)
+
+    def initial_coordinates(self):
+        fr = self.mesh.frame
+        q = np.zeros((self.mesh.n_nodes, self.slots, 3))
+        q[:, 0] = self.mesh.points
+        for s in range(1, self.slots):
+            q[:, s] = fr[:, s - 1]
+        return q.ravel()
+
+    def rigid_transform(self, q, Q, t):
+        x = np.array(q, dtype=float).reshape(self.mesh.n_nodes, self.slots, 3) @ np.asarray(Q, float).T
+        x[:, 0] += np.asarray(t, float)
+        return x.ravel()
+
+    # -- mass, Eq. (35) ----------------------------------------------------------------------
+    def _scalar_mass(self) -> np.ndarray:
+        """rho int N_a N_b dV per cell, (n, A, A), exact (4 x 4 Gauss in-plane, z analytically)."""
+        if self._mass_cells is None:
+            rho, h = self.section.material.rho, self.section.thickness
+            pts, w = gauss_square(self.mass_gauss)
+            N, _, _ = mapped_cubic(self.maps, pts, second=False)
+            wa = w[None, :] * self.maps.detJ[:, None]
+            n = self.mesh.n_cells
+            m = np.zeros((n, 4, self.slots, 4, self.slots))
+            m[:, :, :3, :, :3] = rho * h * np.einsum("np,npa,npb->nab", wa, N, N).reshape(n, 4, 3, 4, 3)
+            if self.slots == 4:
+                # r_z enters as z L_i(xi, eta): int z^2 dz = h^3 / 12, int z dz = 0
+                L, _ = mapped_bilinear(self.maps, pts)
+                m[:, :, 3, :, 3] = rho * h**3 / 12 * np.einsum("np,npi,npj->nij", wa, L, L)
+            self._mass_cells = m.reshape(n, self.n_vectors, self.n_vectors)
+        return self._mass_cells
+
+    def mass(self, q=None):
+        m = self._scalar_mass()
+        n, A = m.shape[0], m.shape[1]
+        return np.einsum("nab,cd->nacbd", m, np.eye(3)).reshape(n, 3 * A, 3 * A)
+
+    # -- loads and results ------------------------------------------------------------------
+    def _edge_segments(self, nodes):
+        """(cell, local i, local j) of each consecutive node pair along an edge."""
+        index = {}
+        cells = self.mesh.cells
+        for c in range(len(cells)):
+            for k in range(4):
+                index[(int(cells[c, k]), int(cells[c, (k + 1) % 4]))] = (c, k, (k + 1) % 4)
+                index[(int(cells[c, (k + 1) % 4]), int(cells[c, k]))] = (c, (k + 1) % 4, k)
+        out = []
+        for p, q in zip(nodes[:-1], nodes[1:]):
+            try:
+                out.append(index[(int(p), int(q))])
+            except KeyError:
+                raise InputError(f"nodes {p} and {q} are not joined by a cell edge; give the edge's nodes in order") from None
+        return out
+
+    #: where a bending moment on an edge does its work: "slope" (the midplane slopes, theta_y = -dw/dx)
+    #: or "director" (the transverse gradient r_z of the fully parametrized element)
+    moment_on = "slope"
+
+    def edge_load(self, nodes, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0)):
+        """Consistent uniform line load along a straight edge (nodes in order).
+
+        Virtual work per length: ``f . delta r + m . delta theta`` with, in plate
+        axes (e1, e2, e3) and the linearized rotation of the midplane,
+        ``delta theta_x = e3 . delta r_y``, ``delta theta_y = -e3 . delta r_x``,
+        ``delta theta_z = (e2 . delta r_x - e1 . delta r_y) / 2``; integrated
+        along the edge with the element's own shape functions (4 Gauss points,
+        exact for the cubic edge traces). With ``moment_on = "director"`` the
+        bending moments work on the director: ``delta theta_x = -e2 . delta r_z``,
+        ``delta theta_y = e1 . delta r_z`` (a through-thickness linear traction).
+        """
+        nodes = np.asarray(nodes, dtype=int)
+        segs = self._edge_segments(nodes)
+        cells = np.array([s[0] for s in segs])
+        ci = np.array(CORNERS, dtype=float)
+        t, w = gauss(4)
+        a, b = ci[[s[1] for s in segs]], ci[[s[2] for s in segs]]
+        pts = a[:, None] * (1 - t[None, :, None]) / 2 + b[:, None] * (1 + t[None, :, None]) / 2  # (s, P, 2)
+        P = self.mesh.nodes
+        length = np.linalg.norm(P[nodes[1:]] - P[nodes[:-1]], axis=1)
+        wt = w[None, :] * length[:, None] / 2
+        N, G, _ = mapped_cubic(self.maps, pts, cells, second=False)
+        fr = self.mesh.frame
+        e1, e2, e3 = fr[:, 0], fr[:, 1], fr[:, 2]
+        f_glob = fr @ np.asarray(force, float)
+        mx, my, mz = np.asarray(moment, float)
+        ns = len(segs)
+        vec = np.zeros((ns, 4, self.slots, 3))
+        pos = np.einsum("sp,spa->sa", wt, N)[..., None] * f_glob
+        gx = np.einsum("sp,spa->sa", wt, G[..., 0])[..., None]
+        gy = np.einsum("sp,spa->sa", wt, G[..., 1])[..., None]
+        pos = pos + mz * 0.5 * (gx * e2 - gy * e1)
+        if self.moment_on == "director" and self.slots == 4:
+            L, _ = mapped_bilinear(self.maps, pts, cells)
+            lw = np.einsum("sp,spi->si", wt, L)[..., None]
+            vec[:, :, 3] += lw * (-mx * e2 + my * e1)
+        else:
+            pos = pos + mx * gy * e3 - my * gx * e3
+        vec[:, :, :3] += pos.reshape(ns, 4, 3, 3)
+        out = np.zeros((self.mesh.n_nodes, self.slots, 3))
+        np.add.at(out, self.mesh.cells[cells], vec)
+        return out.ravel()
+
+    def node_slopes(self, q):
+        """(dw/dx, dw/dy) at the nodes: plate-normal components of r_x and r_y."""
+        x = np.asarray(q, dtype=float).reshape(self.mesh.n_nodes, self.slots, 3)
+        e3 = self.mesh.frame[:, 2]
+        return np.column_stack([x[:, 1] @ e3, x[:, 2] @ e3])
+
+    def linear_slopes(self, dq):
+        return self.node_slopes(dq)

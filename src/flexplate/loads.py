@@ -1,0 +1,172 @@
+"""Loads: dead and follower, each a global vector and its q-derivative.
+
+Every load term implements ``evaluate(model, q) -> (f, K)`` with ``f`` the
+global generalized load (n_dofs,) and ``K = df/dq`` (sparse, or None when
+the load does not depend on the configuration). Analyses scale the sum of
+the terms by a load factor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .errors import InputError
+
+
+def _node_array(model, nodes):
+    if isinstance(nodes, str):
+        return model.mesh.node_set(nodes)
+    nodes = np.atleast_1d(np.asarray(nodes, dtype=np.int64))
+    if nodes.size and (nodes.min() < 0 or nodes.max() >= model.mesh.n_nodes):
+        raise InputError(f"node index out of range 0..{model.mesh.n_nodes - 1}: {nodes.tolist()}")
+    return nodes
+
+
+@dataclass(frozen=True)
+class DeadVector:
+    """A fixed global load vector (n_dofs,)."""
+
+    f: np.ndarray
+
+    def evaluate(self, model, q):
+        return np.asarray(self.f, dtype=float), None
+
+
+@dataclass(frozen=True)
+class NodalForce:
+    """Dead forces on nodes (global axes) [N]."""
+
+    nodes: object
+    force: tuple
+
+    def evaluate(self, model, q):
+        el = model.kernel
+        f = np.zeros((model.mesh.n_nodes, el.n_dofs_per_node))
+        f[np.ix_(_node_array(model, self.nodes), list(el.position_dofs))] += np.asarray(self.force, float)
+        return f.ravel(), None
+
+
+@dataclass(frozen=True)
+class EdgeLoad:
+    """A uniform line load along a named edge (element-consistent, dead).
+
+    ``force`` per length in plate axes [N/m]; ``moment`` per length about the
+    plate axes [N m/m] in the small-rotation sense of ``Element.edge_load``.
+    """
+
+    edge: str
+    force: tuple = (0.0, 0.0, 0.0)
+    moment: tuple = (0.0, 0.0, 0.0)
+
+    def evaluate(self, model, q):
+        return model.kernel.edge_load(model.mesh.node_set(self.edge), self.force, self.moment), None
+
+
+@dataclass(frozen=True)
+class NodalMoment:
+    """Moments on rotation-carrying nodes (DKT) [N m].
+
+    ``follower=False``: fixed in space (global axes); ``True``: fixed in the
+    node's rotating triad (components in its base frame).
+    """
+
+    nodes: object
+    moment: tuple
+    follower: bool = False
+
+    def evaluate(self, model, q):
+        from .rotations import moment_to_generalized
+
+        el = model.kernel
+        rot = getattr(el, "rotation_dofs", None)
+        if rot is None:
+            raise InputError(f"element {el.name!r} has no rotation coordinates; apply moments as edge loads")
+        nodes = _node_array(model, self.nodes)
+        nd = el.n_dofs_per_node
+        Q = np.asarray(q, dtype=float).reshape(-1, nd)
+        psi = Q[nodes][:, list(rot)]
+        m = np.broadcast_to(np.asarray(self.moment, float), (len(nodes), 3))
+        if not self.follower:
+            m = np.einsum("nji,nj->ni", el.frames[nodes], m)  # base-frame components
+        g, dg = moment_to_generalized(psi, m, self.follower)
+        f = np.zeros((model.mesh.n_nodes, nd))
+        f[np.ix_(nodes, list(rot))] = g
+        idx = nodes[:, None] * nd + np.asarray(rot)[None, :]
+        rows = np.repeat(idx, 3, axis=1).ravel()
+        cols = np.tile(idx, (1, 3)).ravel()
+        K = sp.csr_matrix((dg.ravel(), (rows, cols)), shape=(el.n_dofs, el.n_dofs))
+        return f.ravel(), K
+
+
+@dataclass(frozen=True)
+class Gravity:
+    """Gravity acceleration g (global axes) [m/s^2] on the consistent mass."""
+
+    g: tuple = (0.0, 0.0, -9.81)
+
+    def evaluate(self, model, q):
+        fe, Ke = model.kernel.gravity_force(q, self.g)
+        f = model.assembler.vector(fe)
+        return f, None if Ke is None else model.assembler.matrix(Ke)
+
+
+@dataclass(frozen=True)
+class Pressure:
+    """Follower pressure p [Pa] along the deformed mid-surface normal."""
+
+    p: float
+
+    def evaluate(self, model, q):
+        fe, Ke = model.kernel.pressure_force(q, self.p)
+        return model.assembler.vector(fe), model.assembler.matrix(Ke)
+
+
+@dataclass(frozen=True)
+class SlopeMoment:
+    """A moment per node on gradient coordinates (ANCF), conservative in plane bending.
+
+    The moment M [N m] about the plate's -y axis rotates the fibre
+    ``r_x = (X, Z)`` in the x-z plane: work ``M theta`` with
+    ``theta = atan2(Z, X)``; forces ``M dtheta/d(X, Z)`` and their derivative.
+    """
+
+    nodes: object
+    moment: float
+
+    def evaluate(self, model, q):
+        el = model.kernel
+        try:
+            ix, iz = el.dof_index("x_x"), el.dof_index("z_x")
+        except InputError:
+            raise InputError(f"element {el.name!r} has no slope coordinates; use NodalMoment") from None
+        nodes = _node_array(model, self.nodes)
+        w = np.broadcast_to(np.asarray(self.moment, float), nodes.shape)
+        nd = el.n_dofs_per_node
+        Q = np.asarray(q, dtype=float).reshape(-1, nd)
+        X, Z = Q[nodes, ix], Q[nodes, iz]
+        r2 = X * X + Z * Z
+        f = np.zeros((model.mesh.n_nodes, nd))
+        f[nodes, ix] = -w * Z / r2
+        f[nodes, iz] = w * X / r2
+        hxx = w * 2 * X * Z / r2**2
+        hxz = w * (Z * Z - X * X) / r2**2
+        gx, gz = nodes * nd + ix, nodes * nd + iz
+        rows = np.concatenate([gx, gx, gz, gz])
+        cols = np.concatenate([gx, gz, gx, gz])
+        K = sp.csr_matrix((np.concatenate([hxx, hxz, hxz, -hxx]), (rows, cols)), shape=(el.n_dofs, el.n_dofs))
+        return f.ravel(), K
+
+
+def evaluate_loads(model, loads, q):
+    """Sum of load terms: (f, K or None)."""
+    f = np.zeros(model.kernel.n_dofs)
+    K = None
+    for term in loads:
+        fi, Ki = term.evaluate(model, q)
+        f += fi
+        if Ki is not None:
+            K = Ki if K is None else K + Ki
+    return f, K

@@ -1,0 +1,239 @@
+"""Element-level tests of the ANCF plates (Sec. 3), each against an independent value."""
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as spla
+
+from flexplate.analysis.modal import ModalSettings, modal
+from flexplate.elements.ancf_full import ANCFFullPlate, ANCFFullPlateNL
+from flexplate.elements.ancf_shape import CORNERS, MONOMIALS, cubic_coefficients, cubic_reference, mapped_cubic
+from flexplate.elements.ancf_thin import ANCFThinPlate
+from flexplate.elements.base import element_class
+from flexplate.material import Material, Section
+from flexplate.mesh import from_arrays, rectangle_quads
+from flexplate.model import Model
+from flexplate.rotations import expmap
+
+ELEMENTS = (ANCFThinPlate, ANCFFullPlate, ANCFFullPlateNL)
+
+
+def _one(cls, nodes=((0.0, 0.0), (1.3, 0.0), (1.3, 0.7), (0.0, 0.7)), E=2.0, nu=0.3, rho=1.5, h=0.05):
+    return cls(from_arrays(nodes, [[0, 1, 2, 3]]), Section(Material(E, nu, rho), h))
+
+
+# --- layout and registration -------------------------------------------------------------------
+def test_registered_with_paper_columns_and_dof_counts():
+    assert element_class("ancf-tp") is ANCFThinPlate and ANCFThinPlate.paper_column == "ANCFtp"
+    assert element_class("ancf-fp") is ANCFFullPlate and ANCFFullPlate.paper_column == "ANCFfp"
+    assert element_class("ancf-fp-nl") is ANCFFullPlateNL
+    assert ANCFThinPlate.dof_names == ("x", "y", "z", "x_x", "y_x", "z_x", "x_y", "y_y", "z_y")
+    assert ANCFFullPlate.dof_names[9:] == ("x_z", "y_z", "z_z")
+    # Table 10: 16 x 16 (289 nodes) in-plane counts 1734 and 2023
+    for cls, count in ((ANCFThinPlate, 1734), (ANCFFullPlate, 2023)):
+        assert 289 * (len(cls.dof_names) - len(cls.subproblems["inplane"])) == count
+
+
+# --- shape functions ---------------------------------------------------------------------------
+def test_shape_functions_interpolate_nodal_values_and_slopes_exactly():
+    """The rational coefficients satisfy the 12 interpolation conditions exactly."""
+    C = cubic_coefficients()
+    for i, (xi, eta) in enumerate(CORNERS):
+        for kind, (dx, dy) in enumerate(((0, 0), (1, 0), (0, 1))):
+            for k in range(12):
+                v = sum(
+                    C[m][k] * (p if dx else 1) * (q if dy else 1) * Fraction(xi) ** (p - dx) * Fraction(eta) ** (q - dy)
+                    for m, (p, q) in enumerate(MONOMIALS)
+                    if p >= dx and q >= dy
+                )
+                assert v == (1 if k == 3 * i + kind else 0)
+
+
+def test_partition_of_unity_and_linear_completeness(rng):
+    pts = rng.uniform(-1, 1, size=(50, 2))
+    R = cubic_reference(pts)
+    np.testing.assert_allclose(R[0][..., 0].sum(-1), 1.0, atol=1e-14)
+    # xi = sum xi_i N_i + sum N_xi,i (slope 1): linear fields are reproduced
+    ci = np.array(CORNERS, float)
+    np.testing.assert_allclose(R[0][..., 0] @ ci[:, 0] + R[0][..., 1].sum(-1), pts[:, 0], atol=1e-14)
+    np.testing.assert_allclose(R[0][..., 0] @ ci[:, 1] + R[0][..., 2].sum(-1), pts[:, 1], atol=1e-14)
+
+
+def test_slopes_map_with_the_element_size(rng):
+    """Nodal data of f = x^3 y + 2 x y^2 - y^3 (in the 12-term space) on a 1.3 x 0.7 cell
+    with physical slopes f_x, f_y are interpolated exactly, derivatives included."""
+    el = _one(ANCFThinPlate)
+    f = lambda x, y: x**3 * y + 2 * x * y**2 - y**3  # noqa: E731
+    fx = lambda x, y: 3 * x**2 * y + 2 * y**2  # noqa: E731
+    fy = lambda x, y: x**3 + 4 * x * y - 3 * y**2  # noqa: E731
+    X = el.mesh.nodes
+    e = np.column_stack([f(*X.T), fx(*X.T), fy(*X.T)]).ravel()  # per node: f, f_x, f_y
+    pts = rng.uniform(-1, 1, size=(20, 2))
+    N, G, H = mapped_cubic(el.maps, pts)
+    x, y = 0.65 + 0.65 * pts[:, 0], 0.35 + 0.35 * pts[:, 1]
+    np.testing.assert_allclose(N[0] @ e, f(x, y), atol=1e-13)
+    np.testing.assert_allclose(G[0, :, :, 0] @ e, fx(x, y), atol=1e-13)
+    np.testing.assert_allclose(G[0, :, :, 1] @ e, fy(x, y), atol=1e-13)
+    np.testing.assert_allclose(H[0, :, :, 0] @ e, 6 * x * y, atol=1e-12)
+    np.testing.assert_allclose(H[0, :, :, 2] @ e, 2 * (3 * x**2 + 4 * y), atol=1e-12)
+
+
+# --- rigid motions -----------------------------------------------------------------------------
+@pytest.mark.parametrize("cls", ELEMENTS)
+def test_rigid_motions_give_zero_strain_and_force(cls, rng):
+    el = _one(cls)
+    q0 = el.initial_coordinates()
+    for _ in range(5):
+        Q = expmap(rng.normal(size=(1, 3)) * 2.5)[0]
+        q = el.rigid_transform(q0, Q, rng.normal(size=3) * 3)
+        assert np.abs(el.strains(q)).max() < 1e-13
+        f, K = el.force_and_tangent(q)
+        assert np.abs(f).max() < 1e-12 * np.abs(K).max()
+        assert np.abs(el.internal_force(q)).max() < 1e-12 * np.abs(K).max()
+
+
+@pytest.mark.parametrize("cls", ELEMENTS)
+def test_placed_mesh_is_stress_free_and_strains_are_invariant(cls, rng):
+    Q = expmap(np.array([[0.4, -2.1, 1.3]]))[0]
+    mesh = rectangle_quads(2, 1, 1.0, 0.6)
+    sec = Section(Material(1.0, 0.3, 1.0), 0.02)
+    el, elp = cls(mesh, sec), cls(mesh.placed(Q, np.array([1.0, -2.0, 0.5])), sec)
+    assert np.abs(elp.strains(elp.initial_coordinates())).max() < 1e-13
+    q = el.initial_coordinates() + rng.normal(size=el.n_dofs) * 0.1
+    qp = el.rigid_transform(q, Q, np.array([1.0, -2.0, 0.5]))
+    np.testing.assert_allclose(elp.strains(qp), el.strains(q), atol=1e-12)
+    np.testing.assert_allclose(elp.strain_energy(qp), el.strain_energy(q), rtol=1e-11)
+
+
+# --- force and tangent = exact derivatives of the energy ----------------------------------------------
+@pytest.mark.parametrize("cls", ELEMENTS)
+def test_force_and_tangent_match_finite_differences_at_large_deformation(cls, rng):
+    el = _one(cls, nodes=((0.0, 0.0), (1.3, 0.2), (1.5, 0.9), (0.2, 0.7)))  # a parallelogram
+    n = el.cell_dofs.shape[1]
+    Q = expmap(np.array([[1.1, -0.4, 2.0]]))[0]
+    q = el.rigid_transform(el.initial_coordinates() + rng.normal(size=n) * 0.3, Q, np.ones(3))
+    assert np.abs(el.strains(q)).max() > 0.2  # large strains, large rotation
+    f, K = el.force_and_tangent(q)
+    h = 1e-6
+    fd, Kfd = np.zeros(n), np.zeros((n, n))
+    for i in range(n):
+        d = np.zeros(n)
+        d[i] = h
+        fd[i] = (el.strain_energy(q + d) - el.strain_energy(q - d))[0] / (2 * h)
+        Kfd[:, i] = (el.internal_force(q + d) - el.internal_force(q - d))[0] / (2 * h)
+    assert np.abs(fd - f[0]).max() < 1e-6 * np.abs(f).max()
+    assert np.abs(Kfd - K[0]).max() < 1e-6 * np.abs(K).max()
+    np.testing.assert_allclose(K[0], K[0].T, atol=1e-13 * np.abs(K).max())
+    np.testing.assert_allclose(el.tangent(q), K, rtol=0, atol=0)
+    np.testing.assert_allclose(el.internal_force(q), f, rtol=0, atol=0)
+
+
+def test_thin_plate_curvature_and_bending_energy_of_constant_curvature():
+    """w = k x^2 / 2 (small k): kappa_xx = k, energy D k^2 / 2 * area (Eq. 40)."""
+    mesh = rectangle_quads(3, 2, 1.5, 1.0)
+    sec = Section(Material(3.0, 0.25, 1.0), 0.2)
+    el = ANCFThinPlate(mesh, sec)
+    q = el.initial_coordinates().reshape(-1, 3, 3)
+    k = 1e-5
+    X = mesh.nodes
+    q[:, 0, 2] = k * X[:, 0] ** 2 / 2
+    q[:, 1, 2] = k * X[:, 0]
+    s = el.strains(q.ravel())
+    np.testing.assert_allclose(s[..., 3], k, rtol=1e-9)
+    assert el.strain_energy(q.ravel()).sum() == pytest.approx(0.5 * sec.D * k**2 * 1.5, rel=1e-4)
+
+
+# --- mass ----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("cls", ELEMENTS)
+def test_mass_total_and_spinning_kinetic_energy(cls, rng):
+    """u^T M u = rho h A for a unit translation; a rigid spin omega about the centre has
+    T = omega^T J omega / 2 with the plate's inertia tensor (thin plate: midplane only)."""
+    a, b, h, rho = 1.2, 0.8, 0.1, 2.5
+    Q = expmap(np.array([[0.3, 1.0, -0.7]]))[0]
+    c = np.array([0.5, -1.0, 2.0])
+    mesh = rectangle_quads(3, 2, a, b).placed(Q, c - Q @ np.array([a / 2, b / 2, 0.0]))
+    model = Model(mesh, cls, Section(Material(1.0, 0.3, rho), h), "FFFF", "full")
+    M = model.mass()
+    el = model.kernel
+    m = rho * h * a * b
+    u = el.rigid_transform(np.zeros(el.n_dofs), np.eye(3), Q[:, 2]) * 0 + el.rigid_transform(
+        el.initial_coordinates(), np.eye(3), Q[:, 2]) - el.initial_coordinates()
+    assert u @ (M @ u) == pytest.approx(m, rel=1e-13)
+    w = rng.normal(size=3)
+    x = el.initial_coordinates().reshape(mesh.n_nodes, -1, 3).copy()
+    x[:, 0] -= c
+    v = np.cross(w, x).ravel()  # d/dt of positions about c and of the gradients
+    Jp = np.diag([b**2, a**2, a**2 + b**2]) * m / 12
+    if cls is not ANCFThinPlate:
+        Jp = Jp + np.diag([h**2, h**2, 0.0]) * m / 12
+    J = Q @ Jp @ Q.T
+    assert 0.5 * v @ (M @ v) == pytest.approx(0.5 * w @ J @ w, rel=1e-12)
+    assert el.constant_mass
+    np.testing.assert_array_equal(el.mass(el.initial_coordinates() + 1.0), el.mass(None))
+
+
+# --- edge loads -----------------------------------------------------------------------------------
+@pytest.mark.parametrize("cls", (ANCFThinPlate, ANCFFullPlate))
+def test_edge_load_resultants(cls):
+    """Resultant force = f * length; virtual work of a rigid rotation = m . theta * length."""
+    mesh = rectangle_quads(3, 2, 1.5, 1.0)
+    el = cls(mesh, Section(Material(1.0, 0.3, 1.0), 0.01))
+    edge = mesh.node_set("x1")
+    f = el.edge_load(edge, force=(0.2, -0.3, 1.0))
+    t = el.rigid_transform(el.initial_coordinates(), np.eye(3), np.array([1.0, 2.0, 3.0])) - el.initial_coordinates()
+    assert f @ t == pytest.approx(1.0 * (0.2 - 0.6 + 3.0))
+    R = el.rigid_motions()  # translations, then rotations about the plate axes
+    fm = el.edge_load(edge, moment=(0.4, -1.0, 0.3))
+    np.testing.assert_allclose(R[3:] @ fm, np.array([0.4, -1.0, 0.3]) * 1.0, rtol=1e-6)
+
+
+# --- nonlinear statics: Newton converges quadratically ------------------------------------------------
+def test_newton_large_tip_load_converges_quadratically():
+    """Cantilever strip, tip load 1.5 D: four load steps; the energy-norm increment
+    d_k = sqrt|du_k . r_k| obeys d_(k+1) = C d_k^2 with one constant C at the end."""
+    mesh = rectangle_quads(4, 2, 1.0, 0.5)
+    model = Model(mesh, "ancf-tp", Section(Material(1.0, 0.3, 1.0), 0.02), "CFFF", "full")
+    el = model.kernel
+    load = el.edge_load(mesh.node_set("x1"), force=(0.0, 0.0, 1.5 * model.section.D))
+    q = model.q0.copy()
+    for step in (0.25, 0.5, 0.75, 1.0):
+        d = []
+        for _ in range(12):
+            r = model.reduce(model.internal_force(q) - step * load)
+            du = spla.spsolve(model.reduce(model.stiffness(q)), r)
+            d.append(np.sqrt(abs(du @ r)))
+            if d[-1] < 1e-14:
+                break
+            q = q - model.expand(du)
+        assert d[-1] < 1e-14, d
+        c1, c2 = d[-2] / d[-3] ** 2, d[-1] / d[-2] ** 2
+        assert 0.05 < c2 / c1 < 20, d  # the same constant: quadratic, not linear, convergence
+        assert d[-1] < 1e-3 * d[-2]
+    tip = el.node_translations(q)[mesh.node_set("x1"), 2].mean()
+    assert tip > 0.3  # a large deflection of the unit-length strip
+
+
+# --- modal: a rotated plate has the same frequencies ----------------------------------------------------
+@pytest.mark.parametrize("name", ("ancf-tp", "ancf-fp", "ancf-fp-nl"))
+def test_rotated_plate_has_the_same_eigenfrequencies(name):
+    mesh = rectangle_quads(3, 3)
+    sec = Section(Material(1.0, 0.3, 1.0), 0.05)
+    Q = expmap(np.array([[0.9, -0.5, 2.2]]))[0]
+    s = ModalSettings(n_modes=12)
+    a = modal(Model(mesh, name, sec, "FFFF", "full"), s)
+    b = modal(Model(mesh.placed(Q, np.array([3.0, -1.0, 2.0])), name, sec, "FFFF", "full"), s)
+    assert a.rigid_modes == b.rigid_modes == 6
+    np.testing.assert_allclose(b.omega, a.omega, rtol=1e-8)
+    assert a.kind == b.kind
+
+
+# --- the locking-free variant -----------------------------------------------------------------------
+def test_nl_variant_has_no_poisson_thickness_locking():
+    """Pure bending (edge moment) with nu = 0.3: ancf-fp is too stiff by ~(1-nu)^2/(1-2nu),
+    ancf-fp-nl is not."""
+    from flexplate.paper.cases import cantilever
+
+    fp, nl = cantilever("ancf-fp", 2, "moment"), cantilever("ancf-fp-nl", 2, "moment")
+    assert fp.w == pytest.approx((1 - 2 * 0.3) / (1 - 0.3) ** 2, rel=2e-3)
+    assert nl.w == pytest.approx(1.0, abs=2e-4)

@@ -1,0 +1,165 @@
+"""The ANCFtp and ANCFfp columns of Tables 1, 2, 4-8 and 10 against the printed values.
+
+Each printed value counts as reproduced when ours is within half a unit of its
+last digit. Where the print is not reproduced, the tests pin exactly which
+entries are (so nothing is loosened and any change is noticed); docs/ancf.md
+gives the evidence for every entry that is not.
+"""
+
+import math
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from flexplate.paper import load_tables, table_column
+from flexplate.paper.cases import cantilever
+from flexplate.paper.reproduce import modal_column
+
+MESHES = (1, 2, 4, 8, 16)
+
+
+def close(ours, printed, decimals):
+    return ours is not None and abs(ours - printed) <= 0.5 * 10**-decimals * (1 + 1e-9)
+
+
+def reproduced(vals, printed, decimals):
+    return {m + 1 for m, (v, p) in enumerate(zip(vals, printed)) if p is not None and close(v, p, decimals)}
+
+
+@lru_cache(maxsize=None)
+def column(element, n, bc, sub):
+    vals, model = modal_column(element, n, bc, sub)
+    return tuple(vals), model.n_dofs_paper
+
+
+# --- ANCF thin plate ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("table,load", [(1, "moment"), (2, "force")])
+@pytest.mark.parametrize("n", MESHES)
+def test_cantilever_ancf_tp_is_exact(table, load, n):
+    r = cantilever("ancf-tp", n, load)
+    data = load_tables()[str(table)]["data"]
+    assert close(r.w, data["w"][f"{n}x{n}"]["ANCFtp"], 6)
+    assert close(r.phi, data["phi"][f"{n}x{n}"]["ANCFtp"], 6)
+    assert r.w == pytest.approx(1.0, abs=1e-9) and r.phi == pytest.approx(1.0, abs=1e-9)
+
+
+#: Table 4 entries not reproduced (docs/ancf.md): 2x2 modes 6, 9, 10 (off by 5.0e-5 .. 7.3e-5,
+#: independent of the quadrature); 16x16 mode 3 is printed truncated (Table 6 prints 2.460272)
+TABLE4_OFF = {2: {6, 9, 10}}
+TABLE4_TRUNCATED = {(16, 3)}
+
+
+@pytest.mark.parametrize("col,n", list(enumerate(MESHES)))
+def test_table4_ancf_tp_ffff(col, n):
+    vals, dofs = column("ancf-tp", n, "FFFF", "transverse")
+    spec = load_tables()["4"]
+    assert dofs == spec["columns"][col]["dofs"]
+    printed = table_column(4, col)
+    truncated = {m for (nn, m) in TABLE4_TRUNCATED if nn == n}
+    expected = {m for m in range(1, 11) if printed[m - 1] is not None} - TABLE4_OFF.get(n, set()) - truncated
+    assert reproduced(vals, printed, 4) == expected
+    for m in truncated:
+        assert math.floor(vals[m - 1] * 1e4) / 1e4 == pytest.approx(printed[m - 1], abs=1e-12)
+    for m in TABLE4_OFF.get(n, set()):
+        assert abs(vals[m - 1] - printed[m - 1]) < 1e-4  # one unit of the last printed digit
+
+
+@pytest.mark.parametrize("table,bc", [(6, "FFFF"), (7, "SSSS"), (8, "CCCC")])
+def test_16x16_ancf_tp_transverse(table, bc):
+    vals, dofs = column("ancf-tp", 16, bc, "transverse")
+    assert dofs == load_tables()[str(table)]["columns"][1]["dofs"] == 2601
+    assert reproduced(vals, table_column(table, 1), 6) == set(range(1, 11))
+
+
+def test_table10_ancf_tp_inplane_print_carries_solver_noise():
+    """Not reproduced (docs/ancf.md): ours differ by 3e-6 .. 1.1e-5. The print cannot come
+    from an exactly integrated conforming model: it splits the symmetric pairs 2/3 and 7/8 by
+    1.7e-5 and 5e-6 and lies below the Ritz upper bound (Analytic) in modes 1, 2, 4-8; ours
+    keep the pairs degenerate and lie above the bound."""
+    vals, dofs = column("ancf-tp", 16, "FFFF", "inplane")
+    assert dofs == 1734
+    printed, analytic = table_column(10, 1), table_column(10, 3)
+    assert reproduced(vals, printed, 6) == set()
+    assert max(abs(v - p) for v, p in zip(vals, printed)) < 1.2e-5
+    assert vals[1] == pytest.approx(vals[2], abs=1e-9) and vals[6] == pytest.approx(vals[7], abs=1e-9)
+    assert printed[2] - printed[1] > 1.5e-5
+    assert all(v >= a - 0.5e-6 for v, a in zip(vals, analytic))
+    assert sum(p < a for p, a in zip(printed, analytic)) >= 6
+
+
+# --- ANCF fully parametrized ----------------------------------------------------------------------------
+def test_cantilever_ancf_fp_poisson_locking_and_gap_to_print():
+    """Not reproduced to 6 digits (docs/ancf.md). What is reproduced: the plane-strain
+    locking factor (1-2nu)/(1-nu)^2 = 0.8163 at nu = 0.3 and ~1 at nu = 0; the print is
+    softer than our model by at most 1e-2 (growing ~ n: a clamp boundary layer)."""
+    factor = (1 - 2 * 0.3) / (1 - 0.3) ** 2
+    data1, data2 = load_tables()["1"]["data"], load_tables()["2"]["data"]
+    gaps = []
+    for n in (1, 2, 4, 8, 16):
+        for nu, col in ((0.3, "ANCFfp_nu0.3"), (0.0, "ANCFfp_nu0.0")):
+            for data, load in ((data1, "moment"), (data2, "force")):
+                r = cantilever("ancf-fp", n, load, nu=nu)
+                pw, pp = data["w"][f"{n}x{n}"][col], data["phi"][f"{n}x{n}"][col]
+                gaps += [pw - r.w, pp - r.phi]
+                if load == "moment":
+                    assert r.w == pytest.approx(factor if nu else 1.0, rel=2e-3)
+    gaps = np.array(gaps)
+    assert np.abs(gaps).max() < 1e-2
+    assert np.sum(np.abs(gaps) <= 0.5e-6) == 0
+
+
+#: printed Table 5 entries we reproduce (4 decimals), per mesh; docs/ancf.md for the rest
+TABLE5_REPRODUCED = {1: {1}, 2: {1}, 4: {1, 2, 4, 5}, 8: {1, 2, 8}, 16: set(range(1, 11))}
+
+
+@pytest.mark.parametrize("col,n", list(enumerate(MESHES)))
+def test_table5_ancf_fp_ffff(col, n):
+    vals, dofs = column("ancf-fp", n, "FFFF", "transverse")
+    assert dofs == load_tables()["5"]["columns"][col]["dofs"]
+    printed = table_column(5, col)
+    assert reproduced(vals, printed, 4) == TABLE5_REPRODUCED[n]
+    # the gap elsewhere is small except for the 1x1 modes 6-10, which the paper took from the
+    # in-plane spectrum (85.27, 93.51, ...: no classification by shape)
+    m = 5 if n == 1 else 10
+    assert max(abs(v - p) / p for v, p in zip(vals[:m], printed[:m])) < 2e-3
+
+
+#: 16x16 ANCFfp, 6 decimals: (table, bc, sub) -> reproduced modes; max |ours - printed|
+FP16 = {
+    6: ("FFFF", "transverse", {4, 5}, 2.1e-6),
+    7: ("SSSS", "transverse", set(), 1.42e-2),
+    8: ("CCCC", "transverse", set(), 3.6e-4),
+    10: ("FFFF", "inplane", {1, 4, 5}, 6e-6),
+}
+
+
+@pytest.mark.parametrize("table", sorted(FP16))
+def test_16x16_ancf_fp(table):
+    bc, sub, expected, gap = FP16[table]
+    vals, dofs = column("ancf-fp", 16, bc, sub)
+    spec = load_tables()[str(table)]
+    assert dofs == spec["columns"][2]["dofs"]
+    printed = table_column(table, 2)
+    assert reproduced(vals, printed, 6) == expected
+    assert max(abs(v - p) for v, p in zip(vals, printed)) < gap
+
+
+def test_table5_16x16_equals_table6_column():
+    """Table 5's 16x16 column is Table 6's ANCFfp column rounded: same run."""
+    vals, _ = column("ancf-fp", 16, "FFFF", "transverse")
+    for v, p5, p6 in zip(vals, table_column(5, 4), table_column(6, 2)):
+        assert close(v, p5, 4) and round(p6, 4) == pytest.approx(p5, abs=1e-12)
+
+
+# --- the locking-free variant against the analytic columns ---------------------------------------------------
+@pytest.mark.parametrize("table,bc,least", [(6, "FFFF", 0.75), (7, "SSSS", 0.8), (8, "CCCC", 0.65)])
+def test_ancf_fp_nl_closes_most_of_the_gap(table, bc, least):
+    """Share of the gap |ANCFfp - Analytic| that ancf-fp-nl closes, per mode (docs/ancf.md);
+    the rest is shear locking, largest for the clamped plate's higher modes."""
+    fp, _ = column("ancf-fp", 16, bc, "transverse")
+    nl, _ = column("ancf-fp-nl", 16, bc, "transverse")
+    analytic = table_column(table, 3)
+    closed = [1 - (b - a) / (f - a) for f, b, a in zip(fp, nl, analytic)]
+    assert min(closed) > least
+    assert all(b > a - 1e-9 for b, a in zip(nl, analytic))  # still an upper bound
