@@ -13,6 +13,7 @@ from flexplate.material import Material, Section
 from flexplate.mesh import from_arrays, rectangle_triangles
 from flexplate.model import Model
 from flexplate.paper import table_column
+from flexplate.reference.closed_form import clamped_disk_lambdas
 from flexplate.rotations import expmap
 
 SECTION = Section(Material(1.0, 0.3, 1.0), 0.01)
@@ -158,23 +159,6 @@ def test_rotated_model_gives_the_same_frequencies():
 
 
 # --- convergence ---------------------------------------------------------------------
-def clamped_disk_lambdas(n_modes=6):
-    """lambda = omega R^2 sqrt(rho h / D) of the clamped circular plate, with multiplicities:
-    roots k of J_n(k) I_{n+1}(k) + I_n(k) J_{n+1}(k) = 0, lambda = k^2."""
-
-    def f(k, n):
-        return special.jv(n, k) * special.iv(n + 1, k) + special.iv(n, k) * special.jv(n + 1, k)
-
-    lam = []
-    ks = np.linspace(0.5, 3.0 + np.sqrt(4 * n_modes + 60), 4000)
-    for n in range(n_modes):
-        v = f(ks, n)
-        for i in np.nonzero(np.sign(v[:-1]) != np.sign(v[1:]))[0]:
-            k = optimize.brentq(f, ks[i], ks[i + 1], args=(n,), xtol=1e-14)
-            lam += [k * k] * (1 if n == 0 else 2)
-    return np.sort(lam)[:n_modes]
-
-
 def test_clamped_disk_reference_values():
     lam = clamped_disk_lambdas(8)
     np.testing.assert_allclose(lam, [10.2158, 21.2604, 21.2604, 34.8770, 34.8770, 39.7711, 51.0300, 51.0300],

@@ -1,4 +1,4 @@
-"""Command line: ``flexplate reproduce | modal | static | ritz``."""
+"""Command line: ``flexplate reproduce | modal | static | ritz | run | view``."""
 
 from __future__ import annotations
 
@@ -18,6 +18,21 @@ def _positive_int(text):
     return v
 
 
+def _mesh_arg(text):
+    """``--mesh``: N (an N x N structured mesh) or the path of a mesh file."""
+    if text.strip().lstrip("+-").isdigit():
+        return _positive_int(text)
+    return text
+
+
+def _set_bc(text):
+    """``--set-bc NAME=LETTER``: a condition on any node set of the mesh."""
+    name, sep, letter = text.partition("=")
+    if not sep or not name or letter.upper() not in ("F", "S", "C"):
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; allowed: NODESET=F|S|C, e.g. boundary=C")
+    return name, letter.upper()
+
+
 def _float(text):
     try:
         return float(text)
@@ -30,6 +45,25 @@ def _add_material(p):
     p.add_argument("--nu", type=_float, default=0.3, help="Poisson's ratio (default 0.3)")
     p.add_argument("--rho", type=_float, default=1.0, help="density [kg/m^3] (default 1)")
     p.add_argument("--thickness", type=_float, default=0.01, help="plate thickness [m] (default 0.01)")
+
+
+def _add_solver(p):
+    from .solvers import BACKENDS
+
+    p.add_argument("--solver", choices=BACKENDS, default="auto",
+                   help="sparse solver backend (default auto: the best installed; slepc runs under mpiexec)")
+
+
+def _use_solver(args):
+    """Make ``--solver`` the process default; True on the rank that prints (rank 0)."""
+    from .solvers import resolve, set_default
+
+    set_default(args.solver)
+    if resolve(args.solver) == "slepc":
+        from .solvers.slepc import rank_size
+
+        return rank_size()[0] == 0
+    return True
 
 
 def _parser():
@@ -46,8 +80,11 @@ def _parser():
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
     p = sub.add_parser("modal", help="eigenfrequencies of a rectangular plate")
-    p.add_argument("--element", default="dkt-spacar")
-    p.add_argument("--mesh", type=_positive_int, default=None, help="N for an N x N mesh")
+    p.add_argument("--element", default=None,
+                   help="element (default dkt-spacar; for a mesh file default_triangle(mesh), ancf-tp on quads)")
+    p.add_argument("--mesh", type=_mesh_arg, default=None, help="N for an N x N mesh, or a mesh file (meshio)")
+    p.add_argument("--set-bc", type=_set_bc, action="append", default=[], metavar="NODESET=L",
+                   help="condition F/S/C on any node set of the mesh (repeatable), e.g. boundary=C")
     p.add_argument("--nx", type=_positive_int, default=None)
     p.add_argument("--ny", type=_positive_int, default=None)
     p.add_argument("--bc", default="FFFF", help="four letters F/S/C for the edges x=0, y=0, x=a, y=b")
@@ -56,15 +93,18 @@ def _parser():
     p.add_argument("--pattern", default=None, help="triangle pattern: /, \\, diamond, star")
     p.add_argument("--size", nargs=2, type=_float, default=(1.0, 1.0), metavar=("A", "B"))
     _add_material(p)
+    _add_solver(p)
     p.add_argument("--json", default=None, help="write the result as JSON to this file")
 
     p = sub.add_parser("static", help="the paper's cantilever test (Tables 1, 2)")
     p.add_argument("--element", default="dkt-spacar")
-    p.add_argument("--mesh", type=_positive_int, default=4)
+    p.add_argument("--mesh", type=_mesh_arg, default=4,
+                   help="N for the N x N cantilever (a mesh file needs a model file: flexplate run)")
     p.add_argument("--load", choices=("moment", "force"), default="moment")
     p.add_argument("--nu", type=_float, default=0.3)
     p.add_argument("--thickness", type=_float, default=0.01)
     p.add_argument("--clean", action="store_true", help="without the paper's extra loaded-edge node constraint")
+    _add_solver(p)
     p.add_argument("--json", default=None)
 
     p = sub.add_parser("ritz", help="Rayleigh-Ritz reference frequencies (the paper's Analytic columns)")
@@ -75,6 +115,16 @@ def _parser():
     p.add_argument("--size", nargs=2, type=_float, default=(1.0, 1.0), metavar=("A", "B"))
     _add_material(p)
     p.add_argument("--json", default=None)
+
+    p = sub.add_parser("run", help="run a TOML model file (docs/model-format.md)")
+    p.add_argument("model", help="the model file (.toml)")
+    p.add_argument("--out", default=None, help="output folder (default ./<model name>-results)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+
+    p = sub.add_parser("view", help="render a mode or a deformed state of a result .vtu to PNG")
+    p.add_argument("result", help="a .vtu written by flexplate run")
+    p.add_argument("--mode", type=_positive_int, default=None, help="mode number (default: the state, or mode 1)")
+    p.add_argument("--out", default=None, help="PNG file (default beside the result)")
     return ap
 
 
@@ -95,32 +145,51 @@ def cmd_modal(args):
     from .mesh import rectangle_quads, rectangle_triangles
     from .model import Model
 
-    cls = element_class(args.element)
-    nx = args.nx or args.mesh or 8
-    ny = args.ny or args.mesh or nx
     a, b = args.size
     bc = args.bc.upper()
     sub = "inplane" if args.inplane else "transverse"
-    if cls.cell_type == "triangle":
-        from .paper.reproduce import pattern_for
+    if isinstance(args.mesh, str):
+        from .elements.base import default_triangle
+        from .meshio_io import read_mesh
 
-        pattern = args.pattern or pattern_for(bc, sub)
-        mesh = rectangle_triangles(nx, ny, a, b, pattern=pattern)
+        if args.nx or args.ny or args.pattern:
+            raise FlexplateError("--nx, --ny and --pattern describe a generated rectangle; not allowed with a mesh file")
+        mesh = read_mesh(args.mesh)
+        cls = element_class(args.element or (default_triangle(mesh) if mesh.cell_type == "triangle" else "ancf-tp"))
+        pattern, a, b = mesh.pattern, *mesh.size
+        label = f"{args.mesh} ({mesh.n_cells} {mesh.cell_type}s)"
+        mesh_json = {"file": args.mesh, "nodes": mesh.n_nodes, "cells": mesh.n_cells, "cell_type": mesh.cell_type}
     else:
-        pattern = "quad"
-        mesh = rectangle_quads(nx, ny, a, b)
+        cls = element_class(args.element or "dkt-spacar")
+        nx = args.nx or args.mesh or 8
+        ny = args.ny or args.mesh or nx
+        if cls.cell_type == "triangle":
+            from .paper.reproduce import pattern_for
+
+            pattern = args.pattern or pattern_for(bc, sub)
+            mesh = rectangle_triangles(nx, ny, a, b, pattern=pattern)
+        else:
+            pattern = "quad"
+            mesh = rectangle_quads(nx, ny, a, b)
+        label = f"{nx}x{ny} ({pattern})"
+        mesh_json = {"nx": nx, "ny": ny, "pattern": pattern}
     section = Section(Material(args.E, args.nu, args.rho), args.thickness)
-    model = Model(mesh, cls, section, bc, sub)
-    res = modal(model, ModalSettings(n_modes=args.modes, kind="inplane" if args.inplane else "transverse"))
-    print(f"{cls.name}, {nx}x{ny} ({pattern}), {bc}, {sub}: {model.n_dofs_paper} dofs "
+    model = Model(mesh, cls, section, bc, sub, node_set_bcs=dict(args.set_bc))
+    root = _use_solver(args)
+    res = modal(model, ModalSettings(n_modes=args.modes, kind="inplane" if args.inplane else "transverse",
+                                     solver=args.solver))
+    if not root:
+        return 0
+    print(f"{cls.name}, {label}, {bc}, {sub}: {model.n_dofs_paper} dofs "
           f"({model.n_free} free), {res.rigid_modes} rigid modes")
     print(_modes_table(zip(res.Omega, res.omega, res.f, res.kind)))
     if args.json:
         write_json(args.json, {
-            "element": cls.name, "bc": bc, "mesh": {"nx": nx, "ny": ny, "pattern": pattern},
+            "element": cls.name, "bc": bc, "node_set_bcs": dict(args.set_bc), "mesh": mesh_json,
             "size": [a, b], "thickness": args.thickness,
             "material": {"E": args.E, "nu": args.nu, "rho": args.rho},
             "dofs": model.n_dofs_paper, "free_dofs": model.n_free, "rigid_modes": res.rigid_modes,
+            "solver": res.timings.get("backend"),
             "modes": [{"Omega": float(O), "omega": float(o), "f": float(f), "kind": k}
                       for O, o, f, k in zip(res.Omega, res.omega, res.f, res.kind)],
         })
@@ -131,8 +200,17 @@ def cmd_static(args):
     from .io import write_json
     from .paper.cases import cantilever
 
+    if isinstance(args.mesh, str):
+        raise FlexplateError(
+            f"--mesh {args.mesh!r}: flexplate static runs the paper's cantilever on a structured N x N mesh "
+            "(--mesh N); for a mesh file write a model file with [[analysis]] type = \"static\" and use "
+            "flexplate run (docs/model-format.md)"
+        )
+    root = _use_solver(args)
     r = cantilever(args.element, args.mesh, args.load, nu=args.nu, thickness=args.thickness,
                    slip_node=not args.clean)
+    if not root:
+        return 0
     print(f"{args.element}, {args.mesh}x{args.mesh}, edge {args.load}: w/w_exact = {r.w:.6f}, "
           f"phi/phi_exact = {r.phi:.6f} ({r.dofs} free dofs)")
     if args.json:
@@ -188,12 +266,25 @@ def cmd_reproduce(args):
     return run_reproduce(args.out, tables, quick=args.quick, quiet=args.quiet)
 
 
+def cmd_run(args):
+    from .modelfile import run_file
+
+    run_file(args.model, args.out, quiet=args.quiet)
+    return 0
+
+
+def cmd_view(args):
+    from .post.view import render
+
+    print(render(args.result, args.mode, args.out))
+    return 0
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"modal": cmd_modal, "static": cmd_static, "ritz": cmd_ritz, "reproduce": cmd_reproduce}[
-            args.command
-        ](args)
+        return {"modal": cmd_modal, "static": cmd_static, "ritz": cmd_ritz, "reproduce": cmd_reproduce,
+                "run": cmd_run, "view": cmd_view}[args.command](args)
     except FlexplateError as exc:
         print(f"flexplate: error: {exc}", file=sys.stderr)
         return 2

@@ -119,6 +119,45 @@ class Mesh:
         used[self.cells.ravel()] = True
         if not used.all():
             raise MeshError(f"node {int(np.argmin(used))} is not used by any cell ({int((~used).sum())} unused nodes)")
+        self._check_duplicate_nodes()
+        self._check_edges()
+
+    def _check_duplicate_nodes(self):
+        """Nodes closer than 1e-12 times the mesh size are duplicates (an unjoined seam)."""
+        from scipy.spatial import cKDTree
+
+        tol = 1e-12 * float(np.max(np.ptp(self.nodes, axis=0)))
+        pairs = cKDTree(self.nodes).query_pairs(tol, output_type="ndarray")
+        if len(pairs):
+            i, j = sorted(int(v) for v in pairs[0])
+            raise MeshError(
+                f"nodes {i} and {j} are duplicates (distance {np.linalg.norm(self.nodes[i] - self.nodes[j]):.3g} "
+                f"<= 1e-12 x mesh size; {len(pairs)} duplicate pair(s) in all): merge them so that the cells are joined"
+            )
+
+    def _check_edges(self):
+        """Every edge borders at most two cells, traversed in opposite directions (no overlap)."""
+        k = self.cells.shape[1]
+        n = np.int64(len(self.nodes))
+        a, b = self.cells.ravel(), np.roll(self.cells, -1, axis=1).ravel()
+        und = np.minimum(a, b) * n + np.maximum(a, b)  # one integer key per edge
+        keys, inv, count = np.unique(und, return_inverse=True, return_counts=True)
+        if count.max() > 2:
+            e = int(np.argmax(count > 2))
+            cells = np.nonzero(inv.ravel() == e)[0] // k
+            raise MeshError(
+                f"edge ({int(keys[e] // n)}, {int(keys[e] % n)}) is shared by {int(count[e])} cells {cells.tolist()}: "
+                "a non-manifold mesh; a plate edge may border at most two cells"
+            )
+        directed = a * n + b
+        dkeys, dcount = np.unique(directed, return_counts=True)
+        if dcount.max() > 1:
+            d = dkeys[np.argmax(dcount > 1)]
+            cells = np.nonzero(directed == d)[0] // k
+            raise MeshError(
+                f"cells {cells.tolist()} both run along edge ({int(d // n)}, {int(d % n)}) in the same direction: "
+                "the cells overlap (a folded mesh)"
+            )
 
     # -- properties -------------------------------------------------------
     @property

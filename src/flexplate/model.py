@@ -16,7 +16,7 @@ coordinates ``free``; ``expand`` puts a reduced vector back.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -31,6 +31,8 @@ from .mesh import Mesh
 EDGE_NAMES = ("x0", "y0", "x1", "y1")
 EDGE_DIRECTION = {"x0": "y", "x1": "y", "y0": "x", "y1": "x"}
 SUBPROBLEMS = ("transverse", "inplane", "full")
+#: letters allowed for a node set other than the four edges (no edge direction there)
+NODE_SET_LETTERS = "FSC"
 
 
 def parse_bc(bc: str) -> dict[str, str]:
@@ -59,6 +61,11 @@ class Model:
         ``"transverse"``, ``"inplane"`` or ``"full"`` (3-D).
     extra_fixed : tuple of (node, dof name)
         Further coordinates to fix.
+    node_set_bcs : dict of str to str
+        Conditions on any named node set of the mesh (e.g. ``{"boundary": "C"}``
+        for a clamped disk), where no edge direction is defined: ``"C"`` fixes
+        every coordinate of the set's nodes, ``"S"`` the transverse
+        displacement ``z`` only, ``"F"`` nothing.
     """
 
     mesh: Mesh
@@ -67,6 +74,8 @@ class Model:
     bc: str = "FFFF"
     subproblem: str = "transverse"
     extra_fixed: tuple = ()
+    node_set_bcs: dict = field(default_factory=dict)
+    chunk_cells: int | None = None
 
     def __post_init__(self):
         cls = element_class(self.element) if isinstance(self.element, str) else self.element
@@ -83,6 +92,26 @@ class Model:
             missing = [e for e in EDGE_NAMES if e not in self.mesh.node_sets]
             if missing:
                 raise InputError(f"boundary conditions need the node sets {missing}, which this mesh does not have")
+        if not isinstance(self.node_set_bcs, dict):
+            raise InputError(f"node_set_bcs = {self.node_set_bcs!r} is not allowed; allowed: a dict of node-set name to F, S or C")
+        bcs = {}
+        for name, letter in self.node_set_bcs.items():
+            if name not in self.mesh.node_sets:
+                raise InputError(
+                    f"boundary condition on unknown node set {name!r}; this mesh has {sorted(self.mesh.node_sets)}"
+                )
+            if not isinstance(letter, str) or letter.upper() not in tuple(NODE_SET_LETTERS):
+                raise InputError(
+                    f"boundary condition {letter!r} on node set {name!r} is not allowed; allowed: F, S or C "
+                    "(M needs an edge direction: use bc for the edges x0, y0, x1, y1)"
+                )
+            bcs[name] = letter.upper()
+        object.__setattr__(self, "node_set_bcs", bcs)
+        if self.chunk_cells is not None and (
+            isinstance(self.chunk_cells, bool) or not isinstance(self.chunk_cells, (int, np.integer))
+            or self.chunk_cells < 1
+        ):
+            raise InputError(f"chunk_cells = {self.chunk_cells!r} is not allowed; allowed: an integer >= 1 or None")
 
     @cached_property
     def kernel(self) -> Element:
@@ -90,16 +119,43 @@ class Model:
         return self.element(self.mesh, self.section)
 
     @cached_property
+    def layout(self) -> Element:
+        """The element for layout queries (coordinate names and counts, ``cell_dofs``,
+        ``node_translations``): the kernel itself, or, on a chunked model whose
+        kernel is not built, a bare instance on the mesh without per-cell data."""
+        if "kernel" in self.__dict__ or not self.chunked:
+            return self.kernel
+        el = object.__new__(self.element)
+        el.mesh, el.section = self.mesh, self.section
+        return el
+
+    @property
+    def n_dofs(self) -> int:
+        """All coordinates (free and fixed)."""
+        return self.mesh.n_nodes * len(self.element.dof_names)
+
+    @cached_property
     def assembler(self) -> Assembler:
-        return Assembler(self.kernel.cell_dofs, self.kernel.n_dofs)
+        return Assembler.from_cells(self.mesh.cells, self.mesh.n_nodes, len(self.element.dof_names))
+
+    @cached_property
+    def reduced_assembler(self) -> Assembler:
+        """Assembles directly on the free coordinates (no full matrix formed)."""
+        return Assembler.from_cells(self.mesh.cells, self.mesh.n_nodes, len(self.element.dof_names), ~self.fixed_mask)
 
     @cached_property
     def q0(self) -> np.ndarray:
-        return self.kernel.initial_coordinates()
+        if not self.chunked or "kernel" in self.__dict__:
+            return self.kernel.initial_coordinates()
+        nd = len(self.element.dof_names)
+        q = np.zeros((self.mesh.n_nodes, nd))
+        for _, nodes, ck in self._chunks():
+            q[nodes] = ck.initial_coordinates().reshape(-1, nd)
+        return q.ravel()
 
     @cached_property
     def fixed_mask(self) -> np.ndarray:
-        el = self.kernel
+        el = self.layout
         nd = el.n_dofs_per_node
         mask = np.zeros((self.mesh.n_nodes, nd), bool)
         for name in el.subproblems[self.subproblem]:
@@ -109,6 +165,11 @@ class Model:
                 continue
             nodes = self.mesh.node_set(edge)
             for name in el.edge_conditions[letter][EDGE_DIRECTION[edge]]:
+                mask[nodes, el.dof_index(name)] = True
+        for set_name, letter in self.node_set_bcs.items():
+            names = {"F": (), "S": ("z",), "C": el.dof_names}[letter]
+            nodes = self.mesh.node_set(set_name)
+            for name in names:
                 mask[nodes, el.dof_index(name)] = True
         for node, name in self.extra_fixed:
             mask[node, el.dof_index(name)] = True
@@ -126,18 +187,107 @@ class Model:
     @property
     def n_dofs_paper(self) -> int:
         """Coordinates of the sub-problem before the edge constraints (the tables' count)."""
-        el = self.kernel
+        el = self.layout
         return self.mesh.n_nodes * (el.n_dofs_per_node - len(el.subproblems[self.subproblem]))
+
+    # -- chunked evaluation ------------------------------------------------
+    @property
+    def chunk_size(self) -> int:
+        """Cells per kernel call: ``chunk_cells``, or about 2^22 element-matrix
+        entries (32 MB of doubles) per chunk."""
+        if self.chunk_cells is not None:
+            return int(self.chunk_cells)
+        k = self.mesh.cells.shape[1] * len(self.element.dof_names)
+        return max(256, 2**22 // (k * k))
+
+    @property
+    def chunked(self) -> bool:
+        return self.mesh.n_cells > self.chunk_size
+
+    def _chunks(self, cells: slice = slice(None)):
+        """``(cell slice, nodes, kernel)`` per chunk of the cells ``cells``: the element
+        built on a sub-mesh of the chunk's cells and nodes, so its per-cell reference
+        data and work arrays are those of one chunk (built once, then cached)."""
+        lo, hi, _ = cells.indices(self.mesh.n_cells)
+        cache = self.__dict__.setdefault("_chunk_cache", {})
+        if (lo, hi) in cache:
+            return cache[(lo, hi)]
+        from .mesh import Mesh
+
+        mesh, out = self.mesh, []
+        for c0 in range(lo, hi, self.chunk_size):
+            sl = slice(c0, min(c0 + self.chunk_size, hi))
+            nodes, local = np.unique(mesh.cells[sl], return_inverse=True)
+            sub = Mesh(mesh.nodes[nodes], local.reshape(-1, mesh.cells.shape[1]), frame=mesh.frame,
+                       origin=mesh.origin, pattern=mesh.pattern)
+            out.append((sl, nodes, self.element(sub, self.section)))
+        cache[(lo, hi)] = out
+        return out
+
+    def _evaluate(self, q, what: tuple[str, ...], reduced: bool = False, cells: slice | None = None):
+        """Assemble kernel outputs ``what`` (``"tangent"``, ``"mass"``, ``"force"``)
+        at ``q``, chunk by chunk when the model is chunked; with ``cells`` (a slice)
+        only those cells' contributions (one rank's part of a distributed model)."""
+        asm = self.reduced_assembler if reduced else self.assembler
+        q = self.q0 if q is None else np.asarray(q, dtype=float)
+        state = self.kernel.state() if "kernel" in self.__dict__ else None
+        node_state = state is None or (isinstance(state, np.ndarray) and len(state) == self.mesh.n_nodes)
+        if cells is None and (not self.chunked or not node_state):
+            return self._assemble_all(asm, self.kernel, q, what, slice(None), None)
+        if not node_state:
+            raise InputError(f"element {self.element.name!r} keeps a state that cannot be split by cells")
+        nd = len(self.element.dof_names)
+        qn = q.reshape(self.mesh.n_nodes, nd)
+        acc = self._assemble_all(asm, None, None, what, None, None) if cells is not None else None
+        for sl, nodes, ck in self._chunks(slice(None) if cells is None else cells):
+            if state is not None:
+                ck.set_state(state[nodes])
+            acc = self._assemble_all(asm, ck, qn[nodes].ravel(), what, sl, acc)
+        return acc
+
+    @staticmethod
+    def _assemble_all(asm, el, q, what, sl, acc):
+        if acc is None:
+            acc = [asm.new_data() if w != "force" else np.zeros(asm.n_dofs + 1) for w in what]
+        if el is None:
+            return acc
+        if "force" in what and "tangent" in what:
+            f, K = el.force_and_tangent(q)
+            parts = {"force": f, "tangent": K}
+        else:
+            parts = {}
+            if "force" in what:
+                parts["force"] = el.internal_force(q)
+            if "tangent" in what:
+                parts["tangent"] = el.tangent(q)
+        if "mass" in what:
+            parts["mass"] = el.mass(q)
+        for a, w in zip(acc, what):
+            (asm.add_vectors if w == "force" else asm.add_matrices)(a, parts[w], sl)
+        return acc
+
+    def _finish(self, acc, what, reduced):
+        asm = self.reduced_assembler if reduced else self.assembler
+        return [a[: asm.n_dofs] if w == "force" else asm.csr(a) for a, w in zip(acc, what)]
 
     # -- global matrices ----------------------------------------------------
     def stiffness(self, q=None) -> sp.csr_matrix:
-        return self.assembler.matrix(self.kernel.tangent(self.q0 if q is None else q))
+        return self._finish(self._evaluate(q, ("tangent",)), ("tangent",), False)[0]
 
     def mass(self, q=None) -> sp.csr_matrix:
-        return self.assembler.matrix(self.kernel.mass(self.q0 if q is None else q))
+        return self._finish(self._evaluate(q, ("mass",)), ("mass",), False)[0]
 
     def internal_force(self, q) -> np.ndarray:
-        return self.assembler.vector(self.kernel.internal_force(q))
+        return self._finish(self._evaluate(q, ("force",)), ("force",), False)[0]
+
+    def force_and_tangent(self, q):
+        """Internal force vector and tangent stiffness at ``q`` in one (chunked) pass."""
+        return tuple(self._finish(self._evaluate(q, ("force", "tangent")), ("force", "tangent"), False))
+
+    def reduced_matrices(self, q=None, what=("tangent", "mass")):
+        """The tangent and mass (or ``what``) on the free coordinates, assembled
+        directly: equal to ``reduce(stiffness(q))`` etc. to the last bit."""
+        return self._finish(self._evaluate(q, tuple(what), reduced=True), tuple(what), True)
 
     def reduce(self, A):
         """Restrict a global matrix or vector to the free coordinates."""
@@ -148,7 +298,7 @@ class Model:
     def expand(self, v_free, fill=0.0) -> np.ndarray:
         """A global vector from free values (fixed coordinates get ``fill``)."""
         v_free = np.asarray(v_free)
-        out = np.full((self.kernel.n_dofs,) + v_free.shape[1:], fill, dtype=v_free.dtype)
+        out = np.full((self.n_dofs,) + v_free.shape[1:], fill, dtype=v_free.dtype)
         out[self.free] = v_free
         return out
 

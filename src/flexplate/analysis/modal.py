@@ -8,14 +8,16 @@ elastic mode is classified transverse or in-plane by its shape.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import InputError
 from ..model import Model
-from ..solvers import as_operator, eig_dense, factorize
+from ..solvers import as_operator, eig_dense, factorize, resolve
 
 KINDS = ("transverse", "inplane")
 
@@ -38,7 +40,13 @@ class ModalSettings:
     dense_limit : int
         Up to this many free coordinates, solve densely.
     solver : str
-        Factorization backend.
+        Factorization backend (``flexplate.solvers.BACKENDS``); ``"slepc"``
+        runs SLEPc's Krylov-Schur with MUMPS, distributed under ``mpiexec``.
+    scale : bool
+        Symmetric Jacobi scaling ``S (K - sigma M) S`` with ``S = diag(K - sigma
+        M)^-1/2`` before factorizing, so slopes and rotations (O(h) against
+        positions) do not degrade the conditioning with refinement; the
+        eigenpairs are unchanged (the shapes are scaled back).
     """
 
     n_modes: int = 10
@@ -47,6 +55,7 @@ class ModalSettings:
     rigid_tol: float = 1e-4
     dense_limit: int = 200
     solver: str = "auto"
+    scale: bool = True
 
     def __post_init__(self):
         if isinstance(self.n_modes, bool) or not isinstance(self.n_modes, (int, np.integer)) or self.n_modes < 1:
@@ -75,6 +84,7 @@ class ModalResult:
     rigid_modes: int
     dofs: int
     rigid_omega: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    timings: dict = field(default_factory=dict)
 
     @property
     def f(self) -> np.ndarray:
@@ -84,7 +94,7 @@ class ModalResult:
 
 def classify(model: Model, shapes: np.ndarray) -> list[str]:
     """Transverse when the normal translation dominates the in-plane one."""
-    el = model.kernel
+    el = model.layout
     out = []
     for s in np.atleast_2d(shapes.T):
         u = el.node_translations(s) @ model.mesh.frame  # plate axes
@@ -103,19 +113,40 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None) -> Mo
     The stiffness is the tangent at ``q`` (material plus geometric part), so a
     deformed, stressed equilibrium gives the linearized modes about it.
     """
-    K = model.reduce(model.stiffness(q))
-    M = model.reduce(model.mass(q))
-    n = K.shape[0]
+    backend = resolve(settings.solver)
+    t_start = time.perf_counter()
+    c_start = time.process_time()
+    timings = {"backend": backend, "assembly": 0.0, "factorization": 0.0, "eigensolve": 0.0, "solve": 0.0, "solves": 0}
+    distributed = backend == "slepc" and model.n_free > settings.dense_limit
+    if distributed:
+        from ..solvers.slepc import ShiftInvert
+
+        eigs = ShiftInvert(model, q, scale=settings.scale)
+        n = eigs.n
+    else:
+        K, M = model.reduced_matrices(q)
+        n = K.shape[0]
+        timings["assembly"] = time.perf_counter() - t_start
     if n == 0:
         raise InputError("the model has no free coordinates")
     ref_kind = settings.kind or ("inplane" if model.subproblem == "inplane" else "transverse")
     w_ref = _reference_omega(model, ref_kind)
     sigma = (-0.5 if settings.shift is None else settings.shift) * w_ref**2
+    scale = None
+    if settings.scale and not distributed:
+        d = np.abs(K.diagonal() - sigma * M.diagonal())
+        scale = 1.0 / np.sqrt(np.where(d > 0, d, 1.0))
+        K, M = _scaled(K, scale), _scaled(M, scale)
     want = settings.n_modes
     nev = min(n, want + 8)
     solve = None
     while True:
-        if n <= settings.dense_limit or nev >= n - 1:
+        if distributed:
+            lam, vec = eigs(nev, sigma)
+            order = np.argsort(lam)
+            lam, vec = lam[order], vec[:, order]
+            complete = nev >= n
+        elif n <= settings.dense_limit or nev >= n - 1:
             # shift-invert form M v = mu (K - sigma M) v, lam = sigma + 1/mu: the low
             # eigenvalues come out accurate relative to the shift (not to the largest one),
             # so rigid modes of stiff elements stay below rigid_tol
@@ -128,11 +159,25 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None) -> Mo
             complete = True
         else:
             if solve is None:
-                solve = factorize(K - sigma * M, settings.solver)
+                t0 = time.perf_counter()
+                solve1 = factorize((K - sigma * M).tocsc(), settings.solver)
+                timings["factorization"] = time.perf_counter() - t0
+
+                def solve(b):
+                    t1 = time.perf_counter()
+                    x = solve1(b)
+                    timings["solve"] += time.perf_counter() - t1
+                    timings["solves"] += 1 if np.ndim(b) == 1 else np.shape(b)[1]
+                    return x
+
+            t0 = time.perf_counter()
             lam, vec = spla.eigsh(K, k=nev, M=M, sigma=sigma, which="LM", OPinv=as_operator(solve, n), tol=0)
+            timings["eigensolve"] += time.perf_counter() - t0
             order = np.argsort(lam)
             lam, vec = lam[order], vec[:, order]
             complete = False
+        if scale is not None:
+            vec = scale[:, None] * vec
         omega = np.sqrt(np.abs(lam))
         rigid = omega < settings.rigid_tol * w_ref
         shapes = model.expand(vec)
@@ -145,6 +190,10 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None) -> Mo
     om = omega[sel]
     kinds_sel = [kinds[i] for i in sel]
     Om = np.array([o / _reference_omega(model, k) for o, k in zip(om, kinds_sel)])
+    if distributed:
+        timings.update({k: eigs.timings[k] for k in ("assembly", "factorization", "eigensolve")})
+    timings["total"] = time.perf_counter() - t_start
+    timings["cpu"] = time.process_time() - c_start
     return ModalResult(
         omega=om,
         Omega=Om,
@@ -153,4 +202,13 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None) -> Mo
         rigid_modes=int(rigid.sum()),
         dofs=n,
         rigid_omega=omega[rigid],
+        timings=timings,
     )
+
+
+def _scaled(A, s):
+    """``diag(s) A diag(s)`` of a CSR/CSC matrix, in place of a copy of its data."""
+    A = sp.csr_matrix(A)
+    data = A.data * s[A.indices]
+    data *= np.repeat(s, np.diff(A.indptr))
+    return sp.csr_matrix((data, A.indices, A.indptr), shape=A.shape)

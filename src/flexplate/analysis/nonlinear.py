@@ -49,6 +49,16 @@ class NewtonSettings:
     extrapolate : bool
         Start each increment from the secant extrapolation of the last two
         converged states (load control).
+    energy_tol : float
+        Also converged when the energy norm ``|du . r|`` of a correction has
+        fallen below ``energy_tol`` times that of the first one (the residual's
+        round-off floor for small loads).
+    floor_tol : float
+        A residual that stagnates below this (relative) is at its round-off
+        floor and counts as converged.
+    stops : tuple of float
+        Load factors the path must hit exactly (load control), e.g. to record
+        the states at given load levels.
     solver : str
         Factorization backend.
     """
@@ -63,6 +73,9 @@ class NewtonSettings:
     arc_length_radius: float | None = None
     max_increments: int = 500
     extrapolate: bool = True
+    stops: tuple = ()
+    energy_tol: float = 1e-16
+    floor_tol: float = 1e-4
     solver: str = "auto"
 
     def __post_init__(self):
@@ -74,7 +87,9 @@ class NewtonSettings:
 class StaticPath:
     """Equilibrium path: load factors, configurations and Newton residual histories.
 
-    ``frames`` holds the element's extra state per configuration (the DKT's
+    ``residuals[k]`` are the relative residual norms of the Newton iterations
+    of increment k, ``energies[k]`` the energy norms ``|du . r|`` of its
+    corrections, ``corrections[k]`` the norms ``|du|`` of the corrections. ``frames`` holds the element's extra state per configuration (the DKT's
     nodal frames after re-basing; None for ANCF): ``q`` and its frames together
     define a configuration.
     """
@@ -83,6 +98,8 @@ class StaticPath:
     states: list = field(default_factory=list)
     residuals: list = field(default_factory=list)
     frames: list = field(default_factory=list)
+    energies: list = field(default_factory=list)
+    corrections: list = field(default_factory=list)
 
     @property
     def q(self) -> np.ndarray:
@@ -115,9 +132,26 @@ def _check_finite(vec, what):
         raise ConvergenceError(f"{what} is not finite (NaN or Inf)")
 
 
+def _at_round_off_floor(hist, s: NewtonSettings) -> bool:
+    """The residual has stopped falling at a level far below the load.
+
+    Positions are stored, not displacements, so the internal forces of a
+    thin plate carry a round-off floor of about ``eps (l/h)^2`` times the
+    membrane force scale; for small loads the relative residual cannot reach
+    ``tol``. Three iterations within a factor of two below ``floor_tol``
+    count as converged.
+    """
+    if len(hist) < 4 or hist[-1] > s.floor_tol:
+        return False
+    last = hist[-3:]
+    return max(last) <= 2.0 * min(last)
+
+
 def _newton(prob: _Problem, q, lam, s: NewtonSettings, ref):
     """Newton at fixed load factor; returns (q, history) or (None, history)."""
     hist = []
+    energy = []
+    steps = []
     free = prob.free
     for _ in range(s.max_iter):
         r, K, _ = prob.residual_and_tangent(q, lam)
@@ -125,14 +159,22 @@ def _newton(prob: _Problem, q, lam, s: NewtonSettings, ref):
         hist.append(nr / ref)
         if not np.isfinite(nr):
             return None, hist
-        if nr <= s.tol * ref:
-            return q, hist
+        if nr <= s.tol * ref or _at_round_off_floor(hist, s):
+            return q, (hist, energy, steps)
         try:
             du = -factorize(K, s.solver)(r)
         except RuntimeError:
             return None, hist
         if not np.all(np.isfinite(du)):
             return None, hist
+        energy.append(abs(du @ r))
+        steps.append(float(np.linalg.norm(du)))
+        if len(energy) > 1 and energy[-1] <= s.energy_tol * energy[0] and nr <= 1e-4 * ref:
+            # at the round-off floor of the residual: positions carry ~1e-16 |X|,
+            # so tiny loads cannot reach a relative residual of tol
+            q = q.copy()
+            q[free] += du
+            return q, (hist, energy, steps)
         alpha = 1.0
         if s.line_search:
             for _ in range(6):
@@ -148,11 +190,14 @@ def _newton(prob: _Problem, q, lam, s: NewtonSettings, ref):
         q[free] += alpha * du
     r, _, _ = prob.residual_and_tangent(q, lam, tangent=False)
     hist.append(np.linalg.norm(r) / ref)
-    return (q, hist) if hist[-1] <= s.tol else (None, hist)
+    return (q, (hist, energy, steps)) if hist[-1] <= s.tol else (None, hist)
 
 
-def solve_static(model: Model, loads, settings: NewtonSettings = NewtonSettings(), q0=None) -> StaticPath:
-    """Follow the equilibrium path from ``q0`` (default: reference) under ``lam * loads``.
+def solve_static(model: Model, loads, settings: NewtonSettings = NewtonSettings(), q0=None,
+                 lam0: float = 0.0) -> StaticPath:
+    """Follow the equilibrium path from ``q0`` (default: reference) under ``lam * loads``,
+    from the load factor ``lam0`` (the factor at which ``q0`` is in equilibrium) to
+    ``settings.target``.
 
     Raises
     ------
@@ -163,16 +208,17 @@ def solve_static(model: Model, loads, settings: NewtonSettings = NewtonSettings(
     q = (model.q0 if q0 is None else np.asarray(q0, float)).copy()
     _, _, fe = prob.residual_and_tangent(q, 0.0, tangent=False)
     ref = max(np.linalg.norm(fe) * abs(settings.target), 1e-300)
-    path = StaticPath([0.0], [q.copy()], [[]], [model.kernel.state()])
+    path = StaticPath([lam0], [q.copy()], [[]], [model.kernel.state()], [[]], [[]])
     if settings.arc_length:
         return _arc_length(prob, q, settings, ref, path)
-    lam = 0.0
-    dlam = settings.target / settings.n_steps
+    lam = lam0
+    dlam = (settings.target - lam0) / settings.n_steps
     cuts = 0
     while lam < settings.target - 1e-14 * abs(settings.target):
-        step = min(dlam, settings.target - lam)
+        nxt = min([t for t in tuple(settings.stops) + (settings.target,) if t > lam + 1e-14 * abs(settings.target)])
+        step = min(dlam, nxt - lam)
         start = q
-        if settings.extrapolate and len(path.states) > 1:
+        if settings.extrapolate and len(path.states) > 1 and path.load_factors[-1] > path.load_factors[-2]:
             # secant predictor along the path: far better than the tangent
             # predictor for large rotations, which stretches every chord
             k = step / (path.load_factors[-1] - path.load_factors[-2])
@@ -189,13 +235,16 @@ def solve_static(model: Model, loads, settings: NewtonSettings = NewtonSettings(
             continue
         lam = lam + step
         q = model.kernel.rebase(qn)
+        hist, energy, steps = hist
         path.load_factors.append(lam)
         path.states.append(q.copy())
         path.residuals.append(hist)
+        path.energies.append(energy)
+        path.corrections.append(steps)
         path.frames.append(model.kernel.state())
         if len(hist) <= 8:
             # an easy increment: grow back towards the initial step size
-            dlam = min(step * 2.0, settings.target / settings.n_steps)
+            dlam = min(step * 2.0, (settings.target - lam0) / settings.n_steps)
         cuts = 0
     return path
 

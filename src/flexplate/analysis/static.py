@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import SingularModelError
 from ..model import Model
-from ..solvers import factorize
+from ..solvers import factorize, resolve
 
 RIGID_NAMES = ("translation x", "translation y", "translation z", "rotation about x", "rotation about y", "rotation about z")
 
@@ -52,7 +52,11 @@ def linear_static(model: Model, load: np.ndarray, solver: str = "auto") -> np.nd
             f"the static problem is not restrained: {', '.join(free)} free "
             f"(boundary conditions {model.bc!r}, sub-problem {model.subproblem!r}); fix more edges"
         )
-    K = model.reduce(model.stiffness())
     f = model.reduce(load)
+    if resolve(solver) == "slepc":
+        from ..solvers.slepc import distributed_solve
+
+        return model.expand(distributed_solve(model, f))
+    (K,) = model.reduced_matrices(None, ("tangent",))
     u = factorize(K, solver)(f)
     return model.expand(u)

@@ -1,17 +1,76 @@
-"""The reproduction report: tables.json, report.md, report.html."""
+"""The reproduction report: tables.json, extras.json, report.md, report.html and the figures.
+
+Every printed entry is shown beside ours with the deviation; an entry that
+deviates by more than half a unit of its last printed digit is highlighted and
+carries a reason with a link to the section of docs/reproduction.md that
+documents it (:data:`REASONS`, :func:`deviation_reason`).
+"""
 
 from __future__ import annotations
 
+import base64
+import contextlib
 import html
+import json
+import math
+import os
+import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..io import write_json, write_text
 from . import load_tables
-from .reproduce import ALL_TABLES, compute_tables
+from .reproduce import (
+    ALL_TABLES,
+    EXTRA_COLUMNS,
+    MODAL_TABLES,
+    TABLE_SETUP,
+    Progress,
+    available,
+    compute_reproduction,
+    n_steps,
+)
 
 #: decimals the paper prints in each table
 PRINTED_DECIMALS = {1: 6, 2: 6, 3: 4, 4: 4, 5: 4, 6: 6, 7: 6, 8: 6, 9: 4, 10: 6}
+#: the page that documents every deviation, relative to the repository root
+REPRODUCTION_DOC = "docs/reproduction.md"
+
+#: reason key -> (short reason, anchor in docs/reproduction.md)
+REASONS = {
+    "truncated": ("agrees if the paper truncated instead of rounding (the tests check floor())", "truncation"),
+    "ancftp-t4": ("ANCFtp 2x2 modes 6, 9, 10: < 1 unit of the last digit off, independent of the quadrature; "
+                  "no rounding convention fits all three", "ancftp-table-4"),
+    "ancf-t10": ("print noise of the original in-plane ANCF runs: it splits symmetric pairs and lies below "
+                 "the Ritz upper bound", "ancf-table-10"),
+    "ancffp-cantilever": ("ANCFfp cantilever: Poisson locking reproduced, but the print is softer than our "
+                          "model by a gap growing with n (clamp boundary layer not identified)", "ancffp-cantilever"),
+    "ancffp-t5": ("ANCFfp coarse meshes: locked modes differ by up to 0.14 %; 1x1 modes 6-10 are in-plane "
+                  "modes in the print", "ancffp-table-5"),
+    "ancffp-t6": ("ANCFfp 16x16 FFFF: 1-2e-6 off (same run as Table 5's 16x16 column, which agrees)",
+                  "ancffp-table-6"),
+    "ancffp-edges": ("ANCFfp SSSS/CCCC: the print is stiffer; FFFF agrees, so the edge conditions differ "
+                     "(not identified)", "ancffp-tables-7-8"),
+    "ritz-cccc": ("CCCC modes 9/10: the printed value lies below the Ritz upper bound of the trial space "
+                  "that reproduces modes 1-8 (round-off in the original)", "ritz-cccc-9-10"),
+    "undocumented": ("not documented: a regression, investigate", "deviations"),
+}
+
+
+def doc_link(anchor: str, out_dir=None) -> str:
+    """Link to a section of docs/reproduction.md: relative to ``out_dir`` when the docs are found."""
+    here = Path(__file__).resolve()
+    for root in here.parents:
+        doc = root / REPRODUCTION_DOC
+        if doc.is_file():
+            if out_dir is not None:
+                try:
+                    return Path(os.path.relpath(doc, Path(out_dir).resolve())).as_posix() + f"#{anchor}"
+                except ValueError:  # other drive
+                    return doc.as_uri() + f"#{anchor}"
+            return f"{REPRODUCTION_DOC}#{anchor}"
+    return f"{REPRODUCTION_DOC}#{anchor}"
 
 
 def agrees(ours, printed, decimals: int) -> bool | None:
@@ -19,6 +78,21 @@ def agrees(ours, printed, decimals: int) -> bool | None:
     if ours is None or printed is None:
         return None
     return abs(ours - printed) <= 0.5 * 10.0**-decimals * (1 + 1e-9)
+
+
+def agrees_truncated(ours, printed, decimals: int) -> bool:
+    """The printed value is ours truncated (not rounded) to ``decimals``."""
+    if ours is None or printed is None:
+        return False
+    s = 10.0**decimals
+    return abs(math.floor(ours * s + 1e-9) / s - printed) <= 1e-12 * max(1.0, abs(printed))
+
+
+def column_labels(t: int, spec: dict) -> list[str]:
+    """Labels of a table's columns: element (Tables 6-8, 10), mesh (3-5, 9), or the name (Analytic)."""
+    if t in (1, 2):
+        return list(next(iter(spec["data"]["w"].values())))
+    return [c.get("element") or c.get("mesh") or c.get("name") for c in spec["columns"]]
 
 
 def table_rows(t: int, ours: dict, paper: dict):
@@ -29,101 +103,542 @@ def table_rows(t: int, ours: dict, paper: dict):
                 for col, printed in cols.items():
                     yield f"{q} {mesh}", col, ours["data"][q][mesh][col], printed
     else:
+        labels = column_labels(t, paper)
         for m in range(1, 11):
-            for ci, col in enumerate(paper["columns"]):
-                label = col.get("element") or col.get("name") or col.get("mesh")
-                if "element" in col:
-                    label = col["element"]
-                elif "mesh" in col:
-                    label = col["mesh"]
+            for ci, label in enumerate(labels):
                 yield f"mode {m}", label, ours["modes"][str(m)][ci], paper["modes"][str(m)][ci]
 
 
-def summarize(t: int, ours: dict, paper: dict):
+def deviation_reason(t: int, col: str, row: str) -> str:
+    """Key of :data:`REASONS` for an entry that does not agree to the printed digits."""
+    mode = int(row.split()[1]) if row.startswith("mode") else None
+    if (t, col, mode) in {(3, "4x4", 3), (3, "4x4", 10), (9, "2x2", 5), (4, "16x16", 3)}:
+        return "truncated"
+    if t in (1, 2) and col.startswith("ANCFfp"):
+        return "ancffp-cantilever"
+    if t == 4 and col == "2x2" and mode in (6, 9, 10):
+        return "ancftp-t4"
+    if t == 5 and col != "Analytic":
+        return "ancffp-t5"
+    if t == 6 and col == "ANCFfp":
+        return "ancffp-t6"
+    if t in (7, 8) and col == "ANCFfp":
+        return "ancffp-edges"
+    if t == 8 and col == "Analytic" and mode in (9, 10):
+        return "ritz-cccc"
+    if t == 10 and col in ("ANCFtp", "ANCFfp"):
+        return "ancf-t10"
+    return "undocumented"
+
+
+@dataclass
+class Entry:
+    row: str
+    col: str
+    ours: float | None
+    printed: float | None
+    status: str  # "ok", "truncated", "deviation", "missing" (not computed), "blank" (not printed)
+    reason: str | None = None
+
+    @property
+    def dev(self):
+        return None if (self.ours is None or self.printed is None) else self.ours - self.printed
+
+
+def classify(t: int, ours: dict, paper: dict) -> list[Entry]:
     d = PRINTED_DECIMALS[t]
-    n_ok = n_cmp = n_missing = 0
-    for _, _, o, p in table_rows(t, ours, paper):
-        a = agrees(o, p, d)
-        if a is None:
-            n_missing += p is not None
-            continue
-        n_cmp += 1
-        n_ok += a
+    out = []
+    for r, c, o, p in table_rows(t, ours, paper):
+        if p is None:
+            out.append(Entry(r, c, o, p, "blank"))
+        elif o is None:
+            out.append(Entry(r, c, o, p, "missing"))
+        elif agrees(o, p, d):
+            out.append(Entry(r, c, o, p, "ok"))
+        else:
+            key = deviation_reason(t, c, r)
+            status = "truncated" if (key == "truncated" and agrees_truncated(o, p, d)) else "deviation"
+            if status == "deviation" and key == "truncated":
+                key = "undocumented"
+            out.append(Entry(r, c, o, p, status, key))
+    return out
+
+
+def summarize(t: int, ours: dict, paper: dict):
+    """(entries that agree to the printed digits, printed entries compared, printed entries not computed)."""
+    ent = classify(t, ours, paper)
+    n_ok = sum(e.status == "ok" for e in ent)
+    n_cmp = sum(e.status in ("ok", "truncated", "deviation") for e in ent)
+    n_missing = sum(e.status == "missing" for e in ent)
     return n_ok, n_cmp, n_missing
+
+
+def summary_line(t: int, ours: dict, paper: dict) -> str:
+    """One line: how many printed entries agree to the printed digits, and what the rest are."""
+    ent = classify(t, ours, paper)
+    ok, n, miss = summarize(t, ours, paper)
+    tr = sum(e.status == "truncated" for e in ent)
+    dev = [e for e in ent if e.status == "deviation"]
+    undoc = sum(e.reason == "undocumented" for e in dev)
+    parts = [f"{ok} of {n} printed entries agree to the printed digits"]
+    if tr:
+        parts.append(f"{tr} more if the paper truncated")
+    if dev:
+        parts.append(f"{len(dev)} documented deviation{'s' * (len(dev) != 1)}" if not undoc else
+                     f"{len(dev) - undoc} documented and {undoc} UNDOCUMENTED deviations")
+    if miss:
+        parts.append(f"{miss} not computed")
+    return "; ".join(parts) + "."
 
 
 def _fmt(v, d):
     return "–" if v is None else f"{v:.{d}f}"
 
 
-def render_markdown(ours: dict, paper: dict, tables) -> str:
+def _dev(v):
+    return "" if v is None else f"{v:+.1e}"
+
+
+# ---------------------------------------------------------------------------
+# extra columns
+# ---------------------------------------------------------------------------
+def extra_columns(t: int, extras: dict | None) -> list[dict]:
+    """The extra columns of one table: name, beside (paper column label), values by row, compare-to label."""
+    if not extras or str(t) not in extras.get("tables", {}):
+        return []
+    ex = extras["tables"][str(t)]
+    cols = []
+    if t in (1, 2):
+        names = []
+        for q in ("w", "phi"):
+            for mesh, cells in ex["data"][q].items():
+                names += [k for k in cells if k not in names]
+        for name in names:
+            meta = EXTRA_COLUMNS.get(name, {})
+            vals = {f"{q} {mesh}": cells.get(name) for q in ("w", "phi") for mesh, cells in ex["data"][q].items()}
+            cols.append({"name": name, "beside": meta.get("beside"), "values": vals, "compare": meta.get("compare")})
+    else:
+        for ci, c in enumerate(ex["columns"]):
+            name = c["name"]
+            meta = EXTRA_COLUMNS.get(name, {})
+            vals = {f"mode {m}": ex["modes"][str(m)][ci] for m in range(1, 11)}
+            cols.append({"name": name, "beside": meta.get("beside"), "values": vals, "compare": meta.get("compare")})
+    return cols
+
+
+def _reference_value(t, ref: str, row: str, ours: dict, paper: dict, extras_cols):
+    """The value an extra column is compared with: 'exact' (1), a printed column, or another extra column."""
+    if ref == "exact":
+        return 1.0
+    for c in extras_cols:
+        if c["name"] == ref:
+            return c["values"].get(row)
+    for r, c, o, p in table_rows(t, ours, paper):
+        if r == row and c == ref:
+            return p
+    return None
+
+
+def _layout(t: int, paper: dict, extras_cols):
+    """Column order: each paper column followed by the extra columns that sit beside it."""
+    order = []
+    for c in column_labels(t, paper):
+        order.append(("paper", c))
+        order += [("extra", e["name"]) for e in extras_cols if e["beside"] == c]
+    placed = {n for k, n in order if k == "extra"}
+    order += [("extra", e["name"]) for e in extras_cols if e["name"] not in placed]
+    return order
+
+
+def _dofs_row(t: int, ours: dict, paper: dict, extras: dict | None):
+    if t in (1, 2):
+        return None
+    labels = column_labels(t, paper)
+    cells = {}
+    for lab, oc, pc in zip(labels, ours["columns"], paper["columns"]):
+        if "dofs" in pc:
+            cells[lab] = (oc.get("dofs"), pc["dofs"])
+    if extras and str(t) in extras.get("tables", {}):
+        for c in extras["tables"][str(t)]["columns"]:
+            if c.get("dofs") is not None:
+                cells[c["name"]] = (c["dofs"], None)
+    return cells
+
+
+# ---------------------------------------------------------------------------
+# figures
+# ---------------------------------------------------------------------------
+FIGURES = (
+    ("fig4", "fig4_chladni.png", "Fig. 4: Chladni figures (nodal lines) of the first 32 elastic transverse modes of "
+     "the free square plate, SPACAR DKT, 20x20 nested-diamond mesh, labelled with Ω."),
+    ("fig5", "fig5_inplane.png", "Fig. 5: the first 10 in-plane modes of the free square plate, SPACAR DKT, 16x16 "
+     "nested-diamond mesh, as deformed meshes, labelled with Ω = ω/ω_n."),
+    ("convergence", "convergence.png", "Convergence: relative error of Ω of each transverse mode against the "
+     "degrees of freedom (as the tables count them), log-log, one line per element, FFFF / SSSS / CCCC; "
+     "reference: Rayleigh-Ritz degree 17. Solid: the paper's elements; dashed: the project's improved variants."),
+)
+
+
+def figure_checks(meta: dict | None) -> list[str]:
+    """Sentences checking the figures against the paper (Sec. 4's Iguchi values, Table 9's 16x16 column)."""
+    if not meta:
+        return []
+    from ..post.figures import PAPER_IGUCHI_20x20
+
+    out = []
+    fam = meta.get("fig4_iguchi", [])
+    ok = len(fam) == len(PAPER_IGUCHI_20x20) and all(abs(a - b) <= 0.5e-5 * (1 + 1e-9)
+                                                     for a, b in zip(fam, PAPER_IGUCHI_20x20))
+    out.append("Fig. 4, modes symmetric about the mid-lines and antisymmetric about the diagonals (Iguchi's "
+               f"family): ours {', '.join(f'{v:.6f}' for v in fam)}; Sec. 4 quotes "
+               f"{', '.join(f'{v:.5f}' for v in PAPER_IGUCHI_20x20)}: "
+               + ("all agree to the printed digits." if ok else "NOT all agree."))
+    om5 = meta.get("fig5_Omega", [])
+    t9 = [load_tables()["9"]["modes"][str(m)][4] for m in range(1, 11)]
+    ok5 = len(om5) == 10 and all(agrees(a, b, 4) or agrees_truncated(a, b, 4) for a, b in zip(om5, t9))
+    out.append(f"Fig. 5 labels: {', '.join(f'{v:.4f}' for v in om5)}: "
+               + ("Table 9's 16x16 column." if ok5 else "differ from Table 9's 16x16 column."))
+    labels = meta.get("convergence_labels")
+    if labels:
+        out.append(f"Convergence: meshes {', '.join(f'{n}x{n}' for n in meta.get('convergence_meshes', []))}; "
+                   f"elements {', '.join(labels.values())}.")
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Markdown
+# ---------------------------------------------------------------------------
+def _intro(quick: bool) -> list[str]:
+    return [
+        "Each printed entry: ours / printed / deviation (ours − printed). An entry agrees when the deviation is "
+        "at most half a unit of the last printed digit; **bold** entries do not, and carry a reason [letter] "
+        "below the table with a link to the section of docs/reproduction.md that documents it. "
+        "*Italic* columns are the project's extra columns (not in the paper; not counted in the summaries): "
+        + "; ".join(f"*{k}*: {v['description']}" for k, v in EXTRA_COLUMNS.items()) + ". "
+        "– : not printed or not computed.",
+        "",
+    ] + (["**Quick run** (`--quick`): the 16x16 runs of ancf-fp and ancf-fp-nl are skipped and the convergence "
+          "study stops at 8x8.", ""] if quick else [])
+
+
+def _reason_letters(entries):
+    keys = []
+    for e in entries:
+        if e.reason and e.reason not in keys:
+            keys.append(e.reason)
+    return {k: chr(ord("a") + i) for i, k in enumerate(keys)}
+
+
+def render_markdown(ours: dict, paper: dict, tables, extras: dict | None = None, figures: dict | None = None,
+                    out_dir=None, quick: bool = False) -> str:
     lines = ["# flexplate: reproduction of DETC2007-34754", ""]
-    lines.append("Each entry: ours / printed / deviation. **Bold**: deviation beyond half a unit of the last "
-                 "printed digit. – : not printed or not computed.")
+    lines += _intro(quick)
+    lines.append("| Table | agreement |")
+    lines.append("|---|---|")
+    for t in tables:
+        lines.append(f"| [{t}](#table-{t}) | {summary_line(t, ours[str(t)], paper[str(t)])} |")
     lines.append("")
     for t in tables:
         d = PRINTED_DECIMALS[t]
-        ok, n, miss = summarize(t, ours[str(t)], paper[str(t)])
-        lines.append(f"## Table {t}: {paper[str(t)]['title']}")
+        o, p = ours[str(t)], paper[str(t)]
+        ent = classify(t, o, p)
+        letters = _reason_letters(ent)
+        xcols = extra_columns(t, extras)
+        lines.append(f'<a id="table-{t}"></a>')
         lines.append("")
-        lines.append(f"{ok} of {n} entries agree to the printed digits" + (f"; {miss} not computed" if miss else "") + ".")
+        lines.append(f"## Table {t}: {p['title']}")
         lines.append("")
-        rows = {}
-        cols = []
-        for r, c, o, p in table_rows(t, ours[str(t)], paper[str(t)]):
-            if c not in cols:
-                cols.append(c)
-            a = agrees(o, p, d)
-            dev = "" if (o is None or p is None) else f"{o - p:+.1e}"
-            cell = f"{_fmt(o, d + 2)} / {_fmt(p, d)} / {dev}"
-            rows.setdefault(r, {})[c] = f"**{cell}**" if a is False else cell
-        lines.append("| | " + " | ".join(cols) + " |")
-        lines.append("|---|" + "---|" * len(cols))
-        for r, cells in rows.items():
-            lines.append(f"| {r} | " + " | ".join(cells.get(c, "") for c in cols) + " |")
+        lines.append(f"Setup: {TABLE_SETUP[t]}.")
         lines.append("")
+        lines.append(summary_line(t, o, p))
+        lines.append("")
+        layout = _layout(t, p, xcols)
+        cells: dict = {}
+        rows: list = []
+        for e in ent:
+            if e.row not in rows:
+                rows.append(e.row)
+            if e.status == "blank" and e.ours is None:
+                cell = "–"
+            else:
+                cell = f"{_fmt(e.ours, d + 2)} / {_fmt(e.printed, d)} / {_dev(e.dev)}"
+            if e.status == "truncated":
+                cell = f"{cell} [{letters[e.reason]}]"
+            elif e.status == "deviation":
+                cell = f"**{cell}** [{letters[e.reason]}]"
+            cells[(e.row, ("paper", e.col))] = cell
+        for xc in xcols:
+            for r in rows:
+                v = xc["values"].get(r)
+                ref = _reference_value(t, xc["compare"], r, o, p, xcols)
+                dv = "" if (v is None or ref is None) else f" / {_dev(v - ref)}"
+                cells[(r, ("extra", xc["name"]))] = f"*{_fmt(v, d + 2)}{dv}*"
+        head = [c if k == "paper" else f"*{c}*" for k, c in layout]
+        lines.append("| | " + " | ".join(head) + " |")
+        lines.append("|---|" + "---|" * len(layout))
+        dofs = _dofs_row(t, o, p, extras)
+        if dofs:
+            dc = []
+            for k, c in layout:
+                if c in dofs:
+                    ov, pv = dofs[c]
+                    dc.append(f"{'–' if ov is None else ov}" + ("" if pv is None else f" / {pv}"))
+                else:
+                    dc.append("")
+            lines.append("| dofs | " + " | ".join(dc) + " |")
+        for r in rows:
+            lines.append(f"| {r} | " + " | ".join(cells.get((r, lc), "") for lc in layout) + " |")
+        lines.append("")
+        if letters:
+            for key, letter in letters.items():
+                text, anchor = REASONS[key]
+                which = [f"{e.col} {e.row}" for e in ent if e.reason == key]
+                lines.append(f"- [{letter}] {text} ([{REPRODUCTION_DOC}#{anchor}]({doc_link(anchor, out_dir)})): "
+                             + ", ".join(which) + ".")
+            lines.append("")
+    if figures:
+        lines.append('<a id="figures"></a>')
+        lines.append("")
+        lines.append("## Figures")
+        lines.append("")
+        for s in figure_checks(figures.get("meta")):
+            lines.append(f"- {s}")
+        lines.append("")
+        for key, name, caption in FIGURES:
+            if key in figures.get("paths", {}):
+                lines.append(f"![{caption.split(':')[0]}]({name})")
+                lines.append("")
+                lines.append(caption)
+                lines.append("")
     return "\n".join(lines) + "\n"
 
 
-def render_html(ours: dict, paper: dict, tables) -> str:
-    out = ["<!doctype html><html><head><meta charset='utf-8'><title>flexplate reproduction</title><style>",
-           "body{font-family:sans-serif;max-width:1200px;margin:auto}table{border-collapse:collapse;font-size:12px}",
-           "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}.bad{background:#fdd}.ok{background:#efe}",
-           "</style></head><body><h1>flexplate: reproduction of DETC2007-34754</h1>",
-           "<p>Each cell: ours, printed, deviation. Red: deviation beyond half a unit of the last printed digit.</p>"]
+# ---------------------------------------------------------------------------
+# HTML (self-contained: figures as data URIs)
+# ---------------------------------------------------------------------------
+_CSS = """body{font-family:sans-serif;max-width:1500px;margin:auto;padding:0 1em}
+table{border-collapse:collapse;font-size:12px;margin-bottom:.5em}
+td,th{border:1px solid #ccc;padding:2px 5px;text-align:right;white-space:nowrap}
+th{background:#f4f4f4}td.bad{background:#fcc;font-weight:bold}td.trunc{background:#ffe9b3}
+td.ok{background:#efe}td.extra,th.extra{background:#eef2fb;font-style:italic}td.dev{color:#555}
+img{max-width:100%;border:1px solid #ddd}p.sum{font-weight:bold}li{margin:.2em 0}"""
+
+
+def render_html(ours: dict, paper: dict, tables, extras: dict | None = None, figures: dict | None = None,
+                out_dir=None, quick: bool = False) -> str:
+    esc = html.escape
+    out = ["<!doctype html><html><head><meta charset='utf-8'><title>flexplate reproduction</title>",
+           f"<style>{_CSS}</style></head><body><h1>flexplate: reproduction of DETC2007-34754</h1>",
+           "<p>For each printed entry: ours, printed, deviation (ours − printed). Green: agrees within half a unit "
+           "of the last printed digit; <span style='background:#fcc'>red</span>: deviates (reason below the table, "
+           "linked to docs/reproduction.md); <span style='background:#ffe9b3'>amber</span>: agrees only if the "
+           "paper truncated. <i>Blue italic</i> columns are the project's extra columns (not counted):</p><ul>"]
+    out += [f"<li><i>{esc(k)}</i>: {esc(v['description'])}</li>" for k, v in EXTRA_COLUMNS.items()]
+    out.append("</ul>")
+    if quick:
+        out.append("<p><b>Quick run</b> (--quick): the 16x16 runs of ancf-fp and ancf-fp-nl are skipped and the "
+                   "convergence study stops at 8x8.</p>")
+    out.append("<table><tr><th>Table</th><th>agreement</th></tr>")
+    for t in tables:
+        out.append(f"<tr><td><a href='#table-{t}'>{t}</a></td><td style='text-align:left'>"
+                   f"{esc(summary_line(t, ours[str(t)], paper[str(t)]))}</td></tr>")
+    out.append("</table>")
     for t in tables:
         d = PRINTED_DECIMALS[t]
-        ok, n, miss = summarize(t, ours[str(t)], paper[str(t)])
-        out.append(f"<h2>Table {t}: {html.escape(paper[str(t)]['title'])}</h2>")
-        out.append(f"<p>{ok} of {n} entries agree to the printed digits" + (f"; {miss} not computed" if miss else "") + ".</p>")
-        rows, cols = {}, []
-        for r, c, o, p in table_rows(t, ours[str(t)], paper[str(t)]):
-            if c not in cols:
-                cols.append(c)
-            a = agrees(o, p, d)
-            cls = "" if a is None else ("ok" if a else "bad")
-            dev = "" if (o is None or p is None) else f"{o - p:+.1e}"
-            rows.setdefault(r, {})[c] = f"<td class='{cls}'>{_fmt(o, d + 2)}<br>{_fmt(p, d)}<br>{dev}</td>"
-        out.append("<table><tr><th></th>" + "".join(f"<th>{html.escape(c)}</th>" for c in cols) + "</tr>")
-        for r, cells in rows.items():
-            out.append(f"<tr><th>{r}</th>" + "".join(cells.get(c, "<td></td>") for c in cols) + "</tr>")
+        o, p = ours[str(t)], paper[str(t)]
+        ent = classify(t, o, p)
+        letters = _reason_letters(ent)
+        xcols = extra_columns(t, extras)
+        layout = _layout(t, p, xcols)
+        out.append(f"<h2 id='table-{t}'>Table {t}: {esc(p['title'])}</h2>")
+        out.append(f"<p>Setup: {esc(TABLE_SETUP[t])}.</p>")
+        out.append(f"<p class='sum'>{esc(summary_line(t, o, p))}</p>")
+        head1 = ["<tr><th rowspan=2></th>"]
+        head2 = ["<tr>"]
+        for k, c in layout:
+            if k == "paper":
+                head1.append(f"<th colspan=3>{esc(c)}</th>")
+                head2.append("<th>ours</th><th>paper</th><th>Δ</th>")
+            else:
+                head1.append(f"<th colspan=2 class='extra'>{esc(c)}</th>")
+                xc = next(x for x in xcols if x["name"] == c)
+                head2.append(f"<th class='extra'>value</th><th class='extra'>Δ vs {esc(str(xc['compare']))}</th>")
+        out.append("<table>" + "".join(head1) + "</tr>" + "".join(head2) + "</tr>")
+        dofs = _dofs_row(t, o, p, extras)
+        if dofs:
+            row = ["<tr><th>dofs</th>"]
+            for k, c in layout:
+                ov, pv = dofs.get(c, (None, None))
+                if k == "paper":
+                    row.append(f"<td>{'' if ov is None else ov}</td><td>{'' if pv is None else pv}</td><td></td>")
+                else:
+                    row.append(f"<td class='extra'>{'' if ov is None else ov}</td><td class='extra'></td>")
+            out.append("".join(row) + "</tr>")
+        by = {(e.row, e.col): e for e in ent}
+        rows = []
+        for e in ent:
+            if e.row not in rows:
+                rows.append(e.row)
+        for r in rows:
+            row = [f"<tr><th>{esc(r)}</th>"]
+            for k, c in layout:
+                if k == "paper":
+                    e = by[(r, c)]
+                    cls = {"ok": "ok", "truncated": "trunc", "deviation": "bad"}.get(e.status, "")
+                    mark = ""
+                    if e.reason:
+                        mark = f" <a href='#reasons-{t}'>[{letters[e.reason]}]</a>"
+                    row.append(f"<td class='{cls}'>{_fmt(e.ours, d + 2)}</td><td class='{cls}'>{_fmt(e.printed, d)}</td>"
+                               f"<td class='{cls} dev'>{_dev(e.dev)}{mark}</td>")
+                else:
+                    xc = next(x for x in xcols if x["name"] == c)
+                    v = xc["values"].get(r)
+                    ref = _reference_value(t, xc["compare"], r, o, p, xcols)
+                    dv = "" if (v is None or ref is None) else _dev(v - ref)
+                    row.append(f"<td class='extra'>{_fmt(v, d + 2)}</td><td class='extra dev'>{dv}</td>")
+            out.append("".join(row) + "</tr>")
         out.append("</table>")
+        if letters:
+            out.append(f"<ul id='reasons-{t}'>")
+            for key, letter in letters.items():
+                text, anchor = REASONS[key]
+                which = ", ".join(f"{e.col} {e.row}" for e in ent if e.reason == key)
+                out.append(f"<li>[{letter}] {esc(text)} (<a href='{esc(doc_link(anchor, out_dir))}'>"
+                           f"{REPRODUCTION_DOC}#{anchor}</a>): {esc(which)}.</li>")
+            out.append("</ul>")
+    if figures:
+        out.append("<h2 id='figures'>Figures</h2><ul>")
+        out += [f"<li>{esc(s)}</li>" for s in figure_checks(figures.get("meta"))]
+        out.append("</ul>")
+        for key, name, caption in FIGURES:
+            path = figures.get("paths", {}).get(key)
+            if path is None:
+                continue
+            data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+            out.append(f"<figure><img alt='{esc(caption.split(':')[0])}' src='data:image/png;base64,{data}'>"
+                       f"<figcaption>{esc(caption)}</figcaption></figure>")
     out.append("</body></html>")
-    return "\n".join(out)
+    return "\n".join(out) + "\n"
 
 
-def run_reproduce(out_dir="flexplate-report", tables=None, quick=False, quiet=False) -> int:
-    """Compute the tables and write the report files; print a summary."""
+# ---------------------------------------------------------------------------
+# the command
+# ---------------------------------------------------------------------------
+def _openblas_handles():
+    """(get, set) of every OpenBLAS loaded in this process (Linux: from /proc/self/maps)."""
+    import ctypes
+
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = sorted({ln.split()[-1] for ln in fh if "openblas" in ln.lower() and ln.split()[-1].startswith("/")})
+    except OSError:
+        return []
+    out = []
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for suffix in ("", "64_"):
+            for prefix in ("openblas", "scipy_openblas"):
+                g, st = f"{prefix}_get_num_threads{suffix}", f"{prefix}_set_num_threads{suffix}"
+                if hasattr(lib, g) and hasattr(lib, st):
+                    get, set_ = getattr(lib, g), getattr(lib, st)
+                    get.restype, set_.argtypes = ctypes.c_int, [ctypes.c_int]
+                    out.append((get, set_))
+    return out
+
+
+@contextlib.contextmanager
+def limit_blas_threads(n: int | None):
+    """Run with at most ``n`` BLAS threads, restored afterwards (``None``: unchanged).
+
+    The reproduction's dense problems are small (at most a few hundred
+    unknowns); threaded BLAS gains little on them and, on a machine whose
+    cores are busy, spinning BLAS threads made the run 2-3x slower
+    (docs/performance.md). Uses threadpoolctl when installed, else the
+    OpenBLAS libraries loaded by NumPy and SciPy; a no-op elsewhere.
+    """
+    if n is None:
+        yield
+        return
+    import numpy  # noqa: F401  -- load the BLAS libraries first
+    import scipy.linalg  # noqa: F401
+
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        threadpool_limits = None
+    if threadpool_limits is not None:
+        with threadpool_limits(limits=n, user_api="blas"):
+            yield
+        return
+    handles = _openblas_handles()
+    old = [get() for get, _ in handles]
+    for _, set_ in handles:
+        set_(n)
+    try:
+        yield
+    finally:
+        for (_, set_), k in zip(handles, old):
+            set_(k)
+
+
+def _figure_steps() -> int:
+    from ..post.figures import CONVERGENCE_ELEMENTS
+
+    return 3 + 3 * sum(available(e) for e in CONVERGENCE_ELEMENTS)
+
+
+def run_reproduce(out_dir="flexplate-report", tables=None, quick=False, quiet=False, figures=True,
+                  blas_threads: int | None = 1) -> int:
+    """Compute the tables and the figures, write the report files, print a summary.
+
+    Writes ``tables.json`` (the paper's schema), ``extras.json`` (the extra
+    columns), ``report.md`` (figures linked), ``report.html`` (self-contained),
+    and, with ``figures``, ``fig4_chladni.png``, ``fig5_inplane.png``,
+    ``convergence.png``, ``figures.json``. ``blas_threads`` limits the BLAS
+    threads during the run (:func:`limit_blas_threads`; ``None``: unchanged).
+    """
+    with limit_blas_threads(blas_threads):
+        return _run_reproduce(out_dir, tables, quick, quiet, figures)
+
+
+def _run_reproduce(out_dir, tables, quick, quiet, figures) -> int:
     tables = tuple(tables or ALL_TABLES)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     paper = load_tables()
-    ours = compute_tables(tables, quick=quick, quiet=quiet)
     out = Path(out_dir)
-    write_json(out / "tables.json", {"source": "flexplate reproduction of DETC2007-34754", "tables": ours})
-    write_text(out / "report.md", render_markdown(ours, paper, tables))
-    write_text(out / "report.html", render_html(ours, paper, tables))
-    print(f"flexplate reproduce: {time.perf_counter() - t0:.1f} s, written to {out}/")
+    try:
+        from ..post.figures import write_figures
+    except ImportError:  # matplotlib missing
+        write_figures = None
+        figures = False
+    total = n_steps(tables, quick) + (_figure_steps() if figures else 0)
+    prog = Progress(total, quiet)
+    ours, extras = compute_reproduction(tables, quick=quick, progress=prog)
+    fig = None
+    if figures:
+        paths = write_figures(out, quick=quick, progress=prog.step)
+        fig = {"paths": paths, "meta": json.loads(Path(paths["json"]).read_text())}
+    if not quiet and prog.tty and prog.done < prog.total:
+        sys.stderr.write("\n")
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    extras["seconds"] = {"wall": round(wall, 2), "cpu": round(cpu, 2)}
+    write_json(out / "tables.json", {"source": "flexplate reproduction of DETC2007-34754", "tables": ours,
+                                     "notes": {"schema": "the schema of the paper's tables.json; columns' dofs "
+                                               "are our models' counts; null: not printed or not computed",
+                                               "quick": bool(quick)}})
+    write_json(out / "extras.json", extras)
+    write_text(out / "report.md", render_markdown(ours, paper, tables, extras, fig, out, quick))
+    write_text(out / "report.html", render_html(ours, paper, tables, extras, fig, out, quick))
+    print(f"flexplate reproduce{' --quick' if quick else ''}: {wall:.1f} s wall, {cpu:.1f} s CPU, written to {out}/")
     for t in tables:
-        ok, n, miss = summarize(t, ours[str(t)], paper[str(t)])
-        print(f"  Table {t:>2}: {ok:>3}/{n:<3} agree to the printed digits" + (f", {miss} not computed" if miss else ""))
+        print(f"  Table {t:>2}: {summary_line(t, ours[str(t)], paper[str(t)])}")
+    if fig:
+        for s in figure_checks(fig["meta"]):
+            print(f"  {s}")
+        print("  Figures: " + ", ".join(Path(p).name for k, p in fig["paths"].items() if k != "json"))
+    print(f"  Report: {out / 'report.md'}, {out / 'report.html'} (tables.json, extras.json"
+          + (", figures.json)" if fig else ")"))
     return 0

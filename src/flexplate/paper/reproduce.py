@@ -1,13 +1,25 @@
-"""Recompute the paper's Tables 1-10 and put them beside the printed values."""
+"""Recompute the paper's Tables 1-10 and put them beside the printed values.
+
+:func:`compute_reproduction` returns two dicts:
+
+- ``tables``: our values in exactly the schema of the paper's ``tables.json``
+  (same tables, keys, columns and mode keys; a column's ``dofs`` is the
+  count of our model, ``None`` where a column was not computed), so a
+  program can diff it against the print;
+- ``extras``: the project's additional columns (the cantilever's clean
+  SPACAR variant, the converged Rayleigh-Ritz values, the locking-free
+  ``ancf-fp-nl``), in a schema of their own (``extras.json``).
+
+Which element, mesh pattern and boundary conditions reproduce each table is
+documented in docs/reproduction.md; :data:`TABLE_SETUP` says it in one line.
+"""
 
 from __future__ import annotations
 
 import copy
 import sys
 import time
-from dataclasses import dataclass
-
-import numpy as np
+from dataclasses import dataclass, field
 
 from . import load_tables
 from .cases import PAPER_THICKNESS, cantilever, paper_mesh
@@ -26,6 +38,49 @@ MODAL_TABLES = {
     10: ("FFFF", "inplane", None),
 }
 ALL_TABLES = tuple(range(1, 11))
+#: Rayleigh-Ritz degree of the "converged" column (p = 30: modes 1-10 within 1e-8 of p = 60, docs/ritz.md)
+RITZ_CONVERGED_DEGREE = 30
+#: ... and with --quick (p = 21: within 1e-7 of p = 60)
+RITZ_QUICK_DEGREE = 21
+#: tables that get an ancf-fp-nl column beside ANCFfp
+NL_TABLES = (1, 2, 6, 7, 8)
+
+#: one line per table: how it is computed (docs/reproduction.md has the details)
+TABLE_SETUP = {
+    1: "cantilever (clamped x=0, side edges zero normal slope 'CMFM'), one-way '/' triangles or quads, "
+       "unit edge moment; SPACAR with the extra constraint at (l, l-h) (slip_node)",
+    2: "as Table 1, unit transverse edge force",
+    3: "dkt-spacar, FFFF transverse, one-way '/' triangles, 3 dofs/node",
+    4: "ancf-tp, FFFF transverse, quads, 9 dofs/node",
+    5: "ancf-fp (h/l = 0.01), FFFF transverse, quads, 12 dofs/node, transverse modes picked by shape",
+    6: "16x16, FFFF transverse: dkt-spacar one-way '/' (3/node), ancf-tp (9/node), ancf-fp (12/node)",
+    7: "16x16, SSSS: dkt-spacar nested diamonds (3/node), ancf-tp (9/node), ancf-fp (12/node)",
+    8: "16x16, CCCC: dkt-spacar nested diamonds (3/node), ancf-tp (9/node), ancf-fp (12/node)",
+    9: "dkt-spacar, FFFF in-plane, nested diamonds, 2 dofs/node",
+    10: "16x16, FFFF in-plane: dkt-spacar nested diamonds (2/node), ancf-tp (6/node), ancf-fp (7/node)",
+}
+
+#: the extra columns of extras.json and the report: name -> description
+EXTRA_COLUMNS = {
+    "SPACAR_clean": {
+        "tables": [1, 2], "element": "dkt-spacar", "beside": "SPACAR", "compare": "SPACAR",
+        "description": "SPACAR without the extra loaded-edge node constraint (slip_node=False): side edges only",
+    },
+    "ANCFfp-nl_nu0.3": {
+        "tables": [1, 2], "element": "ancf-fp-nl", "beside": "ANCFfp_nu0.3", "compare": "exact",
+        "description": "ancf-fp-nl (fully parametrized ANCF without Poisson thickness locking), nu = 0.3; "
+                       "deviation from the exact value 1",
+    },
+    "Ritz_converged": {
+        "tables": [3, 4, 5, 6, 7, 8, 9, 10], "element": "ritz", "degree": RITZ_CONVERGED_DEGREE,
+        "beside": "Analytic", "compare": "Analytic",
+        "description": f"Rayleigh-Ritz, degree {RITZ_CONVERGED_DEGREE} (converged); deviation from the printed Analytic",
+    },
+    "ANCFfp-nl": {
+        "tables": [6, 7, 8], "element": "ancf-fp-nl", "mesh": "16x16", "beside": "ANCFfp", "compare": "Ritz_converged",
+        "description": "ancf-fp-nl, 16x16 (locking-free variant of ANCFfp); deviation from the converged Ritz value",
+    },
+}
 
 
 def pattern_for(bc: str, subproblem: str) -> str:
@@ -60,15 +115,18 @@ def modal_column(element: str, n: int, bc: str, subproblem: str, n_modes: int = 
     return vals, model
 
 
-def analytic_column(table: int, bc: str, subproblem: str, n_modes: int = 10):
+def ritz_column(bc: str, subproblem: str, degree: int, n_modes: int = 10) -> list[float]:
     from ..reference import ritz
 
-    deg = ritz.paper_degree(table)
-    if subproblem == "inplane":
-        r = ritz.ritz_inplane(bc, degree=deg, n_modes=n_modes)
-    else:
-        r = ritz.ritz_transverse(bc, degree=deg, n_modes=n_modes)
-    return [float(v) for v in r.Omega]
+    fn = ritz.ritz_inplane if subproblem == "inplane" else ritz.ritz_transverse
+    return [float(v) for v in fn(bc, degree=degree, n_modes=n_modes).Omega]
+
+
+def analytic_column(table: int, bc: str, subproblem: str, n_modes: int = 10):
+    """The Analytic column: Rayleigh-Ritz with the trial space that reproduces the print (docs/ritz.md)."""
+    from ..reference import ritz
+
+    return ritz_column(bc, subproblem, ritz.paper_degree(table), n_modes)
 
 
 def _mesh_n(label: str) -> int:
@@ -77,73 +135,180 @@ def _mesh_n(label: str) -> int:
 
 @dataclass
 class Progress:
+    """A progress bar on ``stream`` (stderr); one line per step when it is not a terminal."""
+
     total: int
     quiet: bool = False
     done: int = 0
-    t0: float = 0.0
+    t0: float = field(default_factory=time.perf_counter)
+    stream: object = None
+    tty: bool | None = None
+
+    def __post_init__(self):
+        if self.stream is None:
+            self.stream = sys.stderr
+        if self.tty is None:
+            try:
+                self.tty = bool(self.stream.isatty())
+            except (AttributeError, ValueError):
+                self.tty = False
 
     def step(self, what: str):
         self.done += 1
         if self.quiet:
             return
-        width = 28
-        k = int(width * self.done / max(self.total, 1))
         el = time.perf_counter() - self.t0
-        sys.stderr.write(f"\r[{'#' * k}{'.' * (width - k)}] {self.done}/{self.total} {el:5.1f}s {what:<34}")
-        if self.done == self.total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+        n = len(str(self.total))
+        if not self.tty:
+            self.stream.write(f"[{self.done:>{n}}/{self.total}] {el:6.1f}s {what}\n")
+            self.stream.flush()
+            return
+        width = 28
+        k = int(width * min(self.done, self.total) / max(self.total, 1))
+        self.stream.write(f"\r[{'#' * k}{'.' * (width - k)}] {self.done:>{n}}/{self.total} {el:5.1f}s {what:<36.36}")
+        if self.done >= self.total:
+            self.stream.write("\n")
+        self.stream.flush()
 
 
-def compute_tables(tables=ALL_TABLES, quick: bool = False, quiet: bool = False) -> dict:
-    """Our values in the schema of the paper's ``tables.json``.
-
-    Entries of columns not computed (element not available) are ``None``.
-    ``quick`` skips the 16x16 runs of the ANCF fully parametrized element.
-    """
-    paper = load_tables()
-    out = {}
+def _jobs(tables, quick: bool, paper: dict):
+    """(table, kind, key, column label, element, mesh n) of every run, in order."""
     jobs = []
     for t in tables:
         spec = paper[str(t)]
         if t in (1, 2):
             for mesh in spec["data"]["w"]:
+                n = _mesh_n(mesh)
                 for col in spec["data"]["w"][mesh]:
-                    jobs.append((t, mesh, col))
-        else:
-            for ci, col in enumerate(spec["columns"]):
-                jobs.append((t, ci, col.get("element") or col.get("name") or MODAL_TABLES[t][2]))
-    prog = Progress(len(jobs), quiet, t0=time.perf_counter())
-    for t in tables:
-        out[str(t)] = copy.deepcopy(paper[str(t)])
-        out[str(t)].pop("title", None)
-    for t, key, col in jobs:
-        spec = out[str(t)]
-        if t in (1, 2):
-            el = ELEMENT_OF_COLUMN[col.split("_")[0]]
-            nu = 0.0 if col.endswith("nu0.0") else 0.3
-            skip = not available(el) or (quick and el == "ancf-fp" and _mesh_n(key) > 8)
-            r = None if skip else cantilever(el, _mesh_n(key), spec["load"], nu=nu)
-            spec["data"]["w"][key][col] = None if r is None else r.w
-            spec["data"]["phi"][key][col] = None if r is None else r.phi
-            prog.step(f"Table {t} {col} {key}")
+                    jobs.append((t, "cantilever", mesh, col, ELEMENT_OF_COLUMN[col.split("_")[0]], n))
+                jobs.append((t, "cantilever-extra", mesh, "SPACAR_clean", "dkt-spacar", n))
+                jobs.append((t, "cantilever-extra", mesh, "ANCFfp-nl_nu0.3", "ancf-fp-nl", n))
             continue
         bc, sub, table_el = MODAL_TABLES[t]
-        colspec = spec["columns"][key]
-        if col == "Analytic":
-            try:
-                vals = analytic_column(t, bc, sub)
-            except ImportError:
-                vals = [None] * 10
-        else:
-            el = ELEMENT_OF_COLUMN[col]
-            n = _mesh_n(colspec["mesh"])
-            if not available(el) or (quick and el == "ancf-fp" and n > 8):
-                vals = [None] * 10
+        for ci, col in enumerate(spec["columns"]):
+            label = col.get("element") or col.get("name") or table_el
+            if label == "Analytic":
+                jobs.append((t, "analytic", ci, label, "ritz", None))
             else:
-                vals, model = modal_column(el, n, bc, sub)
-                colspec["dofs_computed"] = model.n_dofs_paper
+                jobs.append((t, "modal", ci, label, ELEMENT_OF_COLUMN[label], _mesh_n(col["mesh"])))
+        jobs.append((t, "modal-extra", "Ritz_converged", "Ritz_converged", "ritz", None))
+        if t in NL_TABLES:
+            jobs.append((t, "modal-extra", "ANCFfp-nl", "ANCFfp-nl", "ancf-fp-nl", 16))
+    return jobs
+
+
+def _skipped(element: str, n, quick: bool) -> bool:
+    if element == "ritz":
+        return False
+    return not available(element) or (quick and element.startswith("ancf-fp") and n is not None and n > 8)
+
+
+def n_steps(tables=ALL_TABLES, quick: bool = False) -> int:
+    """Number of progress steps of :func:`compute_reproduction`."""
+    return len(_jobs(tuple(tables), quick, load_tables()))
+
+
+def compute_reproduction(tables=ALL_TABLES, quick: bool = False, quiet: bool = False,
+                         progress: Progress | None = None) -> tuple[dict, dict]:
+    """Our values in the paper's schema, and the extra columns.
+
+    Entries of columns not computed (element not available, or skipped by
+    ``quick``: the 16x16 runs of ``ancf-fp`` and ``ancf-fp-nl``) are ``None``.
+    Runs shared by several tables (e.g. Table 3's 16x16 column and Table 6's
+    SPACAR column) are computed once.
+    """
+    tables = tuple(tables)
+    paper = load_tables()
+    jobs = _jobs(tables, quick, paper)
+    prog = progress if progress is not None else Progress(len(jobs), quiet)
+    out: dict = {}
+    extras: dict = {
+        "source": "flexplate reproduction of DETC2007-34754: columns beside the paper's",
+        "columns": {k: v for k, v in copy.deepcopy(EXTRA_COLUMNS).items() if set(v["tables"]) & set(tables)},
+        "tables": {},
+        "not_computed": [],
+        "quick": bool(quick),
+    }
+    for t in tables:
+        out[str(t)] = copy.deepcopy(paper[str(t)])
+        ex = extras["tables"].setdefault(str(t), {})
+        if t in (1, 2):
+            ex["data"] = {"w": {}, "phi": {}}
+            ex["free_dofs"] = {}
+        else:
+            ex["columns"] = []
+            ex["modes"] = {str(m): [] for m in range(1, 11)}
+    modal_cache: dict = {}
+    ritz_cache: dict = {}
+
+    def modal_run(el, n, bc, sub):
+        key = (el, n, bc, sub)
+        if key not in modal_cache:
+            vals, model = modal_column(el, n, bc, sub)
+            modal_cache[key] = (vals, int(model.n_dofs_paper))
+        return modal_cache[key]
+
+    def ritz_run(bc, sub, degree):
+        key = (bc, sub, degree)
+        if key not in ritz_cache:
+            ritz_cache[key] = ritz_column(bc, sub, degree)
+        return ritz_cache[key]
+
+    for t, kind, key, col, el, n in jobs:
+        spec = out[str(t)]
+        ex = extras["tables"][str(t)]
+        skip = _skipped(el, n, quick)
+        if skip:
+            extras["not_computed"].append({"table": t, "column": col, "mesh": f"{n}x{n}" if n else None,
+                                           "reason": "--quick" if available(el) else f"element {el} not available"})
+        if kind.startswith("cantilever"):
+            if kind == "cantilever":
+                nu = 0.0 if col.endswith("nu0.0") else 0.3
+                r = None if skip else cantilever(el, n, spec["load"], nu=nu)
+                spec["data"]["w"][key][col] = None if r is None else r.w
+                spec["data"]["phi"][key][col] = None if r is None else r.phi
+            else:
+                slip = col != "SPACAR_clean"
+                r = None if skip else cantilever(el, n, spec["load"], nu=0.3, slip_node=slip)
+                ex["data"]["w"].setdefault(key, {})[col] = None if r is None else r.w
+                ex["data"]["phi"].setdefault(key, {})[col] = None if r is None else r.phi
+            ex["free_dofs"].setdefault(key, {})[col] = None if r is None else r.dofs
+            prog.step(f"Table {t} {col} {key}")
+            continue
+        bc, sub, _ = MODAL_TABLES[t]
+        if kind == "analytic":
+            from ..reference.ritz import paper_degree
+
+            vals = ritz_run(bc, sub, paper_degree(t))
+            for m in range(10):
+                spec["modes"][str(m + 1)][key] = vals[m]
+            prog.step(f"Table {t} Analytic")
+            continue
+        if kind == "modal":
+            colspec = spec["columns"][key]
+            if skip:
+                vals, dofs = [None] * 10, None
+            else:
+                vals, dofs = modal_run(el, n, bc, sub)
+            colspec["dofs"] = dofs
+            for m in range(10):
+                spec["modes"][str(m + 1)][key] = vals[m]
+            prog.step(f"Table {t} {col} {colspec.get('mesh', '')}")
+            continue
+        # extra modal column
+        if col == "Ritz_converged":
+            deg = RITZ_QUICK_DEGREE if quick else RITZ_CONVERGED_DEGREE
+            vals = ritz_run(bc, sub, deg)
+            ex["columns"].append({"name": col, "degree": deg})
+        else:
+            vals, dofs = ([None] * 10, None) if skip else modal_run(el, n, bc, sub)
+            ex["columns"].append({"name": col, "element": el, "mesh": f"{n}x{n}", "dofs": dofs})
         for m in range(10):
-            spec["modes"][str(m + 1)][key] = vals[m]
-        prog.step(f"Table {t} {col} {colspec.get('mesh', '')}")
-    return out
+            ex["modes"][str(m + 1)].append(vals[m])
+        prog.step(f"Table {t} {col}")
+    return out, extras
+
+
+def compute_tables(tables=ALL_TABLES, quick: bool = False, quiet: bool = False) -> dict:
+    """Our values in the schema of the paper's ``tables.json`` (see :func:`compute_reproduction`)."""
+    return compute_reproduction(tables, quick=quick, quiet=quiet)[0]

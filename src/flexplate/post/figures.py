@@ -526,13 +526,28 @@ def _reference_transverse(bc: str, n_modes: int = 10) -> list[float]:
     )
 
 
-def convergence_data(elements=("dkt-spacar",), meshes=(2, 4, 8, 16), bcs=("FFFF", "SSSS", "CCCC")) -> dict:
+#: elements of the convergence study of write_figures: the paper's three, then the
+#: project's improved variants (docs/elements.md, docs/ancf.md)
+CONVERGENCE_ELEMENTS = ("dkt-spacar", "ancf-tp", "ancf-fp", "dkt-batoz", "ancf-fp-nl")
+#: legend labels of the convergence plot
+ELEMENT_LABELS = {
+    "dkt-spacar": "dkt-spacar (paper: SPACAR)",
+    "ancf-tp": "ancf-tp (paper: ANCFtp)",
+    "ancf-fp": "ancf-fp (paper: ANCFfp)",
+    "dkt-batoz": "dkt-batoz (improved DKT, Batoz-Bathe-Ho)",
+    "ancf-fp-nl": "ancf-fp-nl (ANCFfp without Poisson locking)",
+}
+
+
+def convergence_data(elements=("dkt-spacar",), meshes=(2, 4, 8, 16), bcs=("FFFF", "SSSS", "CCCC"),
+                     progress=None) -> dict:
     """Omega of the transverse modes 1..10 per boundary condition, element and mesh.
 
     Returns ``results[bc][element] = [(dofs, [Omega_1..Omega_10]), ...]`` (dofs
     as the paper's tables count them, ``Model.n_dofs_paper``) and
     ``results[bc]["reference"] = [Omega_1..Omega_10]`` (Rayleigh-Ritz, degree
-    17). Elements that are not available are left out.
+    17). Elements that are not available are left out. ``progress``, if given,
+    is called with a short text after each (boundary condition, element).
     """
     from ..elements.base import element_class
     from ..errors import InputError
@@ -554,6 +569,8 @@ def convergence_data(elements=("dkt-spacar",), meshes=(2, 4, 8, 16), bcs=("FFFF"
                 vals, model = modal_column(el, n, bc, "transverse")
                 rows.append((int(model.n_dofs_paper), vals))
             out[bc][el] = rows
+            if progress is not None:
+                progress(f"convergence {bc} {el}")
     return out
 
 
@@ -570,13 +587,19 @@ def relative_errors(rows, reference) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return np.asarray(dofs, float), np.asarray(mean), np.asarray(first)
 
 
-def convergence_figure(path, results: dict, *, dpi: int = 150) -> None:
+def convergence_figure(path, results: dict, *, dpi: int = 150, per_mode: bool = False) -> None:
     """Log-log relative error against coordinates, one panel per boundary condition.
 
     ``results`` as returned by :func:`convergence_data`. Solid: mean over the
     modes of ``|Omega - Omega_ref| / Omega_ref``; dashed: mode 1. Points with
     zero error (exact) are not drawn on the log axis.
+
+    ``per_mode=True`` draws instead one panel per boundary condition (rows)
+    and mode (columns), one line per element (:data:`ELEMENT_LABELS`; the
+    paper's elements solid, the improved variants dashed), with one legend.
     """
+    if per_mode:
+        return _convergence_per_mode(path, results, dpi)
     bcs = [bc for bc in ("FFFF", "SSSS", "CCCC") if bc in results] + [
         bc for bc in results if bc not in ("FFFF", "SSSS", "CCCC")]
     fig = _figure(4.0 * max(len(bcs), 1), 3.6)
@@ -607,16 +630,68 @@ def convergence_figure(path, results: dict, *, dpi: int = 150) -> None:
     _save_png(fig, path, dpi)
 
 
+def _convergence_per_mode(path, results: dict, dpi: int) -> None:
+    from matplotlib.ticker import LogLocator, NullLocator
+
+    bcs = [bc for bc in ("FFFF", "SSSS", "CCCC") if bc in results] + [
+        bc for bc in results if bc not in ("FFFF", "SSSS", "CCCC")]
+    n_modes = max((len(results[bc]["reference"]) for bc in bcs), default=1)
+    els = []
+    for bc in bcs:
+        els += [e for e in results[bc] if e != "reference" and e not in els]
+    nrow, ncol = max(len(bcs), 1), n_modes
+    fig = _figure(0.4 + 1.75 * ncol, 0.9 + 1.6 * nrow)
+    colors = {el: f"C{i % 10}" for i, el in enumerate(els)}
+    marks = "osD^vP*X"
+    handles = {}
+    for r, bc in enumerate(bcs):
+        ref = np.asarray(results[bc]["reference"], float)
+        for m in range(n_modes):
+            ax = fig.add_subplot(nrow, ncol, r * ncol + m + 1)
+            for i, el in enumerate(e for e in els if e in results[bc]):
+                rows = results[bc][el]
+                d = np.array([dd for dd, _ in rows], float)
+                v = np.array([np.nan if (m >= len(vals) or vals[m] is None) else vals[m] for _, vals in rows], float)
+                e = np.abs(v - ref[m]) / ref[m] if m < len(ref) else np.full_like(v, np.nan)
+                e = np.where(e > 0, e, np.nan)
+                ls = "-" if el in ("dkt-spacar", "ancf-tp", "ancf-fp") else "--"
+                (h,) = ax.plot(d, e, ls, marker=marks[i % len(marks)], color=colors[el], ms=2.5, lw=1.0)
+                handles.setdefault(el, h)
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            # few ticks: tick creation dominates the drawing time of 30 log panels
+            ax.xaxis.set_major_locator(LogLocator(numticks=4))
+            ax.yaxis.set_major_locator(LogLocator(numticks=5))
+            ax.xaxis.set_minor_locator(NullLocator())
+            ax.yaxis.set_minor_locator(NullLocator())
+            ax.grid(True, which="major", lw=0.3, alpha=0.5)
+            ax.tick_params(labelsize=6, pad=1)
+            Om = f", Ω = {ref[m]:.4f}" if m < len(ref) else ""
+            ax.set_title(f"{bc} mode {m + 1}{Om}", fontsize=7, pad=2)
+            if m == 0:
+                ax.set_ylabel("relative error of Ω", fontsize=7)
+            if r == nrow - 1:
+                ax.set_xlabel("degrees of freedom", fontsize=7)
+    fig.legend([handles[e] for e in els if e in handles], [ELEMENT_LABELS.get(e, e) for e in els if e in handles],
+               loc="upper center", ncol=min(len(els), 5), fontsize=8, frameon=False)
+    fig.subplots_adjust(left=0.035, right=0.995, bottom=0.09, top=1 - 0.55 / (0.9 + 1.6 * nrow),
+                        wspace=0.35, hspace=0.45)
+    _save_png(fig, path, dpi)
+
+
 # ---------------------------------------------------------------------------
 # all at once
 # ---------------------------------------------------------------------------
-def write_figures(out_dir, quick: bool = False) -> dict[str, Path]:
+def write_figures(out_dir, quick: bool = False, *, elements=CONVERGENCE_ELEMENTS, progress=None) -> dict[str, Path]:
     """Write ``fig4_chladni.png``, ``fig5_inplane.png``, ``convergence.png`` and ``figures.json``.
 
     ``quick`` limits the convergence study to the meshes 2, 4, 8 (Figs. 4
     and 5 are always at the paper's meshes; they take about a second).
-    Every registered element among dkt-spacar, ancf-tp, ancf-fp enters the
-    convergence plot.
+    Every registered element of ``elements`` (default
+    :data:`CONVERGENCE_ELEMENTS`: the paper's dkt-spacar, ancf-tp, ancf-fp and
+    the improved dkt-batoz, ancf-fp-nl) enters the convergence plot, one
+    panel per boundary condition and mode. ``progress``, if given, is called
+    with a short text after each figure and each convergence run.
 
     Returns
     -------
@@ -636,10 +711,17 @@ def write_figures(out_dir, quick: bool = False) -> dict[str, Path]:
     }
     m4 = _chladni(paths["fig4"], 20, 32, 8, 3, 150, FIG_PATTERN)
     om4 = [float(v) for v in m4.Omega]
+    if progress is not None:
+        progress("Fig. 4 (Chladni, 20x20)")
     om5 = inplane_figure(paths["fig5"])
+    if progress is not None:
+        progress("Fig. 5 (in-plane, 16x16)")
     meshes = (2, 4, 8) if quick else (2, 4, 8, 16)
-    conv = convergence_data(elements=("dkt-spacar", "ancf-tp", "ancf-fp"), meshes=meshes)
-    convergence_figure(paths["convergence"], conv)
+    kw = {"progress": progress} if progress is not None else {}
+    conv = convergence_data(elements=tuple(elements), meshes=meshes, **kw)
+    convergence_figure(paths["convergence"], conv, per_mode=True)
+    if progress is not None:
+        progress("convergence plot")
     fam = iguchi_family(m4)
     write_json(paths["json"], {
         "fig4_Omega": om4,
@@ -648,5 +730,7 @@ def write_figures(out_dir, quick: bool = False) -> dict[str, Path]:
         "fig4_mesh": "20x20 diamond, dkt-spacar, FFFF",
         "fig5_mesh": "16x16 diamond, dkt-spacar, FFFF in-plane",
         "convergence": {bc: {el: v for el, v in d.items()} for bc, d in conv.items()},
+        "convergence_meshes": list(meshes),
+        "convergence_labels": {el: ELEMENT_LABELS.get(el, el) for d in conv.values() for el in d if el != "reference"},
     })
     return paths

@@ -6,6 +6,8 @@
 * :func:`iguchi_family` -- free square plate, modes symmetric about both
   mid-lines and antisymmetric about the diagonals (Iguchi 1953), computed with
   the Rayleigh-Ritz machinery restricted to that class.
+* :func:`clamped_disk_lambdas` -- clamped circular plate, Bessel-function
+  frequency parameters.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import numpy as np
 
 from .ritz import square_diagonal_classes
 
-__all__ = ["ssss_omega", "cantilever_exact", "iguchi_family"]
+__all__ = ["ssss_omega", "cantilever_exact", "iguchi_family", "clamped_disk_lambdas"]
 
 
 def ssss_omega(n_modes: int = 10, aspect: float = 1.0) -> np.ndarray:
@@ -118,3 +120,70 @@ def iguchi_family(n_modes: int = 5, degree: int = 21, nu: float = 0.3) -> np.nda
     return square_diagonal_classes("FFFF", nu=nu, degree=degree, n_modes=n_modes)["SS-"]
 
 
+
+
+def elastica_tip(k: float, n: int = 2001):
+    """Tip of an inextensible cantilever (Euler elastica) under a dead transverse end load.
+
+    ``EI theta'' + P cos(theta) = 0`` on ``0 <= s <= L`` with ``theta(0) = 0``
+    (clamped) and ``theta'(L) = 0`` (no end moment), ``k = P L^2 / EI``.
+    Solved by shooting on the root curvature ``theta'(0)`` [1/L] to 1e-13.
+
+    Returns
+    -------
+    x, z : float
+        Tip coordinates over L (x along the undeformed axis, z along the load).
+    theta : float
+        Tip rotation [rad].
+    """
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+
+    if not (np.isfinite(k) and k >= 0):
+        raise ValueError(f"k = {k!r} must be a non-negative load parameter P L^2/EI")
+    if k == 0:
+        return 1.0, 0.0, 0.0
+
+    def rhs(s, y):
+        th, dth, x, z = y
+        return [dth, -k * np.cos(th), np.cos(th), np.sin(th)]
+
+    def shoot(c0):
+        sol = solve_ivp(rhs, (0.0, 1.0), [0.0, c0, 0.0, 0.0], rtol=1e-12, atol=1e-13)
+        return sol.y[:, -1]
+
+    # the root curvature lies in (0, k]: the bending moment at the root is at most P L
+    c0 = brentq(lambda c: shoot(c)[1], 1e-14, k, xtol=1e-14, rtol=1e-14)
+    th, _, x, z = shoot(c0)
+    return float(x), float(z), float(th)
+
+
+def clamped_disk_lambdas(n_modes: int = 6) -> np.ndarray:
+    """Frequency parameters of the clamped circular plate, with their multiplicities.
+
+    ``lambda = omega R^2 sqrt(rho h / D)`` for a plate of radius ``R``; the
+    roots ``k`` of ``J_n(k) I_{n+1}(k) + I_n(k) J_{n+1}(k) = 0`` (n nodal
+    diameters) give ``lambda = k^2``, counted once for ``n = 0`` and twice
+    (the sine and cosine modes) for ``n >= 1``. The lowest are 10.2158,
+    21.2604 (x2), 34.8770 (x2), 39.7711, 51.0300 (x2).
+
+    Returns
+    -------
+    (n_modes,) ascending array.
+    """
+    from scipy import optimize, special
+
+    if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
+        raise ValueError(f"n_modes = {n_modes!r} must be an integer >= 1")
+
+    def f(k, n):
+        return special.jv(n, k) * special.iv(n + 1, k) + special.iv(n, k) * special.jv(n + 1, k)
+
+    lam = []
+    ks = np.linspace(0.5, 3.0 + np.sqrt(4 * n_modes + 60), 4000)
+    for n in range(n_modes):
+        v = f(ks, n)
+        for i in np.nonzero(np.sign(v[:-1]) != np.sign(v[1:]))[0]:
+            k = optimize.brentq(f, ks[i], ks[i + 1], args=(n,), xtol=1e-14)
+            lam += [k * k] * (1 if n == 0 else 2)
+    return np.sort(lam)[:n_modes]

@@ -1,18 +1,122 @@
 """Sparse factorization backends behind one small interface.
 
 ``factorize(A, backend="auto")`` returns a callable ``solve(b)`` for a
-symmetric matrix ``A``; the factorization is done once and reused.
+symmetric matrix ``A`` (``b`` of shape ``(n,)`` or ``(n, k)``); the
+factorization is done once and reused by every call of ``solve``.
+
+Backends (``BACKENDS``):
+
+``scipy``
+    SciPy's SuperLU with a symmetric ordering (``MMD_AT_PLUS_A``, no
+    pivoting, symmetric mode): always installed, any nonsingular matrix.
+``cholmod``
+    CHOLMOD through scikit-sparse (``pip install "scikit-sparse<0.5"`` after
+    ``apt-get install libsuitesparse-dev``): supernodal Cholesky.
+``cholespy``
+    CHOLMOD as bundled by the cholespy wheel.
+``pardiso``
+    Intel MKL PARDISO through pypardiso (symmetric positive definite mode,
+    upper triangle only).
+``slepc``
+    PETSc's MUMPS Cholesky through petsc4py (serial here; under ``mpiexec``
+    :mod:`flexplate.solvers.slepc` distributes assembly and the eigensolve).
+``auto``
+    The best installed: cholmod, pardiso, cholespy, then scipy. The Cholesky
+    backends need a positive definite matrix; when one reports that it is
+    not (an indefinite tangent past a limit point), ``auto`` falls back to
+    SuperLU, while an explicitly named backend raises
+    :class:`NotPositiveDefiniteError`.
+
+``resolve(backend)`` names the backend ``auto`` would use; ``installed()``
+lists the installed ones; ``set_default(backend)`` makes ``auto`` mean that
+backend in this process (the command line's ``--solver``).
 """
 
 from __future__ import annotations
+
+import importlib.util
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..errors import InputError
+from ..errors import FlexplateError, InputError
 
-BACKENDS = ("auto", "scipy")
+BACKENDS = ("auto", "scipy", "cholmod", "cholespy", "pardiso", "slepc")
+AUTO_ORDER = ("cholmod", "pardiso", "cholespy", "scipy")
+CHOLESKY = ("cholmod", "cholespy", "pardiso", "slepc")
+
+_MODULES = {
+    "scipy": "scipy.sparse.linalg",
+    "cholmod": "sksparse",
+    "cholespy": "cholespy",
+    "pardiso": "pypardiso",
+    "slepc": "petsc4py",
+}
+_INSTALL = {
+    "cholmod": 'apt-get install libsuitesparse-dev libopenblas0-pthread && pip install "scikit-sparse<0.5"',
+    "cholespy": "pip install cholespy  (or pip install 'flexplate[fast]')",
+    "pardiso": "pip install pypardiso  (or pip install 'flexplate[fast]'; x86_64 only)",
+    "slepc": "apt-get install python3-petsc4py python3-slepc4py and use /usr/bin/python3 (see README, Faster solvers)",
+}
+
+
+_DEFAULT = {"backend": "auto"}
+
+
+def set_default(backend: str) -> None:
+    """What ``auto`` means from now on in this process (``"auto"``: the best installed)."""
+    if backend != "auto":
+        resolve(backend)
+    _DEFAULT["backend"] = backend
+
+
+class NotPositiveDefiniteError(FlexplateError):
+    """A Cholesky backend found the matrix not positive definite."""
+
+
+def _importable(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def available(backend: str) -> bool:
+    """Whether a backend's Python package can be imported here."""
+    if backend == "auto":
+        return True
+    if backend not in _MODULES:
+        raise InputError(f"solver backend {backend!r} is not known; allowed: {', '.join(BACKENDS)}")
+    if backend == "slepc":
+        from .slepc import setup_paths
+
+        setup_paths()
+        return _importable("petsc4py") and _importable("slepc4py")
+    if backend == "cholmod":
+        return _importable("sksparse.cholmod")
+    return _importable(_MODULES[backend])
+
+
+def installed() -> list[str]:
+    """Installed backends, best first (``auto`` picks the first)."""
+    out = [b for b in AUTO_ORDER if available(b)]
+    if available("slepc"):
+        out.insert(len(out) - 1, "slepc")
+    return out
+
+
+def resolve(backend: str = "auto") -> str:
+    """The concrete backend ``backend`` means here; an error if it is not installed."""
+    if backend not in BACKENDS:
+        raise InputError(f"solver backend {backend!r} is not known; allowed: {', '.join(BACKENDS)}")
+    if backend == "auto":
+        if _DEFAULT["backend"] != "auto":
+            return resolve(_DEFAULT["backend"])
+        return next(b for b in AUTO_ORDER if available(b))
+    if not available(backend):
+        raise InputError(f"solver backend {backend!r} is not installed here; install it with: {_INSTALL[backend]}")
+    return backend
 
 
 def factorize(A, backend: str = "auto"):
@@ -21,23 +125,134 @@ def factorize(A, backend: str = "auto"):
     Parameters
     ----------
     A : sparse matrix (n, n)
+        Symmetric; positive definite for the Cholesky backends.
     backend : str
-        ``"scipy"`` (SuperLU with a symmetric ordering) or ``"auto"``.
+        One of ``BACKENDS``.
     """
-    if backend not in BACKENDS:
-        raise InputError(f"solver backend {backend!r} is not known; allowed: {', '.join(BACKENDS)}")
+    name = resolve(backend)
     A = sp.csc_matrix(A)
-    lu = spla.splu(
-        A,
-        permc_spec="MMD_AT_PLUS_A",
-        diag_pivot_thresh=0.0,
-        options={"SymmetricMode": True},
-    )
+    if name != "scipy":
+        try:
+            return _FACTORIZERS[name](A)
+        except NotPositiveDefiniteError:
+            if backend != "auto" or _DEFAULT["backend"] != "auto":
+                raise
+    return _superlu(A)
+
+
+# -- the backends ------------------------------------------------------------
+def _superlu(A):
+    lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
     return lu.solve
 
 
+def _cholmod(A):
+    from sksparse import cholmod
+
+    try:
+        f = cholmod.cholesky(A)
+    except cholmod.CholmodNotPositiveDefiniteError as exc:
+        raise NotPositiveDefiniteError(f"CHOLMOD: the matrix is not positive definite ({exc})") from None
+    return f.solve_A
+
+
+def _cholespy(A):
+    import cholespy
+
+    n = A.shape[0]
+    L = sp.tril(A, format="csc")
+    L.sort_indices()
+    try:
+        solver = cholespy.CholeskySolverD(
+            n, L.indptr.astype(np.int32), L.indices.astype(np.int32), np.ascontiguousarray(L.data),
+            cholespy.MatrixType.CSC,
+        )
+    except ValueError as exc:
+        raise NotPositiveDefiniteError(f"cholespy: {exc}") from None
+
+    def solve(b):
+        b = np.ascontiguousarray(b, dtype=float)
+        x = np.empty_like(b)
+        solver.solve(b, x)
+        if not np.all(np.isfinite(x)):
+            raise NotPositiveDefiniteError("cholespy: the factorization failed (matrix not positive definite)")
+        return x
+
+    # a non-positive-definite matrix shows as non-finite solutions: probe once
+    solve(np.ones(n))
+    return solve
+
+
+class _Pardiso:
+    """MKL PARDISO, real symmetric positive definite (mtype 2), factor kept."""
+
+    def __init__(self, A):
+        import ctypes
+
+        from pypardiso.pardiso_wrapper import PyPardisoError, PyPardisoSolver
+
+        self._ct = ctypes
+        self._err = PyPardisoError
+        U = sp.triu(A, format="csr")
+        U.sort_indices()
+        self.n = U.shape[0]
+        self.data = np.ascontiguousarray(U.data)
+        self.ia = (U.indptr + 1).astype(np.int32)
+        self.ja = (U.indices + 1).astype(np.int32)
+        self.ps = PyPardisoSolver(mtype=2)
+        self.ps.set_iparm(1, 2)  # nested dissection (METIS)
+        self.ps.set_iparm(34, 0)
+        try:
+            self._call(12, np.zeros((self.n, 1), order="F"))
+        except self._err as exc:
+            raise NotPositiveDefiniteError(f"PARDISO: factorization failed ({exc})") from None
+
+    def _call(self, phase, b):
+        ct = self._ct
+        x = np.zeros_like(b)
+        err = ct.c_int32(0)
+        i32 = ct.POINTER(ct.c_int32)
+        f64 = ct.POINTER(ct.c_double)
+        ps = self.ps
+        ps._mkl_pardiso(
+            ps.pt.ctypes.data_as(ct.POINTER(ps._pt_type[0])), ct.byref(ct.c_int32(1)), ct.byref(ct.c_int32(1)),
+            ct.byref(ct.c_int32(ps.mtype)), ct.byref(ct.c_int32(phase)), ct.byref(ct.c_int32(self.n)),
+            self.data.ctypes.data_as(f64), self.ia.ctypes.data_as(i32), self.ja.ctypes.data_as(i32),
+            ps.perm.ctypes.data_as(i32), ct.byref(ct.c_int32(1 if b.ndim == 1 else b.shape[1])),
+            ps.iparm.ctypes.data_as(i32), ct.byref(ct.c_int32(0)), b.ctypes.data_as(f64), x.ctypes.data_as(f64),
+            ct.byref(err),
+        )
+        if err.value != 0:
+            raise self._err(err.value)
+        return x
+
+    def __call__(self, b):
+        b = np.asarray(b, dtype=float)
+        return np.ascontiguousarray(self._call(33, np.asfortranarray(b)))
+
+    def __del__(self):
+        try:
+            self._call(-1, np.zeros((0, 1), order="F"))
+        except Exception:
+            pass
+
+
+def _pardiso(A):
+    return _Pardiso(A)
+
+
+def _petsc(A):
+    from .slepc import petsc_cholesky
+
+    return petsc_cholesky(A)
+
+
+_FACTORIZERS = {"cholmod": _cholmod, "cholespy": _cholespy, "pardiso": _pardiso, "slepc": _petsc}
+
+
+# -- helpers -------------------------------------------------------------------
 def as_operator(solve, n: int) -> spla.LinearOperator:
-    return spla.LinearOperator((n, n), matvec=solve, dtype=float)
+    return spla.LinearOperator((n, n), matvec=solve, matmat=solve, dtype=float)
 
 
 def eig_dense(K, M):

@@ -1,0 +1,63 @@
+"""Internal force + tangent evaluations per second, per element (one process).
+
+``python bench/kernel_rate.py [--whatif]`` prints JSON rows. The kernel is
+evaluated the way ``Model`` evaluates it (chunks of cells), at a deformed state.
+``--whatif`` also times the DKT with its two three-operand ``einsum`` calls
+(``D^T S D``) routed through ``einsum(..., optimize=True)``: a measurement of
+the recommended change, made by wrapping ``numpy`` inside the benchmark only.
+"""
+
+import json
+import sys
+import time
+
+import numpy as np
+
+import _common  # noqa: F401
+
+
+def rate(element, n, repeat=2, module_patch=None):
+    from flexplate.material import Material, Section
+    from flexplate.mesh import rectangle_quads, rectangle_triangles
+    from flexplate.model import Model
+
+    mesh = rectangle_triangles(n, pattern="/") if element.startswith("dkt") else rectangle_quads(n)
+    m = Model(mesh, element, Section(Material(1.0, 0.3, 1.0), 0.01), "FFFF", "full")
+    q = m.q0 + 1e-3 * np.random.default_rng(0).standard_normal(m.q0.shape)
+    nd = len(m.element.dof_names)
+    chunks = m._chunks() if m.chunked else [(slice(None), np.arange(mesh.n_nodes), m.kernel)]
+    qn = q.reshape(-1, nd)
+    best_w = best_c = np.inf
+    for _ in range(repeat):
+        t, c = time.perf_counter(), time.process_time()
+        for _, nodes, ck in chunks:
+            ck.force_and_tangent(qn[nodes].ravel())
+        best_w, best_c = min(best_w, time.perf_counter() - t), min(best_c, time.process_time() - c)
+    return {"element": element, "cells": mesh.n_cells, "chunk": m.chunk_size, "wall_rate": mesh.n_cells / best_w,
+            "cpu_rate": mesh.n_cells / best_c}
+
+
+class _NumpyOptimized:
+    """``numpy`` with ``einsum(optimize=True)`` for three or more operands."""
+
+    def __getattr__(self, name):
+        return getattr(np, name)
+
+    @staticmethod
+    def einsum(*args, **kw):
+        if isinstance(args[0], str) and args[0].count(",") >= 2:
+            kw.setdefault("optimize", True)
+        return np.einsum(*args, **kw)
+
+
+if __name__ == "__main__":
+    rows = [rate("dkt-spacar", 256), rate("dkt-batoz", 128), rate("ancf-tp", 64), rate("ancf-fp", 32)]
+    if "--whatif" in sys.argv:
+        from flexplate.elements import dkt_spacar
+
+        dkt_spacar.np = _NumpyOptimized()
+        r = rate("dkt-spacar", 256)
+        r["element"] = "dkt-spacar (einsum optimize=True, what-if)"
+        rows.append(r)
+        dkt_spacar.np = np
+    print(json.dumps(rows))

@@ -1,0 +1,3 @@
+"""Dynamic examples (generalized-alpha): defined in a later step."""
+
+EXAMPLES = ()

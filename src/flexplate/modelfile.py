@@ -1,0 +1,949 @@
+"""TOML model files: validate, build and run (``flexplate run model.toml``).
+
+The format is described in ``docs/model-format.md``. In short::
+
+    title = "clamped circular plate"
+    element = "dkt-batoz"          # optional: default_triangle(mesh) / "ancf-tp" on quads
+    thickness = 0.01
+    subproblem = "transverse"      # transverse | inplane | full
+
+    [geometry]                     # type = rectangle | mesh | circle | annulus | lshape
+    type = "mesh"
+    file = "disk.msh"              # relative to the model file
+
+    [material]
+    E = 1.0
+    nu = 0.3
+    rho = 1.0
+
+    [boundary]                     # edges x0 y0 x1 y1: F S C M; other node sets: F S C
+    boundary = "C"
+
+    [[load]]                       # edge | nodal_force | nodal_moment | gravity | pressure | slope_moment
+    type = "pressure"
+    p = 1.0
+
+    [[analysis]]                   # modal | static | nonlinear_static | buckling (dynamic: reserved)
+    type = "modal"
+    n_modes = 6
+    output = ["json", "csv", "vtu"]
+
+Everything is checked before any computation starts: the schema (unknown keys,
+types, ranges), then the model it builds (mesh file, node-set names, element
+and mesh compatibility, restrained static problems, loads the element
+provides, optional packages the outputs need). Every error is a
+:class:`ModelFileError` naming the file, the line and the key path, e.g.
+``plate.toml:9: material.nu: 0.5 is not allowed; allowed: -1 < nu < 0.5``.
+
+Rigid bodies, joints and dynamic analyses are reserved (``[[rigid_body]]``,
+``[[joint]]``, ``type = "dynamic"``): :func:`dynamics_hook` is the one place
+where they plug in.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import FlexplateError, InputError
+
+ANALYSIS_TYPES = ("modal", "static", "nonlinear_static", "buckling", "dynamic")
+RESERVED_TABLES = ("rigid_body", "joint")
+OUTPUT_FORMATS = ("json", "csv", "vtu", "xdmf")
+GEOMETRY_TYPES = ("rectangle", "mesh", "circle", "annulus", "lshape")
+LOAD_TYPES = ("edge", "nodal_force", "nodal_moment", "gravity", "pressure", "slope_moment")
+EDGE_LETTERS = "FSCM"
+SET_LETTERS = "FSC"
+#: guards against runaway documents (a typo of 10000 for 100)
+MAX_CELLS = 2_000_000
+
+
+class ModelFileError(InputError):
+    """An error in a model file, with its file, line and key path."""
+
+
+# -- key paths and their lines ----------------------------------------------------
+_BARE = r"[A-Za-z0-9_-]+"
+_KEYPART = rf'(?:{_BARE}|"(?:[^"\\]|\\.)*"|\'[^\']*\')'
+_DOTTED = rf"{_KEYPART}(?:\s*\.\s*{_KEYPART})*"
+_HEADER_RE = re.compile(rf"^\s*(\[\[|\[)\s*({_DOTTED})\s*(\]\]|\])")
+_KEY_RE = re.compile(rf"^\s*({_DOTTED})\s*=")
+
+
+def _split_dotted(text: str) -> list[str]:
+    parts = re.findall(_KEYPART, text)
+    return [p[1:-1] if p[:1] in "\"'" else p for p in parts]
+
+
+def _scan_value(rest: str, depth: int, in_string: str | None):
+    """Bracket depth and open multi-line string after scanning ``rest``."""
+    i = 0
+    while i < len(rest):
+        if in_string:
+            j = rest.find(in_string, i)
+            if j < 0:
+                return depth, in_string
+            i, in_string = j + 3, None
+            continue
+        ch = rest[i]
+        if rest.startswith('"""', i) or rest.startswith("'''", i):
+            in_string = rest[i : i + 3]
+            i += 3
+        elif ch == '"':
+            i += 1
+            while i < len(rest) and rest[i] != '"':
+                i += 2 if rest[i] == "\\" else 1
+            i += 1
+        elif ch == "'":
+            j = rest.find("'", i + 1)
+            i = len(rest) if j < 0 else j + 1
+        elif ch == "#":
+            break
+        else:
+            if ch in "[{":
+                depth += 1
+            elif ch in "]}":
+                depth -= 1
+            i += 1
+    return max(depth, 0), in_string
+
+
+def key_lines(text: str) -> dict[str, int]:
+    """Map every key path of a TOML text to its (1-based) line.
+
+    Paths are dotted, with array-of-tables indices: ``material.nu``,
+    ``analysis[1].n_modes``, ``geometry`` (the table header's line).
+    Keys inside inline tables and the elements of arrays map to the line
+    of the key that holds them (see :func:`line_of`).
+    """
+    lines: dict[str, int] = {}
+    counts: dict[str, int] = {}
+    current = ""
+    depth, in_string = 0, None
+
+    def resolve(parts):
+        path = ""
+        for p in parts:
+            path = f"{path}.{p}" if path else p
+            if path in counts:
+                path = f"{path}[{counts[path] - 1}]"
+        return path
+
+    for no, line in enumerate(text.splitlines(), start=1):
+        if in_string or depth:
+            depth, in_string = _scan_value(line, depth, in_string)
+            continue
+        m = _HEADER_RE.match(line)
+        if m:
+            parts = _split_dotted(m.group(2))
+            parent = resolve(parts[:-1])
+            base = f"{parent}.{parts[-1]}" if parent else parts[-1]
+            if m.group(1) == "[[":
+                counts[base] = counts.get(base, 0) + 1
+                current = f"{base}[{counts[base] - 1}]"
+                lines.setdefault(base, no)
+            else:
+                current = base
+            lines.setdefault(current, no)
+            continue
+        m = _KEY_RE.match(line)
+        if m:
+            parts = _split_dotted(m.group(1))
+            path = current
+            for p in parts:
+                path = f"{path}.{p}" if path else p
+                lines.setdefault(path, no)
+            depth, in_string = _scan_value(line[m.end():], 0, None)
+    return lines
+
+
+def line_of(lines: dict[str, int], path: str) -> int | None:
+    """Line of ``path``, or of its nearest parent that has one."""
+    while path:
+        if path in lines:
+            return lines[path]
+        m = re.match(r"^(.*)(\[\d+\]|\.[^.\[\]]+)$", path)
+        if not m:
+            break
+        path = m.group(1)
+    return None
+
+
+@dataclass
+class Source:
+    """A model file's name, text and key lines: makes located errors."""
+
+    name: str
+    text: str = ""
+    lines: dict = field(default_factory=dict)
+
+    def error(self, path: str, message: str) -> ModelFileError:
+        line = line_of(self.lines, path) if path else None
+        where = f"{self.name}:{line}" if line else self.name
+        return ModelFileError(f"{where}: {path}: {message}" if path else f"{where}: {message}")
+
+
+# -- value checkers -------------------------------------------------------------------
+REQUIRED = object()
+
+
+def _type_name(v) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "an array",
+            dict: "a table"}.get(type(v), f"a {type(v).__name__}")
+
+
+def _show(v) -> str:
+    text = repr(v)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+class Num:
+    def __init__(self, allowed="a number", ok=lambda v: True):
+        self.allowed, self.ok = allowed, ok
+
+    def __call__(self, src, path, v):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise src.error(path, f"{_show(v)} is {_type_name(v)}, not a number; allowed: {self.allowed}")
+        v = float(v)
+        if not math.isfinite(v) or not self.ok(v):
+            raise src.error(path, f"{_show(v)} is not allowed; allowed: {self.allowed}")
+        return v
+
+
+class Int:
+    def __init__(self, lo=1, hi=None):
+        self.lo, self.hi = lo, hi
+        self.allowed = f"an integer >= {lo}" + (f" and <= {hi}" if hi is not None else "")
+
+    def __call__(self, src, path, v):
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise src.error(path, f"{_show(v)} is {_type_name(v)}; allowed: {self.allowed}")
+        if v < self.lo or (self.hi is not None and v > self.hi):
+            raise src.error(path, f"{v} is not allowed; allowed: {self.allowed}")
+        return v
+
+
+class Bool:
+    def __call__(self, src, path, v):
+        if not isinstance(v, bool):
+            raise src.error(path, f"{_show(v)} is {_type_name(v)}; allowed: true or false")
+        return v
+
+
+class Str:
+    def __init__(self, pattern=None, allowed="a string"):
+        self.pattern, self.allowed = pattern, allowed
+
+    def __call__(self, src, path, v):
+        if not isinstance(v, str) or (self.pattern and not re.fullmatch(self.pattern, v)):
+            raise src.error(path, f"{_show(v)} is not allowed; allowed: {self.allowed}")
+        return v
+
+
+class Choice:
+    def __init__(self, *options, upper=False):
+        self.options, self.upper = options, upper
+
+    def __call__(self, src, path, v):
+        w = v.upper() if self.upper and isinstance(v, str) else v
+        if not isinstance(v, str) or w not in self.options:
+            raise src.error(path, f"{_show(v)} is not allowed; allowed: {', '.join(map(repr, self.options))}")
+        return w
+
+
+class Vec3:
+    def __call__(self, src, path, v):
+        if not isinstance(v, list) or len(v) != 3:
+            raise src.error(path, f"{_show(v)} is not allowed; allowed: an array of 3 numbers [x, y, z]")
+        return tuple(Num("a finite number")(src, f"{path}[{i}]", x) for i, x in enumerate(v))
+
+
+class NodeRef:
+    def __call__(self, src, path, v):
+        if isinstance(v, str) and v:
+            return v
+        if isinstance(v, list) and v:
+            return tuple(Int(0)(src, f"{path}[{i}]", x) for i, x in enumerate(v))
+        raise src.error(path, f"{_show(v)} is not allowed; allowed: a node-set name or a non-empty array of node indices")
+
+
+class Formats:
+    def __call__(self, src, path, v):
+        if not isinstance(v, list):
+            raise src.error(path, f"{_show(v)} is not allowed; allowed: an array of {', '.join(map(repr, OUTPUT_FORMATS))}")
+        out = [Choice(*OUTPUT_FORMATS)(src, f"{path}[{i}]", x) for i, x in enumerate(v)]
+        if len(set(out)) != len(out):
+            raise src.error(path, "lists a format twice")
+        return out
+
+
+class Solver:
+    def __call__(self, src, path, v):
+        from .solvers import BACKENDS
+
+        return Choice(*BACKENDS)(src, path, v)
+
+
+class ElementName:
+    def __call__(self, src, path, v):
+        from .elements.base import ELEMENTS, element_class
+
+        if not isinstance(v, str):
+            raise src.error(path, f"{_show(v)} is {_type_name(v)}; allowed: an element name")
+        try:
+            element_class(v)
+        except InputError:
+            raise src.error(path, f"{v!r} is not a known element; allowed: {', '.join(sorted(ELEMENTS))}") from None
+        return v
+
+
+POSITIVE = Num("a number > 0", lambda v: v > 0)
+FINITE = Num("a finite number")
+NAME = Str(r"[A-Za-z0-9_.-]+", "a name of letters, digits, '_', '-', '.'")
+
+# -- the schema -----------------------------------------------------------------------
+TOP = {
+    "title": (Str(), None),
+    "element": (ElementName(), None),
+    "thickness": (POSITIVE, REQUIRED),
+    "subproblem": (Choice("transverse", "inplane", "full"), "transverse"),
+}
+TOP_TABLES = ("geometry", "material", "boundary", "load", "analysis") + RESERVED_TABLES
+
+
+def _geometry_schema():
+    from .meshgen import ALL_PATTERNS
+
+    return {
+        "rectangle": {"a": (POSITIVE, 1.0), "b": (POSITIVE, None), "nx": (Int(1, 4000), 8),
+                      "ny": (Int(1, 4000), None), "pattern": (Choice(*ALL_PATTERNS), None)},
+        "mesh": {"file": (Str(r".+", "a file name"), REQUIRED), "format": (Str(r".+", "a meshio format name"), None)},
+        "circle": {"radius": (POSITIVE, 1.0), "size": (POSITIVE, REQUIRED),
+                   "generator": (Choice("auto", "gmsh", "meshgen"), "auto")},
+        "annulus": {"radius": (POSITIVE, 1.0), "inner_radius": (POSITIVE, 0.5), "size": (POSITIVE, REQUIRED)},
+        "lshape": {"a": (POSITIVE, 1.0), "size": (POSITIVE, REQUIRED)},
+    }
+
+
+MATERIAL = {
+    "E": (Num("E > 0", lambda v: v > 0), REQUIRED),
+    "nu": (Num("-1 < nu < 0.5", lambda v: -1 < v < 0.5), REQUIRED),
+    "rho": (Num("rho > 0", lambda v: v > 0), REQUIRED),
+}
+LOADS = {
+    "edge": {"edge": (Str(r".+", "a node-set name"), REQUIRED), "force": (Vec3(), (0.0, 0.0, 0.0)),
+             "moment": (Vec3(), (0.0, 0.0, 0.0))},
+    "nodal_force": {"nodes": (NodeRef(), REQUIRED), "force": (Vec3(), REQUIRED)},
+    "nodal_moment": {"nodes": (NodeRef(), REQUIRED), "moment": (Vec3(), REQUIRED), "follower": (Bool(), False)},
+    "gravity": {"g": (Vec3(), (0.0, 0.0, -9.81))},
+    "pressure": {"p": (FINITE, REQUIRED)},
+    "slope_moment": {"nodes": (NodeRef(), REQUIRED), "moment": (FINITE, REQUIRED)},
+}
+ANALYSIS_COMMON = {
+    "name": (NAME, None),
+    "subproblem": (Choice("transverse", "inplane", "full"), None),
+    "output": (Formats(), ["json"]),
+}
+ANALYSES = {
+    "modal": {"n_modes": (Int(1, 10000), 10), "kind": (Choice("transverse", "inplane", "any"), None),
+              "shift": (FINITE, None), "rigid_tol": (POSITIVE, 1e-4), "dense_limit": (Int(0), 200),
+              "solver": (Solver(), "auto")},
+    "static": {"solver": (Solver(), "auto")},
+    "nonlinear_static": {"n_steps": (Int(1, 100000), 10), "target": (Num("a number > 0", lambda v: v > 0), 1.0),
+                         "tol": (POSITIVE, 1e-9), "max_iter": (Int(1, 1000), 25), "max_cuts": (Int(0, 60), 10),
+                         "line_search": (Bool(), True), "arc_length": (Bool(), False),
+                         "arc_length_radius": (POSITIVE, None), "max_increments": (Int(1, 100000), 500),
+                         "extrapolate": (Bool(), True), "solver": (Solver(), "auto")},
+    "buckling": {"n_modes": (Int(1, 1000), 4), "solver": (Solver(), "auto")},
+}
+
+
+def _table(src, path, v, header=None):
+    if not isinstance(v, dict):
+        raise src.error(path, f"{_show(v)} is {_type_name(v)}; allowed: a table [{header or path}]")
+    return v
+
+
+def _fields(src, path, d: dict, schema: dict, also=()) -> dict:
+    """Check ``d`` against ``schema`` {key: (checker, default)}; unknown keys are errors."""
+    allowed = list(schema) + list(also)
+    for k in d:
+        if k not in allowed:
+            raise src.error(f"{path}.{k}" if path else k,
+                            f"unknown key {k!r}; allowed here: {', '.join(allowed)}")
+    out = {}
+    for k, (check, default) in schema.items():
+        p = f"{path}.{k}" if path else k
+        if k in d:
+            out[k] = check(src, p, d[k])
+        elif default is REQUIRED:
+            raise src.error(path, f"missing key {k!r} ({check.allowed if hasattr(check, 'allowed') else 'required'})")
+        else:
+            out[k] = default
+    return out
+
+
+def _typed(src, path, d, schemas: dict, kinds, what) -> tuple[str, dict]:
+    if "type" not in d:
+        raise src.error(path, f"missing key 'type'; allowed: {', '.join(map(repr, kinds))}")
+    kind = Choice(*kinds)(src, f"{path}.type", d["type"])
+    return kind, schemas.get(kind, {})
+
+
+# -- validated document ----------------------------------------------------------------
+@dataclass
+class AnalysisSpec:
+    index: int
+    path: str
+    type: str
+    name: str
+    subproblem: str
+    output: list
+    settings: dict
+    runner: object = None  # dynamics: the callable returned by dynamics_hook
+
+
+@dataclass
+class ModelSpec:
+    """A validated model file, and (after :func:`build`) its mesh, models and loads."""
+
+    source: Source
+    folder: Path
+    title: str | None
+    element: str | None
+    thickness: float
+    subproblem: str
+    geometry: dict
+    material: dict
+    boundary: dict
+    loads: list
+    analyses: list
+    mesh: object = None
+    section: object = None
+    element_name: str | None = None
+    load_terms: list = field(default_factory=list)
+    models: dict = field(default_factory=dict)
+
+    def model(self, subproblem: str):
+        """The Model of a sub-problem (built once)."""
+        from .model import EDGE_NAMES, Model
+
+        if subproblem not in self.models:
+            bc = "".join(self.boundary.get(e, "F") for e in EDGE_NAMES)
+            sets = {k: v for k, v in self.boundary.items() if k not in EDGE_NAMES}
+            self.models[subproblem] = Model(self.mesh, self.element_name, self.section, bc, subproblem,
+                                            node_set_bcs=sets)
+        return self.models[subproblem]
+
+
+def dynamics_hook(doc: dict, src: Source, spec: ModelSpec):
+    """The one hook for rigid bodies, joints and dynamic analyses.
+
+    Called during validation (before anything is computed) when the document
+    has ``[[rigid_body]]`` or ``[[joint]]`` tables or a ``type = "dynamic"``
+    analysis block. An implementation validates those tables (raising
+    ``src.error(key_path, message)``) and returns a runner
+    ``runner(spec, analysis: AnalysisSpec, out: Path, progress) -> dict``
+    (the summary of one dynamic block, with a ``"files"`` list), which
+    :func:`run` calls for every ``type = "dynamic"`` block.
+
+    This version has no multibody dynamics yet: it reports the first such
+    table as not supported.
+    """
+    for key in RESERVED_TABLES:
+        if key in doc:
+            raise src.error(f"{key}[0]" if isinstance(doc[key], list) else key,
+                            f"[[{key}]] tables are not yet supported by this version of flexplate "
+                            "(rigid bodies and joints come with the dynamic analyses)")
+    for i, a in enumerate(doc.get("analysis") or []):
+        if isinstance(a, dict) and a.get("type") == "dynamic":
+            raise src.error(f"analysis[{i}].type", "type = \"dynamic\" is not yet supported by this version of "
+                            "flexplate; allowed now: 'modal', 'static', 'nonlinear_static', 'buckling'")
+    return None
+
+
+def check_document(doc: dict, src: Source, folder: Path | None = None) -> ModelSpec:
+    """Validate a parsed document against the schema (no mesh is built yet)."""
+    if not isinstance(doc, dict):
+        raise src.error("", "the document is not a TOML table")
+    top = _fields(src, "", {k: v for k, v in doc.items() if k not in TOP_TABLES}, TOP)
+    if "geometry" not in doc:
+        raise src.error("", "missing table [geometry]; allowed types: " + ", ".join(map(repr, GEOMETRY_TYPES)))
+    g = _table(src, "geometry", doc["geometry"])
+    gkind, gschema = _typed(src, "geometry", g, _geometry_schema(), GEOMETRY_TYPES, "geometry")
+    geometry = {"type": gkind, **_fields(src, "geometry", g, gschema, also=("type",))}
+    if "material" not in doc:
+        raise src.error("", "missing table [material] (E, nu, rho)")
+    material = _fields(src, "material", _table(src, "material", doc["material"]), MATERIAL)
+    boundary = {}
+    if "boundary" in doc:
+        for k, v in _table(src, "boundary", doc["boundary"]).items():
+            letters = EDGE_LETTERS if k in ("x0", "y0", "x1", "y1") else SET_LETTERS
+            boundary[k] = Choice(*letters, upper=True)(src, f"boundary.{k}", v)
+    loads = []
+    raw_loads = doc.get("load", [])
+    if not isinstance(raw_loads, list):
+        raise src.error("load", "must be an array of tables [[load]]")
+    for i, ld in enumerate(raw_loads):
+        p = f"load[{i}]"
+        ld = _table(src, p, ld, "[load]")
+        kind, schema = _typed(src, p, ld, LOADS, LOAD_TYPES, "load")
+        loads.append({"type": kind, "path": p, **_fields(src, p, ld, schema, also=("type",))})
+    raw = doc.get("analysis")
+    if raw is None:
+        raise src.error("", "missing [[analysis]]; allowed types: " + ", ".join(map(repr, ANALYSIS_TYPES)))
+    if not isinstance(raw, list) or not raw:
+        raise src.error("analysis", "must be an array of tables [[analysis]] (at least one)")
+    spec = ModelSpec(src, folder or Path("."), top["title"], top["element"], top["thickness"], top["subproblem"],
+                     geometry, material, boundary, loads, [])
+    runner = None
+    if any(k in doc for k in RESERVED_TABLES) or any(isinstance(a, dict) and a.get("type") == "dynamic" for a in raw):
+        runner = dynamics_hook(doc, src, spec)
+    counts = {}
+    for a in raw:
+        if isinstance(a, dict) and isinstance(a.get("type"), str):
+            counts[a["type"]] = counts.get(a["type"], 0) + 1
+    names = set()
+    for i, a in enumerate(raw):
+        p = f"analysis[{i}]"
+        a = _table(src, p, a, "[analysis]")
+        kind, schema = _typed(src, p, a, ANALYSES, ANALYSIS_TYPES, "analysis")
+        if kind == "dynamic":
+            settings = {k: v for k, v in a.items() if k not in ANALYSIS_COMMON and k != "type"}
+            common = _fields(src, p, {k: v for k, v in a.items() if k in ANALYSIS_COMMON}, ANALYSIS_COMMON)
+        else:
+            vals = _fields(src, p, a, {**ANALYSIS_COMMON, **schema}, also=("type",))
+            common = {k: vals.pop(k) for k in ANALYSIS_COMMON}
+            settings = vals
+        name = common["name"] or (kind if counts.get(kind, 0) == 1 else f"{kind}{i + 1}")
+        if name in names:
+            raise src.error(f"{p}.name", f"{name!r} is used by an earlier analysis; names must be unique")
+        names.add(name)
+        spec.analyses.append(AnalysisSpec(i, p, kind, name, common["subproblem"] or top["subproblem"],
+                                          common["output"], settings, runner if kind == "dynamic" else None))
+    return spec
+
+
+def parse(path) -> tuple[dict, Source]:
+    """Read and parse a model file: (document, source)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ModelFileError(f"{path}: model file does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ModelFileError(f"{path}: model file cannot be read ({type(exc).__name__}: {exc})") from None
+    return parse_text(text, str(path))
+
+
+def parse_text(text: str, name: str = "<model>") -> tuple[dict, Source]:
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        msg = str(exc)
+        m = re.search(r"\(at line (\d+), column (\d+)\)", msg)
+        where = f"{name}:{m.group(1)}" if m else name
+        msg = re.sub(r"\s*\(at line \d+, column \d+\)", "", msg) + (f" (column {m.group(2)})" if m else "")
+        raise ModelFileError(f"{where}: malformed TOML: {msg}") from None
+    return doc, Source(name, text, key_lines(text))
+
+
+# -- building (still before any computation) ------------------------------------------------
+def _mesh(spec: ModelSpec):
+    from . import meshgen
+    from .errors import MeshError
+    from .mesh import rectangle_quads
+
+    src, g = spec.source, spec.geometry
+    kind = g["type"]
+    try:
+        if kind == "rectangle":
+            nx = g["nx"]
+            ny = g["ny"] or nx
+            if nx * ny > MAX_CELLS:
+                raise src.error("geometry.nx", f"nx * ny = {nx * ny} cells is too many; allowed: at most {MAX_CELLS}")
+            cell = "triangle"
+            if spec.element:
+                from .elements.base import element_class
+
+                cell = element_class(spec.element).cell_type
+            if cell == "quad":
+                if g["pattern"] is not None:
+                    raise src.error("geometry.pattern", f"element {spec.element!r} uses quadrilaterals; a triangle "
+                                    "pattern is not allowed here")
+                return rectangle_quads(nx, ny, g["a"], g["b"])
+            pattern = g["pattern"]
+            if pattern is None:
+                from .paper.reproduce import pattern_for
+
+                bc = "".join(spec.boundary.get(e, "F") for e in ("x0", "y0", "x1", "y1"))
+                pattern = pattern_for(bc, spec.subproblem)
+            return meshgen.structured_triangles(nx, ny, g["a"], g["b"], pattern)
+        if kind == "mesh":
+            from .meshio_io import read_mesh
+
+            f = Path(g["file"])
+            f = f if f.is_absolute() else spec.folder / f
+            try:
+                mesh = read_mesh(f, g["format"])
+            except FlexplateError as exc:
+                raise src.error("geometry.file", str(exc)) from None
+            if mesh.n_cells > MAX_CELLS:
+                raise src.error("geometry.file", f"{mesh.n_cells} cells is too many; allowed: at most {MAX_CELLS}")
+            return mesh
+        ext = {"circle": 2 * g.get("radius", 1.0), "annulus": 2 * g.get("radius", 1.0), "lshape": g.get("a", 1.0)}[kind]
+        if (ext / g["size"]) ** 2 > MAX_CELLS / 2:
+            raise src.error("geometry.size", f"{g['size']!r} is too small for a plate of extent {ext:g}; allowed: "
+                            f"size >= {ext / math.sqrt(MAX_CELLS / 2):.3g}")
+        from .meshio_io import gmsh_available, gmsh_mesh
+
+        if kind == "circle":
+            use_gmsh = g["generator"] == "gmsh" or (g["generator"] == "auto" and gmsh_available())
+            if not use_gmsh:
+                n = max(1, int(round(g["radius"] / g["size"])))
+                return meshgen.disk(n, g["radius"], jitter=0.1, seed=0)
+            if not gmsh_available():
+                raise src.error("geometry.generator", "'gmsh' needs the optional package gmsh: "
+                                "pip install 'flexplate[gmsh]' (or generator = 'meshgen')")
+            return gmsh_mesh("circle", g["size"], radius=g["radius"])
+        if not gmsh_available():
+            raise src.error("geometry.type", f"{kind!r} meshes are generated with the optional package gmsh: "
+                            "pip install 'flexplate[gmsh]'")
+        if kind == "annulus":
+            if g["inner_radius"] >= g["radius"]:
+                raise src.error("geometry.inner_radius", f"{g['inner_radius']!r} is not allowed; allowed: "
+                                f"0 < inner_radius < radius = {g['radius']!r}")
+            return gmsh_mesh("annulus", g["size"], radius=g["radius"], inner_radius=g["inner_radius"])
+        return gmsh_mesh("lshape", g["size"], a=g["a"])
+    except ModelFileError:
+        raise
+    except (FlexplateError, MeshError) as exc:
+        raise src.error("geometry", str(exc)) from None
+
+
+def _ordered_edge(mesh, nodes, src, path):
+    """A node set sorted along its straight line (an edge load needs the order)."""
+    P = mesh.nodes[nodes]
+    if len(nodes) < 2:
+        raise src.error(path, f"the edge has {len(nodes)} node(s); an edge load needs at least 2")
+    c = P.mean(axis=0)
+    _, s, vt = np.linalg.svd(P - c, full_matrices=False)
+    size = max(mesh.size)
+    if np.max(np.abs((P - c) @ vt[1])) > 1e-9 * size:
+        raise src.error(path, "the node set is not a straight line; an edge load needs a straight edge")
+    return nodes[np.argsort((P - c) @ vt[0])]
+
+
+def _load_terms(spec: ModelSpec):
+    from . import loads as L
+
+    src, mesh = spec.source, spec.mesh
+    out = []
+
+    def nodes_of(ref, path):
+        if isinstance(ref, str):
+            if ref not in mesh.node_sets:
+                raise src.error(path, f"unknown node set {ref!r}; this mesh has {sorted(mesh.node_sets)}")
+            return ref
+        bad = [i for i in ref if i >= mesh.n_nodes]
+        if bad:
+            raise src.error(path, f"node {bad[0]} does not exist; allowed: 0..{mesh.n_nodes - 1}")
+        return np.array(ref, dtype=np.int64)
+
+    for ld in spec.loads:
+        p, t = ld["path"], ld["type"]
+        if t == "edge":
+            if ld["edge"] not in mesh.node_sets:
+                raise src.error(f"{p}.edge", f"unknown node set {ld['edge']!r}; this mesh has {sorted(mesh.node_sets)}")
+            nodes = _ordered_edge(mesh, mesh.node_set(ld["edge"]), src, f"{p}.edge")
+            out.append((p, _EdgeLoadOnNodes(nodes, ld["force"], ld["moment"])))
+        elif t == "nodal_force":
+            out.append((p, L.NodalForce(nodes_of(ld["nodes"], f"{p}.nodes"), ld["force"])))
+        elif t == "nodal_moment":
+            out.append((p, L.NodalMoment(nodes_of(ld["nodes"], f"{p}.nodes"), ld["moment"], ld["follower"])))
+        elif t == "gravity":
+            out.append((p, L.Gravity(ld["g"])))
+        elif t == "pressure":
+            out.append((p, L.Pressure(ld["p"])))
+        else:
+            out.append((p, L.SlopeMoment(nodes_of(ld["nodes"], f"{p}.nodes"), ld["moment"])))
+    return out
+
+
+@dataclass(frozen=True)
+class _EdgeLoadOnNodes:
+    """``loads.EdgeLoad`` on an explicit, ordered node list (node sets of mesh files are unordered)."""
+
+    nodes: np.ndarray
+    force: tuple
+    moment: tuple
+
+    def evaluate(self, model, q):
+        return model.kernel.edge_load(self.nodes, self.force, self.moment), None
+
+
+def build(spec: ModelSpec) -> ModelSpec:
+    """Mesh, section, models and loads, with every check that needs them."""
+    from .analysis.static import free_rigid_motions
+    from .elements.base import default_triangle
+    from .loads import evaluate_loads
+    from .material import Material, Section
+
+    src = spec.source
+    spec.mesh = _mesh(spec)
+    mesh = spec.mesh
+    if spec.element is None:
+        spec.element_name = default_triangle(mesh) if mesh.cell_type == "triangle" else "ancf-tp"
+    else:
+        spec.element_name = spec.element
+    try:
+        spec.section = Section(Material(**spec.material), spec.thickness)
+    except InputError as exc:
+        raise src.error("material", str(exc)) from None
+    for name in spec.boundary:
+        if name not in mesh.node_sets:
+            raise src.error(f"boundary.{name}", f"unknown edge or node set {name!r}; this mesh has "
+                            f"{', '.join(sorted(mesh.node_sets))}")
+    spec.load_terms = _load_terms(spec)
+    for a in spec.analyses:
+        if a.type == "dynamic":
+            continue
+        where = "element" if spec.element else "geometry"
+        try:
+            model = spec.model(a.subproblem)
+        except FlexplateError as exc:
+            raise src.error(where if " needs a " in str(exc) else "boundary", str(exc)) from None
+        try:
+            model.kernel  # noqa: B018  (element data: ANCF checks for parallelogram cells here)
+            model.fixed_mask  # noqa: B018
+        except FlexplateError as exc:
+            raise src.error(where, str(exc)) from None
+        if a.settings.get("solver"):
+            from .solvers import resolve
+
+            try:
+                resolve(a.settings["solver"])
+            except InputError as exc:
+                raise src.error(f"{a.path}.solver", str(exc)) from None
+        if set(a.output) & {"vtu", "xdmf"}:
+            from .meshio_io import require_meshio
+
+            try:
+                require_meshio()
+                if "xdmf" in a.output:
+                    import h5py  # noqa: F401  (meshio's XDMF writer imports it)
+            except ImportError:
+                raise src.error(f"{a.path}.output", "XDMF output needs the optional package h5py: "
+                                "pip install 'flexplate[mesh]'") from None
+            except InputError as exc:
+                raise src.error(f"{a.path}.output", str(exc)) from None
+        if a.type in ("static", "nonlinear_static", "buckling"):
+            if not spec.load_terms:
+                raise src.error(f"{a.path}.type", f"a {a.type} analysis needs loads; add [[load]] tables")
+            free = free_rigid_motions(model)
+            if free:
+                raise src.error(f"{a.path}.type", f"the {a.type} problem is not restrained: {', '.join(free)} free "
+                                f"(boundary conditions {model.bc!r}, sub-problem {model.subproblem!r}); "
+                                "fix more edges in [boundary]")
+            for p, term in spec.load_terms:
+                try:
+                    f, _ = evaluate_loads(model, [term], model.q0)
+                except FlexplateError as exc:
+                    raise src.error(p, str(exc)) from None
+                if not np.all(np.isfinite(f)):
+                    raise src.error(p, "the load is not finite")
+            f, _ = evaluate_loads(model, [t for _, t in spec.load_terms], model.q0)
+            if not np.any(model.reduce(f)):
+                raise src.error(f"{a.path}.type", f"the loads do nothing on the free coordinates of the "
+                                f"{a.subproblem!r} sub-problem")
+        if a.type == "modal" and a.settings["kind"] not in (None, "any"):
+            if a.subproblem != "full" and a.settings["kind"] != a.subproblem:
+                raise src.error(f"{a.path}.kind", f"{a.settings['kind']!r} modes do not exist in the "
+                                f"{a.subproblem!r} sub-problem; allowed: {a.subproblem!r} or 'any'")
+    return spec
+
+
+def load(path) -> ModelSpec:
+    """Parse, validate and build a model file; nothing is computed yet."""
+    doc, src = parse(path)
+    return build(check_document(doc, src, Path(path).resolve().parent))
+
+
+def load_text(text: str, name: str = "<model>", folder=None) -> ModelSpec:
+    doc, src = parse_text(text, name)
+    return build(check_document(doc, src, Path(folder or ".")))
+
+
+# -- running -------------------------------------------------------------------------------
+def _mesh_info(spec):
+    m = spec.mesh
+    return {"nodes": m.n_nodes, "cells": m.n_cells, "cell_type": m.cell_type, "pattern": m.pattern,
+            "source": spec.geometry.get("file") or spec.geometry["type"]}
+
+
+def _header(spec, a, model):
+    return {"type": a.type, "name": a.name, "title": spec.title, "element": model.element.name,
+            "subproblem": a.subproblem, "bc": model.bc, "node_set_bcs": dict(model.node_set_bcs),
+            "mesh": _mesh_info(spec), "thickness": spec.thickness, "material": dict(spec.material),
+            "free_dofs": int(model.n_free)}
+
+
+def _csv(rows, header) -> str:
+    lines = [",".join(header)]
+    for r in rows:
+        lines.append(",".join(f"{v:.12g}" if isinstance(v, float) else str(v) for v in r))
+    return "\n".join(lines) + "\n"
+
+
+def _run_modal(spec, a, model, out, prog):
+    from .analysis.modal import ModalSettings, modal
+    from .post import vtk
+
+    s = dict(a.settings)
+    kind = s.pop("kind")
+    if kind is None:
+        kind = {"transverse": "transverse", "inplane": "inplane"}.get(a.subproblem)
+    kind = None if kind == "any" else kind
+    res = modal(model, ModalSettings(kind=kind, **s))
+    prog.step("modal solve")
+    modes = [{"Omega": float(O), "omega": float(o), "f": float(f), "kind": k}
+             for O, o, f, k in zip(res.Omega, res.omega, res.f, res.kind)]
+    doc = {**_header(spec, a, model), "rigid_modes": res.rigid_modes, "modes": modes}
+    files = _write(out, a, doc, lambda: _csv([(i + 1, m["omega"], m["f"], m["Omega"], m["kind"])
+                                             for i, m in enumerate(modes)], ["mode", "omega", "f", "Omega", "kind"]),
+                   lambda p, fmt: [vtk.write_modes(p, model, res.shapes, fmt)])
+    lines = [f"{a.name}: {model.element.name}, {spec.mesh.n_cells} {spec.mesh.cell_type}s, {model.n_free} free dofs, "
+             f"{res.rigid_modes} rigid modes"]
+    lines += [f"  {i + 1:3d}  f = {m['f']:.6g} Hz  omega = {m['omega']:.6g} rad/s  {m['kind']}"
+              for i, m in enumerate(modes)]
+    return {"name": a.name, "type": a.type, "files": files, "f": [m["f"] for m in modes]}, lines
+
+
+def _run_static(spec, a, model, out, prog):
+    from .analysis.static import linear_static
+    from .loads import evaluate_loads
+    from .post import vtk
+
+    f, _ = evaluate_loads(model, [t for _, t in spec.load_terms], model.q0)
+    u = linear_static(model, f, a.settings["solver"])
+    prog.step("linear solve")
+    d = vtk.increment_displacements(model, u)
+    P = spec.mesh.points
+    doc = {**_header(spec, a, model), "max_displacement": float(np.linalg.norm(d, axis=1).max()),
+           "displacement": d}
+    files = _write(out, a, doc,
+                   lambda: _csv([(i, *map(float, P[i]), *map(float, d[i])) for i in range(len(P))],
+                                ["node", "x", "y", "z", "ux", "uy", "uz"]),
+                   lambda p, fmt: [vtk.write_point_data(p, spec.mesh, {"displacement": d}, fmt)])
+    return ({"name": a.name, "type": a.type, "files": files, "max_displacement": doc["max_displacement"]},
+            [f"{a.name}: linear static, max |u| = {doc['max_displacement']:.6g} m ({model.n_free} free dofs)"])
+
+
+def _run_nonlinear(spec, a, model, out, prog):
+    from .analysis.nonlinear import NewtonSettings, solve_static
+    from .post import vtk
+
+    kernel = model.kernel
+    orig = kernel.rebase
+
+    def rebase(q):  # called once per converged increment: the progress hook
+        r = orig(q)
+        prog.step("load increment")
+        return r
+
+    kernel.rebase = rebase
+    try:
+        path = solve_static(model, [t for _, t in spec.load_terms], NewtonSettings(**a.settings))
+    finally:
+        del kernel.rebase
+    lam = [float(v) for v in path.load_factors]
+    umax = [float(np.linalg.norm(vtk.displacements(model, q), axis=1).max()) for q in path.states]
+    iters = [len(h) for h in path.residuals]
+    final = vtk.displacements(model, path.q)
+    doc = {**_header(spec, a, model), "load_factors": lam, "max_displacement": umax, "iterations": iters,
+           "final_displacement": final}
+    files = _write(out, a, doc,
+                   lambda: _csv([(k, lam[k], umax[k], iters[k]) for k in range(len(lam))],
+                                ["step", "load_factor", "max_displacement", "iterations"]),
+                   lambda p, fmt: vtk.write_series(p.parent, a.name, model, path.states, lam, fmt))
+    return ({"name": a.name, "type": a.type, "files": files, "load_factors": lam},
+            [f"{a.name}: nonlinear static, {len(lam) - 1} increments to load factor {lam[-1]:.6g}, "
+             f"max |u| = {umax[-1]:.6g} m"])
+
+
+def _run_buckling(spec, a, model, out, prog):
+    from .analysis.nonlinear import linear_buckling
+    from .post import vtk
+
+    lam, shapes = linear_buckling(model, [t for _, t in spec.load_terms], a.settings["n_modes"], a.settings["solver"])
+    prog.step("buckling eigenproblem")
+    modes = [{"load_factor": float(v)} for v in lam]
+    doc = {**_header(spec, a, model), "modes": modes}
+    files = _write(out, a, doc, lambda: _csv([(i + 1, m["load_factor"]) for i, m in enumerate(modes)],
+                                             ["mode", "load_factor"]),
+                   lambda p, fmt: [vtk.write_modes(p, model, shapes, fmt)])
+    lines = [f"{a.name}: linear buckling"] + [f"  {i + 1:3d}  load factor {m['load_factor']:.6g}"
+                                             for i, m in enumerate(modes)]
+    return {"name": a.name, "type": a.type, "files": files, "load_factors": [m["load_factor"] for m in modes]}, lines
+
+
+def _write(out: Path, a, doc, csv_text, mesh_writer) -> list[str]:
+    from .io import write_json, write_text
+
+    files = []
+    for fmt in a.output:
+        p = out / f"{a.name}.{fmt}"
+        if fmt == "json":
+            files.append(write_json(p, doc))
+        elif fmt == "csv":
+            files.append(write_text(p, csv_text()))
+        else:
+            files += mesh_writer(p, fmt)
+    return [str(Path(f).relative_to(out)) for f in files]
+
+
+RUNNERS = {"modal": _run_modal, "static": _run_static, "nonlinear_static": _run_nonlinear,
+           "buckling": _run_buckling}
+
+
+def run(spec: ModelSpec, out, quiet: bool = False, echo=print) -> dict:
+    """Run every analysis block of a built model; write the outputs under ``out``.
+
+    Returns the summary (also written as ``summary.json``).
+    """
+    from .io import write_json
+    from .progress import Progress
+
+    out = Path(out)
+    results = []
+    t0 = time.perf_counter()
+    for a in spec.analyses:
+        prog = Progress(0, quiet, label=a.name, delay=1.0)
+        try:
+            if a.type == "dynamic":
+                summary, lines = a.runner(spec, a, out, prog), []
+            else:
+                summary, lines = RUNNERS[a.type](spec, a, spec.model(a.subproblem), out, prog)
+        finally:
+            prog.close()
+        results.append(summary)
+        for line in lines:
+            echo(line)
+    summary = {"model": spec.source.name, "title": spec.title, "element": spec.element_name,
+               "mesh": _mesh_info(spec), "analyses": results, "seconds": round(time.perf_counter() - t0, 3)}
+    write_json(out / "summary.json", summary)
+    return summary
+
+
+def run_file(path, out=None, quiet: bool = False, echo=print) -> dict:
+    """``flexplate run``: load (validating everything), then run; outputs in ``out``
+    (default ``./<model name>-results``)."""
+    spec = load(path)
+    out = Path(out) if out is not None else Path.cwd() / f"{Path(path).stem}-results"
+    return run(spec, out, quiet, echo)

@@ -1,0 +1,100 @@
+"""The command line: JSON outputs of modal / static / ritz, and bad input."""
+
+import json
+
+import numpy as np
+import pytest
+
+from flexplate.analysis.modal import ModalSettings, modal
+from flexplate.cli import main
+from flexplate.material import Material, Section
+from flexplate.mesh import rectangle_triangles
+from flexplate.model import Model
+from flexplate.paper import load_tables, table_column
+
+MODAL_KEYS = {"element", "bc", "mesh", "size", "thickness", "material", "dofs", "rigid_modes", "modes"}
+
+
+def _check_modal_schema(d, mesh_keys):
+    assert MODAL_KEYS <= set(d)
+    assert set(d["mesh"]) >= mesh_keys
+    assert set(d["material"]) == {"E", "nu", "rho"}
+    assert len(d["size"]) == 2
+    for m in d["modes"]:
+        assert set(m) == {"Omega", "omega", "f", "kind"}
+        assert m["f"] == pytest.approx(m["omega"] / (2 * np.pi), rel=1e-12)
+
+
+def test_modal_json(tmp_path, capsys):
+    f = tmp_path / "modal.json"
+    assert main(["modal", "--element", "dkt", "--mesh", "4", "--bc", "CCCC", "--json", str(f)]) == 0
+    d = json.loads(f.read_text())
+    _check_modal_schema(d, {"nx", "ny", "pattern"})
+    assert d["element"] == "dkt-spacar" and d["bc"] == "CCCC"
+    assert d["mesh"] == {"nx": 4, "ny": 4, "pattern": "diamond"}
+    assert d["size"] == [1.0, 1.0] and d["thickness"] == 0.01
+    assert d["material"] == {"E": 1.0, "nu": 0.3, "rho": 1.0}
+    assert d["rigid_modes"] == 0 and len(d["modes"]) == 10
+    assert all(m["kind"] == "transverse" for m in d["modes"])
+    # the same as a direct modal() run
+    model = Model(rectangle_triangles(4, 4, 1.0, 1.0, pattern="diamond"), "dkt", Section(Material(1.0, 0.3, 1.0), 0.01),
+                  "CCCC", "transverse")
+    res = modal(model, ModalSettings(n_modes=10, kind="transverse"))
+    assert d["dofs"] == model.n_dofs_paper == 75
+    np.testing.assert_allclose([m["Omega"] for m in d["modes"]], res.Omega, rtol=1e-12)
+    np.testing.assert_allclose([m["omega"] for m in d["modes"]], res.omega, rtol=1e-12)
+    assert "75 dofs" in capsys.readouterr().out
+
+
+def test_static_json(tmp_path):
+    f = tmp_path / "static.json"
+    assert main(["static", "--element", "dkt", "--mesh", "2", "--load", "moment", "--json", str(f)]) == 0
+    d = json.loads(f.read_text())
+    assert {"element", "load", "mesh", "dofs", "w", "phi"} <= set(d)
+    assert d["load"] == "moment" and d["mesh"]["nx"] == d["mesh"]["ny"] == 2
+    printed = load_tables()["1"]["data"]["w"]["2x2"]["SPACAR"]
+    assert printed == 1.006890
+    assert f"{d['w']:.6f}" == "1.006890" and abs(d["w"] - printed) <= 0.5e-6
+    assert abs(d["phi"] - load_tables()["1"]["data"]["phi"]["2x2"]["SPACAR"]) <= 0.5e-6
+
+
+def test_static_clean_variant(tmp_path):
+    f = tmp_path / "clean.json"
+    assert main(["static", "--mesh", "2", "--clean", "--json", str(f)]) == 0
+    assert abs(json.loads(f.read_text())["w"] - 1.006890) > 1e-4  # docs/reproduction.md: the slip node
+
+
+def test_ritz_json(tmp_path):
+    f = tmp_path / "ritz.json"
+    assert main(["ritz", "--bc", "CCCC", "--modes", "4", "--json", str(f)]) == 0
+    d = json.loads(f.read_text())
+    _check_modal_schema(d, set())
+    assert d["bc"] == "CCCC" and len(d["modes"]) == 4 and d["rigid_modes"] == 0
+    printed = table_column(8, 3)
+    assert printed[0] == 3.646062
+    for m, p in zip(d["modes"], printed[:4]):
+        assert abs(m["Omega"] - p) <= 0.5e-6
+    assert f"{d['modes'][0]['Omega']:.6f}" == "3.646062"
+
+
+@pytest.mark.parametrize("argv", [
+    ["modal", "--bc", "FFX"],
+    ["ritz", "--bc", "FFX"],
+    ["reproduce", "--tables", "0"],
+    ["reproduce", "--tables", "1,x"],
+    ["modal", "--nu", "0.5"],
+    ["ritz", "--nu", "0.5"],
+    ["static", "--nu", "0.5"],
+    ["modal", "--thickness", "-1"],
+    ["static", "--thickness", "-1"],
+])
+def test_bad_input_one_line_exit_2(argv, capsys, tmp_path):
+    if argv[0] == "reproduce":
+        argv = argv + ["--out", str(tmp_path / "never")]
+    assert main(argv) == 2
+    cap = capsys.readouterr()
+    lines = cap.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("flexplate: error:"), cap.err
+    assert "Traceback" not in cap.err
+    if argv[0] == "reproduce":
+        assert not (tmp_path / "never").exists()

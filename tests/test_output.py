@@ -1,0 +1,178 @@
+"""Result output: VTU/XDMF/PVD through meshio (atomic), JSON/CSV, PNG views, and the progress helper."""
+
+import io
+import json
+
+import numpy as np
+import pytest
+
+from flexplate.analysis.modal import ModalSettings, modal
+from flexplate.cli import main
+from flexplate.errors import InputError
+from flexplate.material import Material, Section
+from flexplate.mesh import rectangle_triangles
+from flexplate.model import Model
+from flexplate.progress import Progress
+
+meshio = pytest.importorskip("meshio", reason="the optional package meshio is not installed")
+
+from flexplate.post import vtk  # noqa: E402
+from flexplate.post.view import render  # noqa: E402
+
+SECTION = Section(Material(1.0, 0.3, 1.0), 0.01)
+
+
+@pytest.fixture(scope="module")
+def modes():
+    model = Model(rectangle_triangles(4, pattern="/"), "dkt-spacar", SECTION, "CFFF")
+    return model, modal(model, ModalSettings(n_modes=3))
+
+
+def _no_temporaries(folder):
+    return not [p for p in folder.rglob("*") if p.name.startswith(".")]
+
+
+def test_modes_as_point_data(tmp_path, modes):
+    model, res = modes
+    for fmt in ("vtu", "xdmf"):
+        path = vtk.write_modes(tmp_path / f"m.{fmt}", model, res.shapes)
+        m = meshio.read(str(path))
+        assert sorted(m.point_data) == ["mode_1", "mode_2", "mode_3"]
+        u = m.point_data["mode_2"]
+        assert u.shape == (model.mesh.n_nodes, 3)
+        assert np.linalg.norm(u, axis=1).max() == pytest.approx(1.0)
+        expect = vtk.normalized(model.kernel.node_translations(res.shapes[:, 1]))
+        np.testing.assert_allclose(u, expect, atol=1e-12)
+        np.testing.assert_allclose(m.points, model.mesh.points)
+    assert _no_temporaries(tmp_path)
+
+
+def test_series_vtu_pvd_and_xdmf(tmp_path, modes):
+    model, res = modes
+    states = [model.q0 + s * res.shapes[:, 0] for s in (0.0, 0.1, 0.2)]
+    files = vtk.write_series(tmp_path, "path", model, states, [0.0, 0.5, 1.0], "vtu")
+    assert [f.name for f in files] == ["path_0000.vtu", "path_0001.vtu", "path_0002.vtu", "path.pvd"]
+    pvd = (tmp_path / "path.pvd").read_text()
+    assert 'timestep="0.5"' in pvd and 'file="path_0002.vtu"' in pvd
+    last = meshio.read(str(tmp_path / "path_0002.vtu")).point_data["displacement"]
+    np.testing.assert_allclose(last, 0.2 * model.kernel.node_translations(res.shapes[:, 0]), atol=1e-12)
+    (xdmf,) = vtk.write_series(tmp_path, "path", model, states, [0.0, 0.5, 1.0], "xdmf")
+    with meshio.xdmf.TimeSeriesReader(str(xdmf)) as r:
+        r.read_points_cells()
+        times = [r.read_data(k)[0] for k in range(r.num_steps)]
+    assert times == [0.0, 0.5, 1.0]
+    assert not list(tmp_path.glob("*.h5")) and _no_temporaries(tmp_path)
+
+
+def test_a_failing_writer_leaves_no_file(tmp_path, modes, monkeypatch):
+    model, res = modes
+
+    def broken(*args, **kwargs):
+        with open(args[0], "w") as fh:
+            fh.write("<VTKFile half written")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(meshio, "write", broken)
+    with pytest.raises(OSError, match="disk full"):
+        vtk.write_modes(tmp_path / "m.vtu", model, res.shapes)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_run_outputs_json_csv_vtu_and_view(tmp_path, capsys):
+    model = tmp_path / "plate.toml"
+    model.write_text("""
+thickness = 0.01
+[geometry]
+type = "rectangle"
+nx = 4
+[material]
+E = 1.0
+nu = 0.3
+rho = 1.0
+[boundary]
+x0 = "C"
+[[load]]
+type = "gravity"
+[[analysis]]
+type = "modal"
+n_modes = 3
+output = ["json", "csv", "vtu"]
+[[analysis]]
+type = "static"
+output = ["json", "vtu"]
+""")
+    out = tmp_path / "res"
+    assert main(["run", str(model), "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert "modal: dkt-batoz" in captured.out  # default pattern for CFFF: diamond and "static: linear static" in captured.out
+    doc = json.loads((out / "modal.json").read_text())
+    rows = (out / "modal.csv").read_text().splitlines()
+    assert len(rows) == 4 and float(rows[1].split(",")[2]) == pytest.approx(doc["modes"][0]["f"])
+    static = json.loads((out / "static.json").read_text())
+    assert len(static["displacement"]) == doc["mesh"]["nodes"] and static["max_displacement"] > 0
+    assert _no_temporaries(out)
+
+    assert main(["view", str(out / "modal.vtu"), "--mode", "2"]) == 0
+    png = out / "modal-mode2.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert str(png) in capsys.readouterr().out
+    target = tmp_path / "pics" / "state.png"
+    assert main(["view", str(out / "static.vtu"), "--out", str(target)]) == 0
+    assert target.stat().st_size > 1000
+
+    assert main(["view", str(out / "modal.vtu"), "--mode", "7"]) == 2
+    assert "has no mode 7; it has modes 1..3" in capsys.readouterr().err
+    assert main(["view", str(out / "static.vtu"), "--mode", "1"]) == 2
+    assert "no mode shapes" in capsys.readouterr().err
+    assert main(["view", str(out / "modal.json")]) == 2
+    assert "allowed: a .vtu" in capsys.readouterr().err
+    (out / "broken.vtu").write_text("<VTKFile")
+    assert main(["view", str(out / "broken.vtu")]) == 2
+    assert "cannot be read" in capsys.readouterr().err
+
+
+def test_render_title_uses_the_json_beside(tmp_path, modes):
+    model, res = modes
+    vtk.write_modes(tmp_path / "m.vtu", model, res.shapes)
+    (tmp_path / "m.json").write_text(json.dumps({"modes": [{"f": 1.25}, {"f": 2.5}, {"f": 3.75}]}))
+    png = render(tmp_path / "m.vtu", 2)
+    assert png.name == "m-mode2.png" and png.stat().st_size > 1000
+    with pytest.raises(InputError, match="allowed: an integer >= 1"):
+        render(tmp_path / "m.vtu", 0)
+
+
+class _Stream(io.StringIO):
+    def __init__(self, tty):
+        super().__init__()
+        self.tty = tty
+
+    def isatty(self):
+        return self.tty
+
+
+def test_progress_line_per_step_off_a_terminal_and_bar_on_one():
+    s = _Stream(False)
+    p = Progress(3, stream=s, label="modal")
+    for w in ("a", "b", "c"):
+        p.step(w)
+    lines = s.getvalue().splitlines()
+    assert len(lines) == 3 and lines[0].startswith("modal: 1/3") and "\r" not in s.getvalue()
+    t = _Stream(True)
+    p = Progress(2, stream=t)
+    p.step("x")
+    p.step("y")
+    assert t.getvalue().count("\r") == 2 and t.getvalue().endswith("\n") and "[####" in t.getvalue()
+    q = _Stream(False)
+    p = Progress(2, quiet=True, stream=q)
+    p.step("x")
+    assert q.getvalue() == "" and p.done == 1
+    d = _Stream(False)
+    p = Progress(0, stream=d, delay=60.0)  # short runs print nothing
+    p.step("x")
+    p.close()
+    assert d.getvalue() == ""
+    u = _Stream(True)
+    p = Progress(0, stream=u)  # unknown total: a counter, ended by close()
+    p.step("x")
+    p.close()
+    assert u.getvalue().startswith("\r1 ") and u.getvalue().endswith("\n")

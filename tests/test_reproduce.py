@@ -1,0 +1,250 @@
+"""`flexplate reproduce` (flexplate.paper.report.run_reproduce) on a subset, --quick."""
+
+import base64
+import contextlib
+import io
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("matplotlib")
+
+import matplotlib.image as mpimg  # noqa: E402
+
+from flexplate.paper import load_tables  # noqa: E402
+from flexplate.paper.report import (  # noqa: E402
+    PRINTED_DECIMALS,
+    REASONS,
+    agrees,
+    agrees_truncated,
+    classify,
+    deviation_reason,
+    run_reproduce,
+)
+from flexplate.paper.reproduce import EXTRA_COLUMNS, Progress, n_steps  # noqa: E402
+from flexplate.post.figures import panel_boxes  # noqa: E402
+
+TABLES = (1, 2, 9)
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "reproduction.md"
+FILES = {"tables.json", "extras.json", "report.md", "report.html", "fig4_chladni.png", "fig5_inplane.png",
+         "convergence.png", "figures.json"}
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report") / "sub" / "dir"  # not yet existing
+    err, std = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(std):
+        rc = run_reproduce(out, TABLES, quick=True)
+    return {"out": out, "rc": rc, "stderr": err.getvalue(), "stdout": std.getvalue(),
+            "tables": json.loads((out / "tables.json").read_text()),
+            "extras": json.loads((out / "extras.json").read_text())}
+
+
+def test_return_code_and_files(run):
+    assert run["rc"] == 0
+    assert {p.name for p in run["out"].iterdir()} == FILES  # no temporary files left behind
+    assert not list(run["out"].glob(".*"))
+
+
+# -- tables.json ----------------------------------------------------------------
+def _structure(a, b, path=""):
+    """Same keys, list lengths and column keys (values may differ)."""
+    if isinstance(b, dict):
+        assert isinstance(a, dict) and set(a) == set(b), (path, set(a) ^ set(b))
+        for k in b:
+            _structure(a[k], b[k], f"{path}/{k}")
+    elif isinstance(b, list):
+        assert isinstance(a, list) and len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b)):
+            if isinstance(y, (dict, list)):
+                _structure(x, y, f"{path}[{i}]")
+
+
+def test_tables_json_has_the_paper_schema(run):
+    doc = run["tables"]
+    assert set(doc) == {"source", "tables", "notes"}
+    paper = load_tables()
+    assert set(doc["tables"]) == {str(t) for t in TABLES}
+    for t in TABLES:
+        ours, printed = doc["tables"][str(t)], paper[str(t)]
+        _structure(ours, printed, f"table {t}")
+        if t not in (1, 2):
+            assert len(ours["columns"]) == len(printed["columns"])
+            assert set(ours["modes"]) == {str(m) for m in range(1, 11)}
+            for m in ours["modes"]:
+                assert len(ours["modes"][m]) == len(printed["columns"])
+            for oc, pc in zip(ours["columns"], printed["columns"]):
+                assert oc.get("dofs") == pc.get("dofs")  # our counts equal the printed ones
+
+
+def test_spacar_entries_match_the_print(run):
+    paper, ours = load_tables(), run["tables"]["tables"]
+    for t in (1, 2):
+        for q in ("w", "phi"):
+            for mesh, cols in paper[str(t)]["data"][q].items():
+                assert agrees(ours[str(t)]["data"][q][mesh]["SPACAR"], cols["SPACAR"], 6), (t, q, mesh)
+                assert agrees(ours[str(t)]["data"][q][mesh]["ANCFtp"], cols["ANCFtp"], 6), (t, q, mesh)
+    spec, ot = paper["9"], ours["9"]
+    for ci, col in enumerate(spec["columns"]):
+        for m in range(1, 11):
+            p, o = spec["modes"][str(m)][ci], ot["modes"][str(m)][ci]
+            if p is None:
+                continue
+            if (col.get("mesh"), m) == ("2x2", 5):  # printed truncated (docs/reproduction.md#truncation)
+                assert agrees_truncated(o, p, 4) and not agrees(o, p, 4)
+                assert math.floor(o * 1e4) / 1e4 == pytest.approx(p, abs=1e-12)
+            else:
+                assert agrees(o, p, 4), (col, m, o, p)
+
+
+def test_quick_skips_the_16x16_ancf_fp_runs(run):
+    t1 = run["tables"]["tables"]["1"]["data"]
+    assert t1["w"]["16x16"]["ANCFfp_nu0.3"] is None and t1["w"]["8x8"]["ANCFfp_nu0.3"] is not None
+    nc = run["extras"]["not_computed"]
+    assert {(d["table"], d["column"]) for d in nc} >= {(1, "ANCFfp_nu0.3"), (1, "ANCFfp-nl_nu0.3")}
+    assert all(d["mesh"] == "16x16" for d in nc)
+
+
+def test_every_deviation_is_documented(run):
+    paper, ours = load_tables(), run["tables"]["tables"]
+    for t in TABLES:
+        for e in classify(t, ours[str(t)], paper[str(t)]):
+            if e.status in ("deviation", "truncated"):
+                assert e.reason != "undocumented", (t, e)
+    assert "UNDOCUMENTED" not in run["stdout"]
+
+
+# -- extras.json ------------------------------------------------------------------
+def test_extras(run):
+    ex = run["extras"]
+    assert set(ex["columns"]) == {k for k, v in EXTRA_COLUMNS.items() if set(v["tables"]) & set(TABLES)}
+    ours = run["tables"]["tables"]
+    devs = []
+    for t in (1, 2):
+        for q in ("w", "phi"):
+            for mesh, cells in ex["tables"][str(t)]["data"][q].items():
+                devs.append(abs(cells["SPACAR_clean"] - ours[str(t)]["data"][q][mesh]["SPACAR"]))
+    assert 1e-4 < max(devs) < 6e-4  # the clean variant differs by up to 5.6e-4 (NOTES.md)
+    t9 = ex["tables"]["9"]
+    assert [c["name"] for c in t9["columns"]] == ["Ritz_converged"]
+    conv = [t9["modes"][str(m)][0] for m in range(1, 11)]
+    np.testing.assert_allclose(conv[:3], [2.32059723, 2.47161848, 2.47161848], atol=1e-8)
+    assert ex["tables"]["1"]["free_dofs"]["4x4"]["SPACAR_clean"] == ex["tables"]["1"]["free_dofs"]["4x4"]["SPACAR"] + 1
+
+
+# -- report ---------------------------------------------------------------------------
+def test_report_md(run):
+    md = (run["out"] / "report.md").read_text()
+    for t in TABLES:
+        assert f"## Table {t}:" in md
+    for t in set(range(1, 11)) - set(TABLES):
+        assert f"## Table {t}:" not in md
+    assert "SPACAR_clean" in md and "Ritz_converged" in md
+    # deviations highlighted, with a reason linking to docs/reproduction.md
+    assert re.search(r"\*\*0\.8\d+ / 0\.8\d+ / [-+]\d\.\de-\d+\*\* \[a\]", md)
+    assert "reproduction.md#ancffp-cantilever" in md and "reproduction.md#truncation" in md
+    # quick: the 16x16 ANCFfp entries (w, phi; nu = 0.3, 0.0) are not computed
+    assert "20 of 36 printed entries agree to the printed digits; 16 documented deviations; 4 not computed." in md
+    # the figures, by relative links to files that exist
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
+    assert set(links) == {"fig4_chladni.png", "fig5_inplane.png", "convergence.png"}
+    assert all((run["out"] / name).is_file() for name in links)
+
+
+def test_report_html_is_self_contained(run):
+    text = (run["out"] / "report.html").read_text()
+    for t in TABLES:
+        assert f"<h2 id='table-{t}'>Table {t}:" in text
+    srcs = re.findall(r"<img[^>]*src='([^']+)'", text)
+    assert len(srcs) == 3 and all(s.startswith("data:image/png;base64,") for s in srcs)
+    blobs = {base64.b64decode(s.split(",", 1)[1]) for s in srcs}
+    assert blobs == {(run["out"] / n).read_bytes() for n in ("fig4_chladni.png", "fig5_inplane.png", "convergence.png")}
+    assert "class='bad'" in text and "class='trunc'" in text
+
+
+def test_doc_anchors_exist():
+    text = DOCS.read_text()
+    for _, anchor in REASONS.values():
+        assert f'<a id="{anchor}"></a>' in text, anchor
+
+
+def test_deviation_reasons():
+    assert deviation_reason(3, "4x4", "mode 3") == "truncated"
+    assert deviation_reason(8, "Analytic", "mode 9") == "ritz-cccc"
+    assert deviation_reason(10, "ANCFtp", "mode 1") == "ancf-t10"
+    assert deviation_reason(3, "16x16", "mode 1") == "undocumented"
+    assert set(PRINTED_DECIMALS) == set(range(1, 11))
+
+
+# -- figures ---------------------------------------------------------------------------
+def _dark(img):
+    return img[..., :3].mean(axis=-1) < 0.5
+
+
+@pytest.mark.parametrize("name,n,ncols", [("fig4_chladni.png", 32, 8), ("fig5_inplane.png", 10, 5)])
+def test_panel_figures_not_blank(run, name, n, ncols):
+    img = mpimg.imread(str(run["out"] / name))
+    assert img.ndim == 3 and img.shape[0] > 200 and img.shape[1] > 400
+    assert 0.005 < _dark(img).mean() < 0.35
+    H, W = img.shape[:2]
+    for k, (x0, y0, x1, y1) in enumerate(panel_boxes(n, ncols)):
+        p = img[int((1 - y1) * H) + 4:int((1 - y0) * H) - 4, int(x0 * W) + 4:int(x1 * W) - 4]
+        assert p[..., :3].var() > 1e-4, f"{name}: panel {k} is blank"
+        assert 0.002 < _dark(p).mean() < 0.5, (name, k)
+
+
+def test_convergence_figure_not_blank(run):
+    img = mpimg.imread(str(run["out"] / "convergence.png"))
+    assert img.shape[1] > 1000
+    assert 0.005 < _dark(img).mean() < 0.3
+    # coloured lines: the five elements' colours are present
+    rgb = img[..., :3]
+    colourful = (rgb.max(axis=-1) - rgb.min(axis=-1)) > 0.3
+    assert colourful.mean() > 1e-3
+    meta = json.loads((run["out"] / "figures.json").read_text())
+    assert set(meta["convergence_labels"]) == {"dkt-spacar", "ancf-tp", "ancf-fp", "dkt-batoz", "ancf-fp-nl"}
+    assert set(meta["convergence"]) == {"FFFF", "SSSS", "CCCC"}
+    assert meta["convergence_meshes"] == [2, 4, 8]
+    np.testing.assert_allclose(meta["fig4_iguchi"], [1.981676, 11.859358, 16.290101, 29.784842], atol=5e-7)
+
+
+# -- terminal --------------------------------------------------------------------------
+def test_progress_prints_a_line_per_step_without_a_tty(run):
+    lines = run["stderr"].splitlines()
+    total = n_steps(TABLES, True) + 3 + 3 * 5
+    assert len(lines) == total
+    w = len(str(total))
+    assert lines[0].startswith(f"[{1:>{w}}/{total}]") and lines[-1].startswith(f"[{total}/{total}]")
+    assert [int(ln[1:].split("/")[0]) for ln in lines] == list(range(1, total + 1))
+    assert "\r" not in run["stderr"]
+
+
+def test_progress_bar_on_a_tty():
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    s = Tty()
+    p = Progress(3, stream=s)
+    for k in range(3):
+        p.step(f"step {k}")
+    text = s.getvalue()
+    assert text.count("\r") == 3 and text.endswith("\n") and text.count("\n") == 1
+    assert "[" + "#" * 28 + "]" in text
+    q = Progress(3, quiet=True, stream=s)
+    q.step("x")
+    assert s.getvalue() == text
+
+
+def test_closing_summary(run):
+    out = run["stdout"]
+    assert out.startswith("flexplate reproduce --quick:") and "s wall" in out and "s CPU" in out
+    for t in TABLES:
+        assert re.search(rf"Table {t:>2}: \d+ of \d+ printed entries agree", out)
+    assert "Iguchi" in out and "all agree to the printed digits" in out
+    assert "Figures: fig4_chladni.png, fig5_inplane.png, convergence.png" in out

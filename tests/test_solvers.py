@@ -1,0 +1,191 @@
+"""Solver backends, chunked assembly and the scaled eigenproblem."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from flexplate import solvers
+from flexplate.analysis.modal import ModalSettings, modal
+from flexplate.analysis.static import linear_static
+from flexplate.assembly import Assembler
+from flexplate.errors import InputError
+from flexplate.mesh import rectangle_quads, rectangle_triangles
+from flexplate.model import Model
+
+CONCRETE = [b for b in solvers.BACKENDS if b != "auto"]
+
+
+def _same(A, B):
+    A, B = sp.csr_matrix(A), sp.csr_matrix(B)
+    return (A.shape == B.shape and np.array_equal(A.indptr, B.indptr) and np.array_equal(A.indices, B.indices)
+            and np.array_equal(A.data, B.data))
+
+
+@pytest.fixture(scope="module")
+def models():
+    from flexplate.material import Material, Section
+
+    sec = Section(Material(E=1.0, nu=0.3, rho=1.0), thickness=0.01)
+    return {
+        ("dkt-spacar", "FFFF"): Model(rectangle_triangles(10, pattern="/"), "dkt-spacar", sec, "FFFF"),
+        ("ancf-tp", "CCCC"): Model(rectangle_quads(8), "ancf-tp", sec, "CCCC"),
+    }
+
+
+@pytest.fixture(scope="module")
+def reference(models):
+    return {k: modal(m, ModalSettings(n_modes=10, solver="scipy", scale=False)) for k, m in models.items()}
+
+
+@pytest.mark.parametrize("backend", CONCRETE)
+def test_backend_gives_the_same_frequencies(backend, models, reference):
+    if not solvers.available(backend):
+        pytest.skip(f"solver backend {backend!r} is not installed here")
+    for key, m in models.items():
+        r = modal(m, ModalSettings(n_modes=10, solver=backend))
+        assert r.timings["backend"] == backend
+        assert r.rigid_modes == reference[key].rigid_modes
+        np.testing.assert_allclose(r.Omega, reference[key].Omega, rtol=1e-9)
+
+
+@pytest.mark.parametrize("backend", CONCRETE)
+def test_backend_solves_matrices_and_blocks(backend, models):
+    if not solvers.available(backend):
+        pytest.skip(f"solver backend {backend!r} is not installed here")
+    m = models[("ancf-tp", "CCCC")]
+    K, M = m.reduced_matrices()
+    A = (K + M).tocsc()
+    b = np.random.default_rng(1).standard_normal((A.shape[0], 3))
+    solve = solvers.factorize(A, backend)
+    x = solve(b)
+    assert x.shape == b.shape
+    np.testing.assert_allclose(A @ x, b, atol=1e-8 * np.abs(b).max())
+    np.testing.assert_allclose(solve(b[:, 1]), x[:, 1], rtol=1e-10, atol=1e-14)
+
+
+def test_auto_is_the_best_installed_and_default_overrides():
+    best = solvers.resolve("auto")
+    assert best == solvers.installed()[0] if solvers.installed()[0] != "slepc" else True
+    assert best in solvers.AUTO_ORDER
+    try:
+        solvers.set_default("scipy")
+        assert solvers.resolve("auto") == "scipy"
+    finally:
+        solvers.set_default("auto")
+    assert solvers.resolve("auto") == best
+
+
+def test_unknown_and_missing_backends_are_named():
+    with pytest.raises(InputError, match="allowed"):
+        solvers.factorize(sp.eye(3, format="csc"), "umfpack")
+    missing = [b for b in CONCRETE if not solvers.available(b)]
+    if not missing:
+        pytest.skip("every backend is installed here")
+    with pytest.raises(InputError, match="not installed"):
+        solvers.factorize(sp.eye(3, format="csc"), missing[0])
+
+
+def test_auto_falls_back_on_an_indefinite_matrix():
+    A = sp.diags([2.0, -1.0, 3.0], format="csc")
+    x = solvers.factorize(A, "auto")(np.ones(3))
+    np.testing.assert_allclose(A @ x, np.ones(3))
+    chol = [b for b in ("cholmod", "cholespy", "pardiso") if solvers.available(b)]
+    B = sp.diags([2.0, -1.0, 3.0] * 20, format="csc")
+    for b in chol:  # a named Cholesky backend either says so or (CHOLMOD's LDL') solves correctly
+        try:
+            x = solvers.factorize(B, b)(np.ones(60))
+        except solvers.NotPositiveDefiniteError:
+            continue
+        np.testing.assert_allclose(B @ x, np.ones(60))
+
+
+# -- assembly ------------------------------------------------------------------------
+@pytest.mark.parametrize("element, mesh", [
+    ("dkt-spacar", rectangle_triangles(7, 5, pattern="/")),
+    ("ancf-tp", rectangle_quads(5, 4)),
+])
+def test_chunked_assembly_equals_unchunked_exactly(element, mesh, section, rng):
+    m = Model(mesh, element, section, "CSFF", "full")
+    q = m.q0 + 1e-2 * rng.standard_normal(m.q0.shape)
+    Ke, Me, fe = m.kernel.tangent(q), m.kernel.mass(q), m.kernel.internal_force(q)
+    for asm in (m.assembler, m.reduced_assembler):
+        whole = asm.matrix(Ke)
+        data = asm.new_data()
+        for c0 in range(0, mesh.n_cells, 3):  # the same element matrices, added in chunks
+            sl = slice(c0, min(c0 + 3, mesh.n_cells))
+            asm.add_matrices(data, Ke[sl], sl)
+        assert _same(whole, asm.csr(data))
+        v = np.zeros(asm.n_dofs + 1)
+        for c0 in range(0, mesh.n_cells, 4):
+            sl = slice(c0, min(c0 + 4, mesh.n_cells))
+            asm.add_vectors(v, fe[sl], sl)
+        assert np.array_equal(v[:-1], asm.vector(fe))
+    # a model evaluating its kernel on chunks of cells (sub-meshes)
+    mc = Model(mesh, element, section, "CSFF", "full", chunk_cells=4)
+    assert mc.chunked and not m.chunked
+    assert np.array_equal(mc.q0, m.q0)
+    assert "kernel" not in mc.__dict__  # the full kernel is never built
+    Kc, Mc = mc.stiffness(q), mc.mass(q)
+    if element == "dkt-spacar":  # its kernel is batch-invariant to the last bit
+        assert _same(Kc, m.assembler.matrix(Ke))
+        assert np.array_equal(mc.internal_force(q), m.internal_force(q))
+    else:  # einsum(optimize=True) sums in a batch-size-dependent order
+        assert abs(Kc - m.assembler.matrix(Ke)).max() <= 1e-14 * abs(Kc).max()
+    assert _same(Mc, m.assembler.matrix(Me))
+
+
+def test_reduced_assembly_equals_reduce_of_full(section, rng):
+    m = Model(rectangle_triangles(6, 4, pattern="\\"), "dkt-spacar", section, "CFSF")
+    q = m.q0 + 1e-2 * rng.standard_normal(m.q0.shape)
+    K, M = m.reduced_matrices(q)
+    assert _same(K, m.reduce(m.stiffness(q)))
+    assert _same(M, m.reduce(m.mass(q)))
+    assert K.indices.dtype == np.int32 and K.indptr.dtype == np.int32
+
+
+def test_generic_assembler_matches_node_block_form(section, rng):
+    m = Model(rectangle_quads(3, 2), "ancf-tp", section)
+    Ke = m.kernel.tangent(m.q0 + 1e-2 * rng.standard_normal(m.q0.shape))
+    A = Assembler(m.kernel.cell_dofs, m.kernel.n_dofs).matrix(Ke)
+    assert _same(A, m.assembler.matrix(Ke))
+    assert m.assembler._pair.dtype == np.int32
+
+
+def test_chunked_modal_and_static_agree(section):
+    mesh = rectangle_triangles(8, pattern="/")
+    a = modal(Model(mesh, "dkt-spacar", section, "FFFF"), ModalSettings(n_modes=6))
+    b = modal(Model(mesh, "dkt-spacar", section, "FFFF", chunk_cells=17), ModalSettings(n_modes=6))
+    np.testing.assert_allclose(a.Omega, b.Omega, rtol=1e-12)
+    m = Model(mesh, "dkt-spacar", section, "CFFF")
+    mc = Model(mesh, "dkt-spacar", section, "CFFF", chunk_cells=10)
+    f = m.kernel.edge_load(mesh.node_set("x1"), force=(0.0, 0.0, 1.0))
+    np.testing.assert_allclose(linear_static(mc, f), linear_static(m, f), rtol=1e-12, atol=1e-300)
+
+
+# -- scaling ---------------------------------------------------------------------
+@pytest.mark.parametrize("bc", ["FFFF", "CCCC", "SSSS"])
+@pytest.mark.parametrize("element", ["dkt-spacar", "ancf-tp"])
+def test_scaled_and_unscaled_modal_agree(element, bc, section):
+    mesh = rectangle_triangles(9, pattern="/") if element == "dkt-spacar" else rectangle_quads(7)
+    m = Model(mesh, element, section, bc)
+    a = modal(m, ModalSettings(n_modes=10, scale=False))
+    b = modal(m, ModalSettings(n_modes=10, scale=True))
+    assert a.rigid_modes == b.rigid_modes
+    np.testing.assert_allclose(b.Omega, a.Omega, rtol=1e-9)
+    # the shapes stay M-orthonormal after scaling back
+    M = m.reduce(m.mass()).toarray()
+    S = b.shapes[m.free]
+    np.testing.assert_allclose(S.T @ M @ S, np.eye(S.shape[1]), atol=1e-9)
+
+
+def test_cli_solver_option(tmp_path, capsys):
+    import json
+
+    from flexplate.cli import main
+
+    out = tmp_path / "m.json"
+    assert main(["modal", "--mesh", "8", "--bc", "CCCC", "--modes", "3", "--solver", "scipy", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["solver"] == "scipy"
+    assert main(["static", "--mesh", "4", "--solver", "scipy"]) == 0
+    assert "w/w_exact" in capsys.readouterr().out
+    solvers.set_default("auto")
