@@ -5,7 +5,6 @@ valid geometries fed to the element kernels never raise anything but a
 FlexplateError, and never leave a partial result behind.
 """
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -324,3 +323,12 @@ def test_ancf_rigid_motions_have_zero_strain(a, b, rot):
         assert np.all(np.isfinite(strain))
         assert np.abs(strain).max() < 1e-9, (name, np.abs(strain).max())
         assert np.all(np.isfinite(el.internal_force(q)))
+
+
+@pytest.mark.parametrize("delta", [1e-3, 1e-6, 1e-9, 0.0])
+def test_dkt_rigid_rotation_close_to_pi(delta):
+    el = element_class("dkt-spacar")(from_arrays([(0, 0), (1, 0), (0, 1)], [[0, 1, 2]]), Section(Material(), 0.05))
+    axis = np.array([3.0, 0.8125, 0.453125]) / np.linalg.norm([3.0, 0.8125, 0.453125])
+    Q = expmap(((np.pi - delta) * axis)[None])[0]
+    q = el.rigid_transform(el.initial_coordinates(), Q, np.zeros(3))
+    assert np.abs(el.strains(q)).max() < 1e-9

@@ -186,3 +186,22 @@ def test_gmsh_argument_checks():
         gmsh_mesh("circle", -1)
     with pytest.raises(InputError, match="inner_radius"):
         gmsh_mesh("annulus", 0.1, radius=1.0, inner_radius=2.0)
+
+
+def test_missing_optional_packages_are_clear_errors(tmp_path, monkeypatch):
+    import sys
+
+    from flexplate import modelfile
+
+    path = write_mesh(meshgen.disk(2), tmp_path / "d.msh")
+    monkeypatch.setitem(sys.modules, "gmsh", None)
+    assert not gmsh_available()
+    with pytest.raises(InputError, match=r"pip install 'flexplate\[gmsh\]'"):
+        gmsh_mesh("circle", 0.2)
+    text = ('thickness = 0.01\n[geometry]\ntype = "lshape"\nsize = 0.2\n[material]\nE = 1.0\nnu = 0.3\nrho = 1.0\n'
+            '[[analysis]]\ntype = "modal"\n')
+    with pytest.raises(modelfile.ModelFileError, match=r"l.toml:3: geometry.type: 'lshape' meshes .* gmsh"):
+        modelfile.load_text(text, "l.toml")
+    monkeypatch.setitem(sys.modules, "meshio", None)
+    with pytest.raises(InputError, match=r"need the optional package meshio: pip install 'flexplate\[mesh\]'"):
+        read_mesh(path)

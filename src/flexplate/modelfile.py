@@ -930,6 +930,10 @@ def run(spec: ModelSpec, out, quiet: bool = False, echo=print) -> dict:
                 summary, lines = a.runner(spec, a, out, prog), []
             else:
                 summary, lines = RUNNERS[a.type](spec, a, spec.model(a.subproblem), out, prog)
+        except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            # a singular factorization (a mechanism the rigid-motion check cannot see), no eigen-convergence
+            raise spec.source.error(f"{a.path}.type", f"the {a.type} analysis {a.name!r} failed: "
+                                    f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}") from None
         finally:
             prog.close()
         results.append(summary)

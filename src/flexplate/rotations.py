@@ -93,24 +93,32 @@ def expmap(psi):
 
 
 def logmap(R):
-    """Rotation vectors of rotation matrices (..., 3, 3), angle in [0, pi]."""
+    """Rotation vectors of rotation matrices (..., 3, 3), angle in [0, pi].
+
+    The angle comes from ``atan2(|w|/2, (tr R - 1)/2)`` (full precision at any
+    angle, unlike ``arccos``); beyond 2.5 rad the axis comes from the symmetric
+    part ``(R + R^T)/2 - cos(phi) I = (1 - cos(phi)) n n^T``, which stays
+    well conditioned up to pi, with its sign from the skew part.
+    """
     R = np.asarray(R, dtype=float)
-    cos = np.clip((np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
-    phi = np.arccos(cos)
-    w = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1)
+    shape = R.shape[:-2]
+    R = R.reshape(-1, 3, 3)
+    w = np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], -1)
+    cos = (np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0
+    sin = 0.5 * np.linalg.norm(w, axis=-1)
+    phi = np.arctan2(sin, cos)
     a = coefficient_functions(phi)[0]
-    out = w / (2.0 * np.where(a > 1e-8, a, 1.0))[..., None]
-    near_pi = phi > np.pi - 1e-6
-    if np.any(near_pi):
-        # axis from the symmetric part: R + I = 2 n n^T at phi = pi
-        B = (R[near_pi] + np.eye(3)) / 2.0
-        col = np.argmax(np.einsum("...ii->...i", B), axis=-1)
+    out = w / (2.0 * np.where(a > 1e-300, a, 1.0))[:, None]
+    big = phi > 2.5
+    if np.any(big):
+        B = 0.5 * (R[big] + np.swapaxes(R[big], 1, 2)) - cos[big, None, None] * np.eye(3)
+        col = np.argmax(np.einsum("nii->ni", B), axis=-1)
         n = B[np.arange(len(col)), :, col]
         n /= np.linalg.norm(n, axis=-1, keepdims=True)
-        sgn = np.sign(np.einsum("...i,...i->...", n, w[near_pi]))
+        sgn = np.sign(np.einsum("ni,ni->n", n, w[big]))
         sgn[sgn == 0] = 1.0
-        out[near_pi] = n * (phi[near_pi] * sgn)[:, None]
-    return out
+        out[big] = n * (phi[big] * sgn)[:, None]
+    return out.reshape(shape + (3,))
 
 
 def _gc_hc(phi):

@@ -156,6 +156,19 @@ class Element(ABC):
         t[:, list(self.position_dofs)] = np.asarray(g, dtype=float)
         return np.einsum("nij,nj->ni", self.mass(q), self.gather(t.ravel())), None
 
+    def gravity_potential(self, q: np.ndarray, g) -> float:
+        """Potential energy of gravity [J] whose gradient is :meth:`gravity_force`.
+
+        Linear in q for an element whose position field is linear in its
+        coordinates (ANCF): ``-f . q``. Elements with rotations override it.
+        """
+        f, _ = self.gravity_force(q, g)
+        return -float(np.sum(f * self.gather(q)))
+
+    def convective_tangent(self, q: np.ndarray, v: np.ndarray) -> np.ndarray | None:
+        """d(convective force)/dv per cell, or None when the mass is constant."""
+        return None
+
     def pressure_force(self, q: np.ndarray, p: float) -> tuple[np.ndarray, np.ndarray]:
         """Follower pressure ``p`` [Pa] on the deformed mid-surface (along its normal):
         force per cell and its q-derivative."""

@@ -325,6 +325,29 @@ class DKTSpacar(Element):
             K[:, i, 3:, i, 3:] = np.einsum("nmc,nmcij->nij", Wt[:, i], ddt[:, i])
         return f, K.reshape(len(dt), 18, 18)
 
+    def gravity_potential(self, q, g):
+        """``-sum_slots (W g_slots) . q_slots``: minus the work of gravity on the field (20)."""
+        t, _, _ = self._tangent_vectors(q, order=1)
+        r, _ = self._split(q)
+        n = len(r)
+        slots = np.concatenate([r[:, :, None], t], axis=2).reshape(n, 9, 3)
+        gs = np.zeros((n, 3, 3, 3))
+        gs[:, :, 0] = np.asarray(g, dtype=float)
+        Wg = np.einsum("nst,ntc->nsc", self.mass_coefficients, gs.reshape(n, 9, 3))
+        return -float(np.einsum("nsc,nsc->", Wg, slots))
+
+    def convective_tangent(self, q, v):
+        """dh/dv = 2 C^T W d2q/dx2[v, .] (the gyroscopic matrix), (n_cells, 18, 18)."""
+        _, dt, ddt = self._tangent_vectors(q, order=2)
+        C = self._C(dt)
+        w = self.gather(v).reshape(-1, 3, 6)[..., 3:]
+        n = len(w)
+        Q = np.zeros((n, 3, 3, 3, 3, 6))  # slot node, kind, comp, node, dof
+        for i in range(3):
+            Q[:, i, 1:, :, i, 3:] = 2.0 * np.einsum("nmcij,nj->nmci", ddt[:, i], w[:, i])
+        Q = Q.reshape(n, 9, 3, 18)
+        return np.einsum("nsck,nst,ntcl->nkl", C, self.mass_coefficients, Q)
+
     def pressure_force(self, q, p):
         """Lumped follower pressure: each node takes p/6 (r2 - r1) x (r3 - r1)."""
         r, _ = self._split(q)

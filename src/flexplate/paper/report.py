@@ -24,7 +24,6 @@ from . import load_tables
 from .reproduce import (
     ALL_TABLES,
     EXTRA_COLUMNS,
-    MODAL_TABLES,
     TABLE_SETUP,
     Progress,
     available,
@@ -321,6 +320,22 @@ def _intro(quick: bool) -> list[str]:
           "study stops at 8x8.", ""] if quick else [])
 
 
+def _which(entries, key) -> str:
+    """The entries of one reason, grouped by column: 'ANCFfp: modes 1, 2, 3; Analytic: mode 9'."""
+    by: dict = {}
+    for e in entries:
+        if e.reason == key:
+            by.setdefault(e.col, []).append(e.row)
+    parts = []
+    for col, rows in by.items():
+        if all(r.startswith("mode ") for r in rows):
+            nums = ", ".join(r.split()[1] for r in rows)
+            parts.append(f"{col}: mode{'s' * (len(rows) > 1)} {nums}")
+        else:
+            parts.append(f"{col}: {', '.join(rows)}")
+    return "; ".join(parts)
+
+
 def _reason_letters(entries):
     keys = []
     for e in entries:
@@ -392,9 +407,8 @@ def render_markdown(ours: dict, paper: dict, tables, extras: dict | None = None,
         if letters:
             for key, letter in letters.items():
                 text, anchor = REASONS[key]
-                which = [f"{e.col} {e.row}" for e in ent if e.reason == key]
                 lines.append(f"- [{letter}] {text} ([{REPRODUCTION_DOC}#{anchor}]({doc_link(anchor, out_dir)})): "
-                             + ", ".join(which) + ".")
+                             + _which(ent, key) + ".")
             lines.append("")
     if figures:
         lines.append('<a id="figures"></a>')
@@ -502,7 +516,7 @@ def render_html(ours: dict, paper: dict, tables, extras: dict | None = None, fig
             out.append(f"<ul id='reasons-{t}'>")
             for key, letter in letters.items():
                 text, anchor = REASONS[key]
-                which = ", ".join(f"{e.col} {e.row}" for e in ent if e.reason == key)
+                which = _which(ent, key)
                 out.append(f"<li>[{letter}] {esc(text)} (<a href='{esc(doc_link(anchor, out_dir))}'>"
                            f"{REPRODUCTION_DOC}#{anchor}</a>): {esc(which)}.</li>")
             out.append("</ul>")

@@ -685,8 +685,9 @@ def _convergence_per_mode(path, results: dict, dpi: int) -> None:
 def write_figures(out_dir, quick: bool = False, *, elements=CONVERGENCE_ELEMENTS, progress=None) -> dict[str, Path]:
     """Write ``fig4_chladni.png``, ``fig5_inplane.png``, ``convergence.png`` and ``figures.json``.
 
-    ``quick`` limits the convergence study to the meshes 2, 4, 8 (Figs. 4
-    and 5 are always at the paper's meshes; they take about a second).
+    ``quick`` limits the convergence study to the meshes 2, 4, 8 and draws
+    Fig. 4's nodal lines with 2 instead of 3 refinements (Figs. 4 and 5 are
+    always at the paper's meshes).
     Every registered element of ``elements`` (default
     :data:`CONVERGENCE_ELEMENTS`: the paper's dkt-spacar, ancf-tp, ancf-fp and
     the improved dkt-batoz, ancf-fp-nl) enters the convergence plot, one
@@ -709,7 +710,7 @@ def write_figures(out_dir, quick: bool = False, *, elements=CONVERGENCE_ELEMENTS
         "convergence": out / "convergence.png",
         "json": out / "figures.json",
     }
-    m4 = _chladni(paths["fig4"], 20, 32, 8, 3, 150, FIG_PATTERN)
+    m4 = _chladni(paths["fig4"], 20, 32, 8, 2 if quick else 3, 150, FIG_PATTERN)
     om4 = [float(v) for v in m4.Omega]
     if progress is not None:
         progress("Fig. 4 (Chladni, 20x20)")
