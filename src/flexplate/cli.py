@@ -121,6 +121,13 @@ def _parser():
     p.add_argument("--out", default=None, help="output folder (default ./<model name>-results)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
 
+    p = sub.add_parser("example", help="run a nonlinear static or dynamic example with its checks")
+    p.add_argument("name", nargs="?", default=None, help="example name (see --list)")
+    p.add_argument("--list", action="store_true", help="list the examples")
+    p.add_argument("--element", default=None, help="element (default: the example's first)")
+    p.add_argument("--mesh", type=_positive_int, default=None, help="cells along the plate (default per example)")
+    p.add_argument("--json", default=None, help="write the checks and series as JSON")
+
     p = sub.add_parser("view", help="render a mode or a deformed state of a result .vtu to PNG")
     p.add_argument("result", help="a .vtu written by flexplate run")
     p.add_argument("--mode", type=_positive_int, default=None, help="mode number (default: the state, or mode 1)")
@@ -280,11 +287,37 @@ def cmd_view(args):
     return 0
 
 
+def cmd_example(args):
+    from .examples import registry
+    from .io import write_json
+
+    reg = registry()
+    if args.list or args.name is None:
+        for ex in reg.values():
+            print(f"{ex.name:<10} {ex.summary} (elements: {', '.join(ex.elements)}; mesh {ex.default_mesh})")
+        return 0
+    if args.name not in reg:
+        raise FlexplateError(f"unknown example {args.name!r}; allowed: {', '.join(reg)}")
+    ex = reg[args.name]
+    element = args.element or ex.elements[0]
+    if element not in ex.elements:
+        raise FlexplateError(f"example {ex.name!r} does not run element {element!r}; allowed: {', '.join(ex.elements)}")
+    result = ex.run(element=element, mesh=args.mesh or ex.default_mesh)
+    print(f"{ex.name} ({result['element']}, mesh {result['mesh']}):")
+    for c in result["checks"]:
+        mark = "ok  " if c["passed"] else "FAIL"
+        print(f"  {mark} {c['what']}: {c['measured']:.6g} (reference {c['reference']:.6g}, tolerance "
+              f"{c['tolerance']:.2g}{' relative' if c['relative'] else ''})")
+    if args.json:
+        write_json(args.json, result)
+    return 0 if all(c["passed"] for c in result["checks"]) else 1
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"modal": cmd_modal, "static": cmd_static, "ritz": cmd_ritz, "reproduce": cmd_reproduce,
-                "run": cmd_run, "view": cmd_view}[args.command](args)
+                "run": cmd_run, "view": cmd_view, "example": cmd_example}[args.command](args)
     except FlexplateError as exc:
         print(f"flexplate: error: {exc}", file=sys.stderr)
         return 2

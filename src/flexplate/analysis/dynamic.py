@@ -278,6 +278,15 @@ def integrate(
     return res
 
 
+def _stagnated(hist) -> bool:
+    """The residual stopped falling far below the force scale: its round-off
+    floor (positions are stored, so stiff membranes limit the absolute force
+    precision; see analysis.nonlinear)."""
+    if len(hist) < 4 or hist[-1] > 1e-4:
+        return False
+    return max(hist[-3:]) <= 2.0 * min(hist[-3:])
+
+
 def _step(model, forces, mass, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
     am, af, gamma, beta = coef
     free = model.free
@@ -298,6 +307,7 @@ def _step(model, forces, mass, prescribe, q, v, a, abar, t, h, coef, s: DynamicS
     ab1 = update(a1)
     prescribe(t1, q1, v1, a1)
     scale = None
+    hist = []
     for it in range(1, s.max_iter + 1):
         M = mass(q1)
         f, K, Ct = forces(q1, v1, t1, True)
@@ -307,7 +317,8 @@ def _step(model, forces, mass, prescribe, q, v, a, abar, t, h, coef, s: DynamicS
         nr = np.linalg.norm(r)
         if not np.isfinite(nr):
             return None
-        if nr <= s.tol * scale:
+        hist.append(nr / scale)
+        if nr <= s.tol * scale or _stagnated(hist):
             return q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it
         S = M + bp * K
         if Ct is not None:

@@ -107,11 +107,13 @@ def _reference_omega(model: Model, kind: str) -> float:
     return model.omega_inplane if kind == "inplane" else model.omega_transverse
 
 
-def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None) -> ModalResult:
+def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None, extra_stiffness=None) -> ModalResult:
     """Lowest elastic modes of a model about configuration ``q`` (default: reference).
 
     The stiffness is the tangent at ``q`` (material plus geometric part), so a
-    deformed, stressed equilibrium gives the linearized modes about it.
+    deformed, stressed equilibrium gives the linearized modes about it;
+    ``extra_stiffness`` (global, sparse) is added, e.g. minus the stiffness of
+    configuration-dependent loads such as the spin softening of a rotating frame.
     """
     backend = resolve(settings.solver)
     t_start = time.perf_counter()

@@ -1,3 +1,234 @@
-"""Dynamic examples (generalized-alpha): defined in a later step."""
+"""Dynamic examples (generalized-alpha), each with measured figures.
 
-EXAMPLES = ()
+- ``spinning``: a free square plate thrown with a rigid velocity (translation
+  plus spin about an in-plane axis through its centre): linear momentum is
+  conserved to solver tolerance, angular momentum and energy with the
+  integrator's O(dt^2) error (measured at two steps), and the plate stays
+  undeformed up to its centrifugal strain.
+- ``pendulum``: a square plate pinned at one corner falls under gravity:
+  energy balance with rho_inf = 1, bounded numerical dissipation below 1.
+- ``hub``: a cantilever strip clamped to a hub that is spun up to Omega about
+  the axis normal to the strip: its first flapwise frequency in the
+  simulation against a modal analysis about the rotating steady state and
+  against Southwell's form ``omega^2 = omega_0^2 + 1.193 Omega^2``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import Example, check
+
+
+def _square(element: str, n: int, E=1.0e4, nu=0.3, rho=1.0, h=0.01, extra=()):
+    from ..elements.base import element_class
+    from ..material import Material, Section
+    from ..mesh import rectangle_quads, rectangle_triangles
+    from ..model import Model
+
+    cls = element_class(element)
+    mesh = rectangle_triangles(n, pattern="diamond") if cls.cell_type == "triangle" else rectangle_quads(n)
+    return Model(mesh, cls, Section(Material(E, nu, rho), h), "FFFF", "full", tuple(extra))
+
+
+def spinning(element: str = "ancf-tp", mesh: int = 4, t_end: float = 0.5) -> dict:
+    """Free plate thrown spinning (2 pi rad/s about x through its centre)."""
+    from ..analysis.dynamic import DynamicSettings, integrate, rigid_velocity
+
+    runs = {}
+    for dt in (0.02, 0.01):
+        model = _square(element, mesh)
+        c = model.mesh.points.mean(axis=0)
+        omega = np.array([2 * np.pi, 0.0, 0.0])
+        v0 = rigid_velocity(model, model.q0, omega, (0.1, 0.0, 0.2), origin=c)
+        runs[dt] = (model, integrate(model, DynamicSettings(dt=dt, t_end=t_end, rho_inf=1.0), v0=v0))
+    model, r = runs[0.01]
+    P, L = np.array(r.momentum), np.array(r.angular_momentum)
+    dP = np.abs(P - P[0]).max() / np.linalg.norm(P[0])
+    dL = {dt: np.abs(np.array(rr.angular_momentum) - rr.angular_momentum[0]).max() / np.linalg.norm(rr.angular_momentum[0])
+          for dt, (_, rr) in runs.items()}
+    order = np.log(dL[0.02] / dL[0.01]) / np.log(2.0)
+    E = r.energy
+    dE = np.abs(E - E[0]).max() / E[0]
+    # centrifugal strain scale rho omega^2 a^2 / E sets the strain energy a spinning plate must carry
+    sec = model.section
+    a = model.mesh.size[0]
+    scale = sec.material.rho * (2 * np.pi) ** 2 * a**2 / sec.material.E
+    centre = model.kernel.node_translations(r.q[-1]).mean(axis=0)
+    expected = model.mesh.points.mean(axis=0) + np.array([0.1, 0.0, 0.2]) * t_end
+    strain_ratio = max(r.strain) / r.kinetic[0]
+    return {
+        "name": "spinning", "element": model.kernel.name, "mesh": {"nx": mesh, "ny": mesh},
+        "checks": [
+            check("linear momentum drift (relative; solver tolerance 1e-9 per step)", dP, 0.0, 1e-8),
+            check("centre of mass moves uniformly (error / plate size)", np.linalg.norm(centre - expected) / a, 0.0,
+                  1e-9),
+            check("angular momentum drift at dt = 0.01 (relative)", dL[0.01], 0.0, 5e-3),
+            check("order of the angular momentum drift in dt (at least)", order, 2.0, 0.2, at_least=True),
+            check("energy drift at dt = 0.01 (relative)", dE, 0.0, 1e-2),
+            check("strain energy / kinetic energy (stays undeformed: of order the centrifugal strain "
+                  f"{scale:.1e})", strain_ratio, 0.0, 10 * scale),
+        ],
+        "series": {"t": r.t, "momentum": P.tolist(), "angular_momentum": L.tolist(), "energy": E.tolist(),
+                   "strain_energy": list(r.strain)},
+    }
+
+
+def pendulum(element: str = "ancf-tp", mesh: int = 4, t_end: float = 1.2, dt: float = 0.01) -> dict:
+    """Plate pinned at the corner (0, 0) falling from horizontal under gravity."""
+    from ..analysis.dynamic import DynamicSettings, integrate
+
+    g = (0.0, 0.0, -9.81)
+    out = {}
+    for rho in (1.0, 0.8):
+        probe = _square(element, mesh)
+        pin = int(np.argmin(np.linalg.norm(probe.mesh.nodes, axis=1)))
+        model = _square(element, mesh, E=1.0e5, extra=[(pin, d) for d in ("x", "y", "z")])
+        out[rho] = (model, integrate(model, DynamicSettings(dt=dt, t_end=t_end, rho_inf=rho), gravity=g))
+    model, r = out[1.0]
+    E = r.energy
+    drop = r.gravity[0] - min(r.gravity)  # potential released while falling
+    bal = np.abs(E - E[0]).max() / drop
+    E8 = out[0.8][1].energy
+    loss = (E8[0] - E8[-1]) / drop
+    zc = np.array([model.kernel.node_translations(q).mean(axis=0)[2] for q in r.q])
+    a = model.mesh.size[0]
+    return {
+        "name": "pendulum", "element": model.kernel.name, "mesh": {"nx": mesh, "ny": mesh},
+        "checks": [
+            check("energy balance with rho_inf = 1 (max |E - E0| / potential released)", bal, 0.0, 1e-2),
+            check("largest drop of the centre (swinging through the bottom) against a / sqrt 2", -zc.min(),
+                  a / np.sqrt(2.0), 1e-2, relative=True),
+            check("numerical dissipation with rho_inf = 0.8 (energy lost / potential released, bounded)", loss,
+                  0.0, 0.2),
+            check("dissipation with rho_inf = 0.8 is not negative", min(0.0, loss), 0.0, 1e-6),
+        ],
+        "series": {"t": r.t, "energy": E.tolist(), "energy_rho0.8": E8.tolist(), "centre_z": zc.tolist()},
+    }
+
+
+class Centrifugal:
+    """Centrifugal load of a steady spin Omega about the z axis through the origin
+    (rotating frame): ``f = Omega^2 M P q`` with P the projection of positions
+    and gradients on the x-y plane; its derivative is the spin softening."""
+
+    def __init__(self, Omega: float):
+        self.Omega = float(Omega)
+
+    def _projection(self, model):
+        el = model.kernel
+        nd = el.n_dofs_per_node
+        P = np.zeros((model.mesh.n_nodes, nd))
+        for k, name in enumerate(el.dof_names):
+            if name.split("_")[0] in ("x", "y"):
+                P[:, k] = 1.0
+        return P.ravel()
+
+    def evaluate(self, model, q):
+        import scipy.sparse as sp
+
+        M = model.mass(q)
+        P = sp.diags(self._projection(model))
+        K = self.Omega**2 * (M @ P)
+        return K @ q, K
+
+
+def hub(element: str = "ancf-tp", mesh: int = 16, Omega: float = 3.0, t_spin: float = 3.0,
+        t_end: float = 9.0, dt: float = 0.01) -> dict:
+    """Cantilever strip (L = 1, b = 0.1, h = 0.01) on a hub spun up to Omega about z."""
+    from ..analysis.dynamic import DynamicSettings, integrate, rigid_velocity
+    from ..analysis.modal import ModalSettings, modal
+    from ..analysis.nonlinear import NewtonSettings, solve_static
+    from ..elements.base import element_class
+    from ..material import Material, Section
+    from ..mesh import rectangle_quads, rectangle_triangles
+    from ..model import Model
+    from ..rotations import expmap
+
+    cls = element_class(element)
+    if getattr(cls, "rotation_dofs", None) is not None:
+        from ..errors import InputError
+
+        raise InputError("the hub example prescribes a rotation about the plate normal, which the DKT's "
+                         "drilling constraint does not admit; use an ANCF element")
+    L, b, h = 1.0, 0.1, 0.01
+    msh = rectangle_quads(mesh, 1, L, b)
+    sec = Section(Material(1.0e5, 0.0, 1.0), h)
+    EI, rhoA = sec.D * b, sec.material.rho * b * h
+    omega0 = 1.875104**2 * np.sqrt(EI / (rhoA * L**4))
+    model = Model(msh, cls, sec, "CFFF", "full")
+    q0 = model.q0
+    ez = np.array([0.0, 0.0, 1.0])
+
+    def theta(t):
+        """Smooth spin-up: angular rate Omega (t/T - sin(2 pi t/T)/(2 pi)) up to T."""
+        if t < t_spin:
+            s = t / t_spin
+            ang = Omega * t_spin * (s * s / 2 + (np.cos(2 * np.pi * s) - 1) / (4 * np.pi**2))
+            rate = Omega * (s - np.sin(2 * np.pi * s) / (2 * np.pi))
+            acc = Omega / t_spin * (1 - np.cos(2 * np.pi * s))
+        else:
+            ang = Omega * t_spin / 2 + Omega * (t - t_spin)
+            rate, acc = Omega, 0.0
+        return ang, rate, acc
+
+    def prescribed(t):
+        ang, rate, acc = theta(t)
+        Q = expmap((ez * ang)[None])[0]
+        q = model.kernel.rigid_transform(q0, Q, np.zeros(3))
+        v = rigid_velocity(model, q, ez * rate)
+        # a = acc * dq/dtheta + rate^2 * d2q/dtheta2 (rigid rotation about z)
+        w1 = rigid_velocity(model, q, ez)
+        w2 = (rigid_velocity(model, model.kernel.rigid_transform(q0, expmap((ez * (ang + 1e-5))[None])[0],
+                                                                  np.zeros(3)), ez)
+              - rigid_velocity(model, model.kernel.rigid_transform(q0, expmap((ez * (ang - 1e-5))[None])[0],
+                                                                    np.zeros(3)), ez)) / 2e-5
+        return q, v, acc * w1 + rate**2 * w2
+
+    # a small flapwise initial velocity (linear in x) starts the vibration
+    v0 = np.zeros_like(q0)
+    iz = model.kernel.dof_index("z")
+    izx = model.kernel.dof_index("z_x")
+    nd = model.kernel.n_dofs_per_node
+    X = msh.nodes[:, 0]
+    v0[np.arange(msh.n_nodes) * nd + iz] = 0.02 * X**2
+    v0[np.arange(msh.n_nodes) * nd + izx] = 0.04 * X
+    res = integrate(model, DynamicSettings(dt=dt, t_end=t_end, rho_inf=1.0), v0=v0, prescribed=prescribed)
+    t = np.array(res.t)
+    tip = msh.node_set("x1")
+    z = np.array([model.kernel.node_translations(q)[tip, 2].mean() for q in res.q])
+    sel = t >= t_spin + 1.0
+    zt, tt = z[sel] - z[sel].mean(), t[sel]
+    up = np.nonzero((zt[:-1] < 0) & (zt[1:] >= 0))[0]
+    cross = tt[up] - zt[up] * (tt[up + 1] - tt[up]) / (zt[up + 1] - zt[up])
+    f_sim = 2 * np.pi * (len(cross) - 1) / (cross[-1] - cross[0])
+    # modal analysis about the rotating steady state (co-rotating frame)
+    cen = Centrifugal(Omega)
+    path = solve_static(model, [cen], NewtonSettings(n_steps=2))
+    _, Kc = cen.evaluate(model, path.q)
+    w_rest = modal(model, ModalSettings(1, kind="transverse")).omega[0]
+    w_rot = modal(model, ModalSettings(1, kind="transverse"), q=path.q, extra_stiffness=-Kc).omega[0]
+    southwell = np.sqrt(omega0**2 + 1.193 * Omega**2)
+    return {
+        "name": "hub", "element": model.kernel.name, "mesh": {"nx": mesh, "ny": 1},
+        "checks": [
+            check("flapwise frequency at rest against the beam value 1.8751^2 sqrt(EI/rho A L^4)", w_rest, omega0,
+                  5e-3, relative=True),
+            check("flapwise frequency in the spinning simulation against the modal analysis about the "
+                  "rotating steady state", f_sim, w_rot, 1e-2, relative=True),
+            check("modal analysis about the rotating steady state against Southwell (1.193)", w_rot, southwell,
+                  1e-2, relative=True),
+            check("centrifugal stiffening omega/omega_0", w_rot / w_rest, southwell / omega0, 1e-2, relative=True),
+        ],
+        "series": {"t": t.tolist(), "tip_z": z.tolist(), "omega_rest": w_rest, "omega_rotating": w_rot,
+                   "omega_simulated": f_sim, "southwell": southwell},
+    }
+
+
+EXAMPLES = (
+    Example("spinning", "free plate thrown spinning: momentum and energy", spinning,
+            ("dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-fp"), 4),
+    Example("pendulum", "plate pinned at a corner falling under gravity", pendulum,
+            ("dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-fp"), 4),
+    Example("hub", "strip on a spinning hub: centrifugal stiffening", hub, ("ancf-tp", "ancf-fp"), 16),
+)

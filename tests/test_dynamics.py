@@ -1,0 +1,92 @@
+"""Implicit dynamics against exact discrete solutions, conservation laws and closed forms."""
+
+import numpy as np
+import pytest
+
+from flexplate.analysis.dynamic import DynamicSettings, DynamicsError, integrate
+from flexplate.analysis.modal import ModalSettings, modal
+from flexplate.errors import InputError
+from flexplate.examples import dynamics
+from flexplate.material import Material, Section
+from flexplate.mesh import rectangle_quads, rectangle_triangles
+from flexplate.model import Model
+
+
+def _assert_checks(result):
+    failed = [c for c in result["checks"] if not c["passed"]]
+    assert not failed, failed
+
+
+def test_coefficients():
+    assert DynamicSettings(dt=1, t_end=1, rho_inf=1.0).coefficients() == pytest.approx((0.5, 0.5, 0.5, 0.25))
+    am, af, g, b = DynamicSettings(dt=1, t_end=1, rho_inf=0.0).coefficients()
+    assert (am, af, g, b) == pytest.approx((-1.0, 0.0, 1.5, 1.0))
+    assert DynamicSettings(dt=1, t_end=1, method="newmark").coefficients() == (0.0, 0.0, 0.5, 0.25)
+
+
+@pytest.mark.parametrize("element,mesh", [("dkt-spacar", rectangle_triangles(4, pattern="diamond")),
+                                          ("ancf-tp", rectangle_quads(3))])
+def test_linear_mode_oscillates_with_the_trapezoidal_discrete_frequency(element, mesh):
+    """Started in mode 1 with a tiny amplitude, the response is cos(w_h t) with
+    w_h = (2/h) atan(w h / 2): the exact solution of the trapezoidal rule."""
+    model = Model(mesh, element, Section(Material(1.0e3, 0.3, 1.0), 0.01), "CCCC", "transverse")
+    res = modal(model, ModalSettings(1, kind="transverse"))
+    w, phi = res.omega[0], res.shapes[:, 0]
+    amp = 1e-7 / np.abs(phi).max()
+    h = 0.2 / w
+    r = integrate(model, DynamicSettings(dt=h, t_end=40 * h, rho_inf=1.0), q0=model.q0 + amp * phi)
+    # project the translations (the DKT re-bases its rotations into its frames every step)
+    el = model.kernel
+    u_phi = el.node_translations(phi).ravel()
+    coord = np.array([u_phi @ (el.node_translations(q) - el.node_translations(model.q0)).ravel()
+                      / (amp * u_phi @ u_phi) for q in r.q])
+    wh = 2 / h * np.arctan(w * h / 2)
+    np.testing.assert_allclose(coord, np.cos(wh * np.array(r.t)), atol=2e-6)
+
+
+@pytest.mark.parametrize("element", ["ancf-tp", "dkt-spacar"])
+def test_spinning_free_plate(element):
+    _assert_checks(dynamics.spinning(element))
+
+
+@pytest.mark.parametrize("element", ["ancf-tp", "dkt-spacar"])
+def test_pendulum(element):
+    _assert_checks(dynamics.pendulum(element))
+
+
+def test_hub_centrifugal_stiffening():
+    _assert_checks(dynamics.hub("ancf-tp", mesh=8, dt=0.02, t_end=8.0))
+
+
+def test_hub_refuses_the_dkt_with_a_reason():
+    with pytest.raises(InputError, match="drilling"):
+        dynamics.hub("dkt-spacar")
+
+
+def test_bad_settings_and_failing_steps():
+    with pytest.raises(InputError, match="dt"):
+        DynamicSettings(dt=0.0, t_end=1.0)
+    with pytest.raises(InputError, match="rho_inf"):
+        DynamicSettings(dt=0.1, t_end=1.0, rho_inf=1.5)
+    model = Model(rectangle_quads(2), "ancf-tp", Section(Material(1.0, 0.3, 1.0), 0.01), "CFFF", "full")
+    # an absurd initial velocity: Newton cannot converge, the step is cut, then a clear error
+    v0 = np.zeros_like(model.q0)
+    v0[model.free] = 1e9
+    with pytest.raises(DynamicsError, match="t = 0"):
+        integrate(model, DynamicSettings(dt=1.0, t_end=2.0, max_iter=3, max_cuts=1), v0=v0)
+
+
+def test_example_cli_writes_checks(tmp_path, capsys):
+    import json
+
+    from flexplate.cli import main
+
+    assert main(["example", "--list"]) == 0
+    assert "pendulum" in capsys.readouterr().out
+    out = tmp_path / "b.json"
+    assert main(["example", "buckling", "--element", "dkt-batoz", "--mesh", "8", "--json", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert set(d) == {"name", "element", "mesh", "checks", "series"}
+    assert all(set(c) >= {"what", "measured", "reference", "tolerance", "passed"} for c in d["checks"])
+    assert main(["example", "nope"]) == 2
+    assert "unknown example" in capsys.readouterr().err
