@@ -90,3 +90,33 @@ def test_example_cli_writes_checks(tmp_path, capsys):
     assert all(set(c) >= {"what", "measured", "reference", "tolerance", "passed"} for c in d["checks"])
     assert main(["example", "nope"]) == 2
     assert "unknown example" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("element", ["ancf-tp", "dkt-spacar"])
+def test_interrupted_run_resumes_to_the_same_result(tmp_path, element):
+    from flexplate.analysis.dynamic import rigid_velocity
+
+    mesh = rectangle_triangles(2, pattern="/") if element.startswith("dkt") else rectangle_quads(2)
+    model = Model(mesh, element, Section(Material(1.0e4, 0.3, 1.0), 0.01), "FFFF", "full")
+    v0 = rigid_velocity(model, model.q0, [3.0, 1.0, 0.0], (0.1, 0.0, 0.0))
+    s = DynamicSettings(dt=0.01, t_end=0.2)
+    full = integrate(model, s, v0=v0)
+    ck = tmp_path / "run.ckpt"
+
+    class Stop(Exception):
+        pass
+
+    def stop_at(t):
+        if t > 0.125:
+            raise Stop
+
+    model2 = Model(mesh, element, Section(Material(1.0e4, 0.3, 1.0), 0.01), "FFFF", "full")
+    with pytest.raises(Stop):
+        integrate(model2, s, v0=v0, checkpoint=ck, checkpoint_every=5, progress=stop_at)
+    assert ck.exists()
+    model3 = Model(mesh, element, Section(Material(1.0e4, 0.3, 1.0), 0.01), "FFFF", "full")
+    resumed = integrate(model3, s, v0=v0, checkpoint=ck, checkpoint_every=5, resume=True)
+    assert len(resumed.t) == len(full.t)
+    np.testing.assert_allclose(resumed.q[-1], full.q[-1], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(resumed.energy, full.energy, rtol=1e-13)
+    assert not list(tmp_path.glob(".*tmp"))

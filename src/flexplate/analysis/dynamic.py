@@ -156,8 +156,17 @@ def integrate(
     load_factor: Callable[[float], float] | None = None,
     prescribed: Callable[[float], tuple] | None = None,
     progress: Callable[[float], None] | None = None,
+    checkpoint=None,
+    checkpoint_every: int = 50,
+    resume: bool = False,
 ) -> DynamicResult:
     """Integrate the model's equations of motion from ``(q0, v0)``.
+
+    With ``checkpoint`` (a file path), the full state (time, step, q, v, a,
+    abar, the element's frames and the history so far) is written atomically
+    every ``checkpoint_every`` steps and at the end; ``resume=True`` continues
+    from that file when it exists, giving the same result as an
+    uninterrupted run.
 
     Parameters
     ----------
@@ -243,6 +252,10 @@ def integrate(
     dt = settings.dt
     n_steps = int(round(settings.t_end / dt))
     step = 0
+    if checkpoint is not None and resume:
+        loaded = _load_checkpoint(checkpoint, el, res)
+        if loaded is not None:
+            t, step, q, v, a, abar = loaded
     while step < n_steps:
         h = dt
         stepper = _step
@@ -273,9 +286,53 @@ def integrate(
         t = t_target
         step += 1
         record(q, v, mass(q), iters)
+        if checkpoint is not None and (step % checkpoint_every == 0 or step == n_steps):
+            _save_checkpoint(checkpoint, t, step, q, v, a, abar, el, res)
         if progress is not None:
             progress(t)
     return res
+
+
+_HISTORY = ("t", "kinetic", "strain", "gravity", "momentum", "angular_momentum", "iterations")
+
+
+def _save_checkpoint(path, t, step, q, v, a, abar, el, res):
+    import io as _io
+
+    from ..io import write_text
+
+    buf = _io.BytesIO()
+    state = el.state()
+    arrays = {f"h_{k}": np.asarray(getattr(res, k), dtype=float) for k in _HISTORY}
+    arrays.update({f"s_{k}": np.asarray(getattr(res, k)) for k in ("q", "v")})
+    if state is not None:
+        arrays["frames"] = state
+        arrays["s_frames"] = np.asarray([f for f in res.frames])
+    np.savez(buf, t=t, step=step, q=q, v=v, a=a, abar=abar, **arrays)
+    write_text(path, buf.getvalue())
+
+
+def _load_checkpoint(path, el, res):
+    import os
+
+    if not os.path.exists(path):
+        return None
+    try:
+        d = np.load(path)
+        for k in _HISTORY:
+            vals = d[f"h_{k}"]
+            setattr(res, k, [x if np.ndim(x) else float(x) for x in vals] if k != "iterations"
+                    else [int(x) for x in vals])
+        res.q = list(d["s_q"])
+        res.v = list(d["s_v"])
+        if "frames" in d:
+            el.set_state(d["frames"])
+            res.frames = list(d["s_frames"])
+        else:
+            res.frames = [None] * len(res.q)
+        return float(d["t"]), int(d["step"]), d["q"].copy(), d["v"].copy(), d["a"].copy(), d["abar"].copy()
+    except (OSError, KeyError, ValueError) as exc:
+        raise DynamicsError(f"checkpoint {path} cannot be read ({exc}); delete it to start over") from None
 
 
 def _stagnated(hist) -> bool:
