@@ -146,8 +146,95 @@ def momenta(model: Model, q, v, M=None):
     return p, L
 
 
+class PlateSystem:
+    """The equations of motion of a model: what the integrator needs.
+
+    ``Multibody`` (flexplate.multibody) extends it with rigid bodies and
+    joints; the integrator only uses this interface.
+    """
+
+    def __init__(self, model: Model, loads=(), gravity=None, load_factor=None, rayleigh=(0.0, 0.0)):
+        from ..loads import Gravity
+
+        self.model = model
+        self.el = model.kernel
+        self.gravity = None if gravity is None else tuple(gravity)
+        self.terms = list(loads) + ([Gravity(self.gravity)] if gravity is not None else [])
+        self.lam_t = load_factor or (lambda t: 1.0)
+        alpha_r, beta_r = rayleigh
+        self.C0 = None
+        if alpha_r or beta_r:
+            self.C0 = (alpha_r * model.mass() + beta_r * model.stiffness()).tocsr()
+        self._M = model.mass() if self.el.constant_mass else None
+
+    # layout
+    @property
+    def n(self) -> int:
+        return self.model.kernel.n_dofs
+
+    @property
+    def fixed(self) -> np.ndarray:
+        return self.model.fixed_mask
+
+    @property
+    def q0(self) -> np.ndarray:
+        return self.model.q0
+
+    # dynamics
+    def mass(self, q):
+        return self._M if self._M is not None else self.model.mass(q)
+
+    def forces(self, q, v, t, want_tangent):
+        model, el = self.model, self.el
+        fe, Ke = evaluate_loads(model, self.terms, q) if self.terms else (np.zeros_like(q), None)
+        lt = self.lam_t(t)
+        if want_tangent:
+            fi_e, Ki_e = el.force_and_tangent(q)
+            K = model.assembler.matrix(Ki_e)
+            if Ke is not None:
+                K = K - lt * Ke
+        else:
+            fi_e, K = el.internal_force(q), None
+        f = model.assembler.vector(fi_e) - lt * fe
+        hv = model.assembler.vector(el.convective_force(q, v))
+        Ct = el.convective_tangent(q, v) if want_tangent else None
+        Ct = None if Ct is None else model.assembler.matrix(Ct)
+        if self.C0 is not None:
+            f = f + self.C0 @ v
+            Ct = self.C0 if Ct is None else Ct + self.C0
+        return f + hv, K, Ct
+
+    def constraints(self, q, t):
+        """Holonomic constraints ``Phi(q, t) = 0`` solved with multipliers:
+        ``(Phi, G = dPhi/dq, Hessian(lam) -> sparse, Phi_t, Phi_tt)``, or None."""
+        return None
+
+    # invariants
+    def strain_energy(self, q) -> float:
+        return float(self.el.strain_energy(q).sum())
+
+    def gravity_potential(self, q) -> float:
+        return self.el.gravity_potential(q, self.gravity) if self.gravity is not None else 0.0
+
+    def momenta(self, q, v, M):
+        return momenta(self.model, q, v, M)
+
+    # rotations
+    def rebase(self, q, v, a, abar):
+        rot = getattr(self.el, "rotation_dofs", None)
+        if rot is None:
+            return q, v, a, abar
+        return _rebase(self.el, q, v, a, abar, rot)
+
+    def state(self):
+        return self.el.state()
+
+    def set_state(self, state):
+        self.el.set_state(state)
+
+
 def integrate(
-    model: Model,
+    model,
     settings: DynamicSettings,
     q0=None,
     v0=None,
@@ -160,62 +247,33 @@ def integrate(
     checkpoint_every: int = 50,
     resume: bool = False,
 ) -> DynamicResult:
-    """Integrate the model's equations of motion from ``(q0, v0)``.
-
-    With ``checkpoint`` (a file path), the full state (time, step, q, v, a,
-    abar, the element's frames and the history so far) is written atomically
-    every ``checkpoint_every`` steps and at the end; ``resume=True`` continues
-    from that file when it exists, giving the same result as an
-    uninterrupted run.
+    """Integrate the equations of motion from ``(q0, v0)``.
 
     Parameters
     ----------
+    model : Model or PlateSystem (e.g. a flexplate.multibody.Multibody)
+        A Model is wrapped in a :class:`PlateSystem` with ``loads``,
+        ``gravity``, ``load_factor`` and the Rayleigh damping of ``settings``.
     loads : sequence of load terms (flexplate.loads), scaled by ``load_factor(t)``.
     gravity : (3,) or None
         Gravity acceleration [m/s^2] (a load with its potential in the energy).
     prescribed : callable ``t -> (q, v, a)`` of full-length vectors or None
         Values of the fixed coordinates at time t (default: held at ``q0``).
     progress : callable ``t -> None`` called after each step.
+    checkpoint, checkpoint_every, resume :
+        With ``checkpoint`` (a file path), the full state (time, step, q, v, a,
+        abar, the element's frames and the history so far) is written
+        atomically every ``checkpoint_every`` steps and at the end;
+        ``resume=True`` continues from that file when it exists, giving the
+        same result as an uninterrupted run.
     """
-    from ..loads import Gravity
-
-    el = model.kernel
-    free = model.free
-    fixed = model.fixed_mask
-    q = (model.q0 if q0 is None else np.asarray(q0, float)).copy()
+    sysm = model if isinstance(model, PlateSystem) else PlateSystem(model, loads, gravity, load_factor,
+                                                                     settings.rayleigh)
+    fixed = sysm.fixed
+    free = np.nonzero(~fixed)[0]
+    q = (sysm.q0 if q0 is None else np.asarray(q0, float)).copy()
     v = np.zeros_like(q) if v0 is None else np.asarray(v0, float).copy()
-    lam_t = load_factor or (lambda t: 1.0)
-    terms = list(loads) + ([Gravity(tuple(gravity))] if gravity is not None else [])
     am, af, gamma, beta = settings.coefficients()
-    alpha_r, beta_r = settings.rayleigh
-    C0 = None
-    if alpha_r or beta_r:
-        C0 = (alpha_r * model.mass() + beta_r * model.stiffness()).tocsr()
-    rot = getattr(el, "rotation_dofs", None)
-    constant_mass = el.constant_mass
-    M_const = model.mass(q) if constant_mass else None
-
-    def mass(qq):
-        return M_const if constant_mass else model.mass(qq)
-
-    def forces(qq, vv, t, want_tangent):
-        fe, Ke = evaluate_loads(model, terms, qq) if terms else (np.zeros_like(qq), None)
-        lt = lam_t(t)
-        if want_tangent:
-            fi_e, Ki_e = el.force_and_tangent(qq)
-            K = model.assembler.matrix(Ki_e)
-            if Ke is not None:
-                K = K - lt * Ke
-        else:
-            fi_e, K = el.internal_force(qq), None
-        f = model.assembler.vector(fi_e) - lt * fe
-        hv = model.assembler.vector(el.convective_force(qq, vv))
-        Ct = el.convective_tangent(qq, vv) if want_tangent else None
-        Ct = None if Ct is None else model.assembler.matrix(Ct)
-        if C0 is not None:
-            f = f + C0 @ vv
-            Ct = C0 if Ct is None else Ct + C0
-        return f + hv, K, Ct
 
     def prescribe(t, qq, vv, aa):
         if prescribed is None:
@@ -226,41 +284,44 @@ def integrate(
     t = 0.0
     a = np.zeros_like(q)
     prescribe(0.0, q, v, a)
-    M = mass(q)
-    f, _, _ = forces(q, v, 0.0, False)
-    Mff = model.reduce(M)
-    a[free] = factorize(Mff, settings.solver)(-(f + M @ a)[free])
+    M = sysm.mass(q)
+    f, _, _ = sysm.forces(q, v, 0.0, False)
+    con = sysm.constraints(q, 0.0)
+    if con is None:
+        a[free] = factorize(M[free][:, free], settings.solver)(-(f + M @ a)[free])
+    else:
+        v[free] = _project_velocity(M, con, v, free)
+        a[free] = _initial_acceleration(M, f, con, v, a, free)
     abar = a.copy()
     res = DynamicResult()
 
     def record(qq, vv, MM, iters):
         res.t.append(t)
-        Wi = float(el.strain_energy(qq).sum())
         res.kinetic.append(0.5 * float(vv @ (MM @ vv)))
-        res.strain.append(Wi)
-        res.gravity.append(el.gravity_potential(qq, gravity) if gravity is not None else 0.0)
-        p, L = momenta(model, qq, vv, MM)
+        res.strain.append(sysm.strain_energy(qq))
+        res.gravity.append(sysm.gravity_potential(qq))
+        p, L = sysm.momenta(qq, vv, MM)
         res.momentum.append(p)
         res.angular_momentum.append(L)
         res.iterations.append(iters)
         if (len(res.t) - 1) % settings.save_every == 0:
             res.q.append(qq.copy())
             res.v.append(vv.copy())
-            res.frames.append(el.state())
+            res.frames.append(sysm.state())
 
     record(q, v, M, 0)
     dt = settings.dt
     n_steps = int(round(settings.t_end / dt))
     step = 0
     if checkpoint is not None and resume:
-        loaded = _load_checkpoint(checkpoint, el, res)
+        loaded = _load_checkpoint(checkpoint, sysm, res)
         if loaded is not None:
             t, step, q, v, a, abar = loaded
+    coef = (am, af, gamma, beta)
     while step < n_steps:
         h = dt
-        stepper = _step
         for _cut in range(settings.max_cuts + 1):
-            out = stepper(model, forces, mass, prescribe, q, v, a, abar, t, h, (am, af, gamma, beta), settings)
+            out = _step(sysm, free, prescribe, q, v, a, abar, t, h, coef, settings)
             if out is not None:
                 break
             h /= 2
@@ -274,29 +335,61 @@ def integrate(
         t_target = t + dt
         while True:
             t += h
-            q, v, a, abar = qn, vn, an, abn
-            if rot is not None:
-                q, v, a, abar = _rebase(el, q, v, a, abar, rot)
+            q, v, a, abar = sysm.rebase(qn, vn, an, abn)
             if t >= t_target - 1e-12 * dt:
                 break
-            out = stepper(model, forces, mass, prescribe, q, v, a, abar, t, h, (am, af, gamma, beta), settings)
+            out = _step(sysm, free, prescribe, q, v, a, abar, t, h, coef, settings)
             if out is None:
                 raise DynamicsError(f"time step at t = {t:.6g} s failed with the cut step {h:g} s")
             qn, vn, an, abn, iters = out
         t = t_target
         step += 1
-        record(q, v, mass(q), iters)
+        record(q, v, sysm.mass(q), iters)
         if checkpoint is not None and (step % checkpoint_every == 0 or step == n_steps):
-            _save_checkpoint(checkpoint, t, step, q, v, a, abar, el, res)
+            _save_checkpoint(checkpoint, t, step, q, v, a, abar, sysm, res)
         if progress is not None:
             progress(t)
     return res
+
+
+def _kkt_solve(S, G, rhs_dyn, rhs_con):
+    """Solve [[S, G^T], [G, 0]] [x; y] = [rhs_dyn; rhs_con] (sparse LU with pivoting)."""
+    import scipy.sparse.linalg as spla
+
+    n, m = S.shape[0], G.shape[0]
+    A = sp.bmat([[S, G.T], [G, None]], format="csc")
+    try:
+        sol = spla.splu(A).solve(np.concatenate([rhs_dyn, rhs_con]))
+    except RuntimeError:
+        raise DynamicsError("the constraint equations are singular: redundant or conflicting joints") from None
+    return sol[:n], sol[n:]
+
+
+def _project_velocity(M, con, v, free):
+    """The M-closest velocity to ``v`` with ``G v + Phi_t = 0`` (consistent initial rates)."""
+    Phi, G, _, Phi_t, _ = con
+    Gf = G[:, free]
+    Mf = M[free][:, free]
+    rhs_c = -(Phi_t + G @ v) + Gf @ v[free]
+    dv, _ = _kkt_solve(Mf, Gf, Mf @ v[free], rhs_c)
+    return dv
+
+
+def _initial_acceleration(M, f, con, v, a, free):
+    Phi, G, H, _, Phi_tt = con
+    Gf = G[:, free]
+    # acceleration-level constraint: G a + v^T H_k v + Phi_tt = 0
+    quad = np.array([v @ (Hk @ v) for Hk in H.blocks]) if H is not None else 0.0
+    rhs_c = -(quad + Phi_tt) - (G @ a - Gf @ a[free])
+    af_, _ = _kkt_solve(M[free][:, free], Gf, -(f + M @ a)[free], rhs_c)
+    return af_
 
 
 _HISTORY = ("t", "kinetic", "strain", "gravity", "momentum", "angular_momentum", "iterations")
 
 
 def _save_checkpoint(path, t, step, q, v, a, abar, el, res):
+    # el: anything with state()/set_state() (an element or a PlateSystem)
     import io as _io
 
     from ..io import write_text
@@ -344,15 +437,15 @@ def _stagnated(hist) -> bool:
     return max(hist[-3:]) <= 2.0 * min(hist[-3:])
 
 
-def _step(model, forces, mass, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
+def _step(sysm, free, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
     am, af, gamma, beta = coef
-    free = model.free
     t1 = t + h
     bp = h * h * beta * (1 - af) / (1 - am)
     gp = h * gamma * (1 - af) / (1 - am)
     a1 = a.copy()
     q1 = np.empty_like(q)
     v1 = np.empty_like(v)
+    lam = None
 
     def update(a1):
         ab1 = ((1 - af) * a1 + af * a - am * abar) / (1 - am)
@@ -366,24 +459,38 @@ def _step(model, forces, mass, prescribe, q, v, a, abar, t, h, coef, s: DynamicS
     scale = None
     hist = []
     for it in range(1, s.max_iter + 1):
-        M = mass(q1)
-        f, K, Ct = forces(q1, v1, t1, True)
-        r = (M @ a1 + f)[free]
+        M = sysm.mass(q1)
+        f, K, Ct = sysm.forces(q1, v1, t1, True)
+        con = sysm.constraints(q1, t1)
+        r = M @ a1 + f
+        if con is not None:
+            Phi, G, H, _, _ = con
+            if lam is None:
+                lam = np.zeros(G.shape[0])
+            r = r + G.T @ lam
+        r = r[free]
         if scale is None:
             scale = max(np.linalg.norm((M @ a1)[free]), np.linalg.norm(f[free]), 1e-300)
         nr = np.linalg.norm(r)
-        if not np.isfinite(nr):
+        nc = 0.0 if con is None else np.linalg.norm(Phi) / max(1.0, np.abs(q1).max())
+        if not np.isfinite(nr + nc):
             return None
-        hist.append(nr / scale)
-        if nr <= s.tol * scale or _stagnated(hist):
+        hist.append(nr / scale + nc)
+        if (nr <= s.tol * scale and nc <= s.tol) or _stagnated(hist):
             return q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it
         S = M + bp * K
         if Ct is not None:
             S = S + gp * Ct
+        if con is not None and H is not None:
+            S = S + bp * H(lam)
         S = S[free][:, free]
         try:
-            da = -factorize(S, s.solver)(r)
-        except RuntimeError:
+            if con is None:
+                da = -factorize(S, s.solver)(r)
+            else:
+                da, dl = _kkt_solve(S.tocsc(), G[:, free].tocsr() * bp, -r, -Phi)
+                lam = lam + dl * bp
+        except (RuntimeError, DynamicsError):
             return None
         if not np.all(np.isfinite(da)):
             return None

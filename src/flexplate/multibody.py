@@ -1,0 +1,435 @@
+"""Rigid bodies and joints: plates in multibody systems.
+
+A rigid body carries natural (fully Cartesian) coordinates: the position
+``x`` of its centre of mass and its three body axes ``d1, d2, d3`` (12
+coordinates). Its mass matrix is then constant, like the ANCF plates',
+``M = diag(m I, T1 I, T2 I, T3 I)`` with the second moments
+``T_i = (J_j + J_k - J_i) / 2`` of the principal inertias ``J``; the axes stay
+orthonormal through six quadratic constraints ``d_i . d_j = delta_ij``.
+
+Joints are constraints with Lagrange multipliers, linear or quadratic in the
+coordinates (so their Jacobians and Hessians are exact and cheap):
+
+- ``Spherical(a, b)``: two points coincide; a point is a plate node
+  ``PlateNode(k)``, a body point ``BodyPoint(body, s)`` (``s`` in body axes)
+  or a fixed point ``Ground(p)``;
+- ``Revolute(body, point, axis, other=None)``: a spherical joint plus the body
+  axis ``axis`` (body frame) kept perpendicular to two directions fixed in the
+  other body (or the ground): rotation about the axis only;
+- ``Fixed(node, body)``: a plate node welded to a body: position and both
+  in-plane gradients of an ANCF node follow the body (6 linear equations).
+
+Prescribed motion of a body is by elimination: ``Multibody(...,
+prescribed_bodies={k})`` marks its coordinates fixed, and the integrator's
+``prescribed`` callable supplies them (``Multibody.body_motion`` builds them
+from a rigid motion).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from .analysis.dynamic import PlateSystem
+from .errors import InputError
+
+
+@dataclass(frozen=True)
+class RigidBody:
+    """A rigid body.
+
+    Parameters
+    ----------
+    mass : float
+        Mass [kg], > 0.
+    inertia : (3,) float
+        Principal moments of inertia about the centre of mass [kg m^2], along
+        the body axes; they must satisfy the triangle inequality.
+    position : (3,) float
+        Centre of mass [m].
+    orientation : (3, 3) float
+        Body axes as columns (a rotation matrix).
+    """
+
+    mass: float
+    inertia: tuple
+    position: tuple = (0.0, 0.0, 0.0)
+    orientation: np.ndarray = field(default_factory=lambda: np.eye(3))
+
+    def __post_init__(self):
+        if not (np.isfinite(self.mass) and self.mass > 0):
+            raise InputError(f"rigid body mass = {self.mass!r} is not allowed; allowed: > 0")
+        J = np.asarray(self.inertia, float)
+        if J.shape != (3,) or np.any(J <= 0):
+            raise InputError(f"inertia = {self.inertia!r} is not allowed; allowed: three positive principal moments")
+        if np.any(self.second_moments < -1e-12 * J.max()):
+            raise InputError(f"inertia = {self.inertia!r} violates the triangle inequality J_i <= J_j + J_k")
+        R = np.asarray(self.orientation, float)
+        if R.shape != (3, 3) or not np.allclose(R.T @ R, np.eye(3), atol=1e-10) or np.linalg.det(R) < 0:
+            raise InputError("orientation must be a rotation matrix (orthonormal columns, det = +1)")
+
+    @property
+    def second_moments(self) -> np.ndarray:
+        J = np.asarray(self.inertia, float)
+        return 0.5 * (J.sum() - 2 * J)
+
+    def coordinates(self) -> np.ndarray:
+        R = np.asarray(self.orientation, float)
+        return np.concatenate([np.asarray(self.position, float), R[:, 0], R[:, 1], R[:, 2]])
+
+
+@dataclass(frozen=True)
+class PlateNode:
+    node: int
+
+
+@dataclass(frozen=True)
+class BodyPoint:
+    body: int
+    s: tuple = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Ground:
+    p: tuple
+
+
+@dataclass(frozen=True)
+class Spherical:
+    a: object
+    b: object
+
+
+@dataclass(frozen=True)
+class Revolute:
+    body: int
+    point: tuple
+    axis: tuple
+    other: int | None = None
+    other_point: tuple | None = None
+
+
+@dataclass(frozen=True)
+class Fixed:
+    node: int
+    body: int
+
+
+class _Quadratic:
+    """Rows ``Phi_k = 1/2 q^T H_k q + c_k . q + e_k(t)`` collected sparsely."""
+
+    def __init__(self, n):
+        self.n = n
+        self.rows_c = []  # (dict index -> coef)
+        self.H = []  # list of sparse or None
+        self.e = []  # callables t -> (e, e_t, e_tt)
+
+    def add(self, c: dict, e=None, H=None):
+        self.rows_c.append(c)
+        self.H.append(H)
+        self.e.append(e)
+
+    def build(self):
+        m = len(self.rows_c)
+        rows, cols, vals = [], [], []
+        for k, c in enumerate(self.rows_c):
+            for j, val in c.items():
+                rows.append(k)
+                cols.append(j)
+                vals.append(val)
+        self.C = sp.csr_matrix((vals, (rows, cols)), shape=(m, self.n))
+        self.m = m
+
+
+class _Hessian:
+    def __init__(self, blocks, n):
+        self.blocks = [b if b is not None else sp.csr_matrix((n, n)) for b in blocks]
+        self.n = n
+
+    def __call__(self, lam):
+        out = sp.csr_matrix((self.n, self.n))
+        for lk, Hk in zip(lam, self.blocks):
+            if lk and Hk.nnz:
+                out = out + lk * Hk
+        return out
+
+
+class Multibody(PlateSystem):
+    """A plate model with rigid bodies and joints.
+
+    Coordinates: the plate's, then 12 per body (x, d1, d2, d3).
+    """
+
+    def __init__(self, model, bodies=(), joints=(), loads=(), gravity=None, load_factor=None,
+                 rayleigh=(0.0, 0.0), prescribed_bodies=None):
+        super().__init__(model, loads, gravity, load_factor, rayleigh)
+        self.bodies = list(bodies)
+        self.joints = list(joints)
+        self.n_plate = model.kernel.n_dofs
+        self.prescribed_bodies = set(prescribed_bodies or ())
+        for k in self.prescribed_bodies:
+            if not 0 <= k < len(self.bodies):
+                raise InputError(f"prescribed body {k} does not exist (there are {len(self.bodies)})")
+        self._build_constraints()
+        blocks = []
+        for b in self.bodies:
+            T = b.second_moments
+            blocks.append(sp.diags(np.concatenate([[b.mass] * 3, [T[0]] * 3, [T[1]] * 3, [T[2]] * 3])))
+        self._Mb = sp.block_diag(blocks, format="csr") if blocks else None
+
+    # -- layout ------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        return self.n_plate + 12 * len(self.bodies)
+
+    def body_slice(self, k) -> slice:
+        s = self.n_plate + 12 * k
+        return slice(s, s + 12)
+
+    @property
+    def fixed(self) -> np.ndarray:
+        f = np.concatenate([self.model.fixed_mask, np.zeros(12 * len(self.bodies), bool)])
+        for k in self.prescribed_bodies:
+            f[self.body_slice(k)] = True
+        return f
+
+    @property
+    def q0(self) -> np.ndarray:
+        return np.concatenate([self.model.q0] + [b.coordinates() for b in self.bodies])
+
+    def body_motion(self, k, x, R, v=(0.0, 0.0, 0.0), omega=(0.0, 0.0, 0.0), a=(0.0, 0.0, 0.0),
+                    alpha=(0.0, 0.0, 0.0)):
+        """Coordinates, rates and accelerations of body k in a given rigid motion:
+        ``d_i = R e_i``, ``d_i' = omega x d_i``, ``d_i'' = alpha x d_i + omega x (omega x d_i)``.
+
+        Returns three 12-vectors, to place at ``body_slice(k)`` of the
+        ``prescribed`` callable's output for a body in ``prescribed_bodies``.
+        """
+        R = np.asarray(R, float)
+        w, al = np.asarray(omega, float), np.asarray(alpha, float)
+        d = [R[:, i] for i in range(3)]
+        q = np.concatenate([np.asarray(x, float)] + d)
+        vv = np.concatenate([np.asarray(v, float)] + [np.cross(w, di) for di in d])
+        aa = np.concatenate([np.asarray(a, float)] + [np.cross(al, di) + np.cross(w, np.cross(w, di)) for di in d])
+        return q, vv, aa
+
+    # -- dynamics --------------------------------------------------------------
+    def mass(self, q):
+        Mp = super().mass(q[: self.n_plate])
+        return Mp if self._Mb is None else sp.block_diag([Mp, self._Mb], format="csr")
+
+    def forces(self, q, v, t, want_tangent):
+        qp, vp = q[: self.n_plate], v[: self.n_plate]
+        f, K, Ct = super().forces(qp, vp, t, want_tangent)
+        nb = 12 * len(self.bodies)
+        fb = np.zeros(nb)
+        if self.gravity is not None:
+            for k, b in enumerate(self.bodies):
+                fb[12 * k : 12 * k + 3] = -b.mass * np.asarray(self.gravity)
+        f = np.concatenate([f, fb])
+        pad = lambda A: None if A is None else sp.block_diag([A, sp.csr_matrix((nb, nb))], format="csr")  # noqa
+        return f, pad(K), pad(Ct)
+
+    def strain_energy(self, q) -> float:
+        return super().strain_energy(q[: self.n_plate])
+
+    def gravity_potential(self, q) -> float:
+        Vp = super().gravity_potential(q[: self.n_plate])
+        if self.gravity is None:
+            return Vp
+        g = np.asarray(self.gravity)
+        return Vp - sum(b.mass * g @ q[self.body_slice(k)][:3] for k, b in enumerate(self.bodies))
+
+    def momenta(self, q, v, M):
+        from .analysis.dynamic import momenta
+
+        Mp = M[: self.n_plate][:, : self.n_plate]
+        p, L = momenta(self.model, q[: self.n_plate], v[: self.n_plate], Mp)
+        for k, b in enumerate(self.bodies):
+            s = self.body_slice(k)
+            x, d = q[s][:3], q[s][3:].reshape(3, 3)
+            vx, vd = v[s][:3], v[s][3:].reshape(3, 3)
+            T = b.second_moments
+            p = p + b.mass * vx
+            L = L + b.mass * np.cross(x, vx) + sum(T[i] * np.cross(d[i], vd[i]) for i in range(3))
+        return p, L
+
+    def rebase(self, q, v, a, abar):
+        n = self.n_plate
+        qp, vp, ap, abp = super().rebase(q[:n], v[:n], a[:n], abar[:n])
+        return (np.concatenate([qp, q[n:]]), np.concatenate([vp, v[n:]]), np.concatenate([ap, a[n:]]),
+                np.concatenate([abp, abar[n:]]))
+
+    # -- constraints -----------------------------------------------------------
+    def _point(self, P):
+        """Linear map of a point: (dict index -> 3-vector coefficient, constant)."""
+        el = self.model.kernel
+        if isinstance(P, PlateNode):
+            nd = el.n_dofs_per_node
+            if not 0 <= P.node < self.model.mesh.n_nodes:
+                raise InputError(f"plate node {P.node} does not exist")
+            return {P.node * nd + el.position_dofs[c]: c for c in range(3)}, None
+        if isinstance(P, BodyPoint):
+            s0 = self.body_slice(self._body(P.body)).start
+            m = {}
+            for c in range(3):
+                m.setdefault(c, []).append((s0 + c, 1.0))
+                for i in range(3):
+                    m[c].append((s0 + 3 + 3 * i + c, float(P.s[i])))
+            return m, "body"
+        if isinstance(P, Ground):
+            return None, np.asarray(P.p, float)
+        raise InputError(f"joint end {P!r} is not a PlateNode, BodyPoint or Ground")
+
+    def _body(self, k):
+        if not isinstance(k, (int, np.integer)) or not 0 <= k < len(self.bodies):
+            raise InputError(f"body {k!r} does not exist (there are {len(self.bodies)})")
+        return int(k)
+
+    def _point_rows(self, P):
+        """Per component c: list of (index, coef) and constant."""
+        rows = [[] for _ in range(3)]
+        const = np.zeros(3)
+        m, kind = self._point(P)
+        if m is None:
+            const = kind
+        elif kind is None:
+            for idx, c in m.items():
+                rows[c].append((idx, 1.0))
+        else:
+            for c in range(3):
+                rows[c].extend(m[c])
+        return rows, const
+
+    def _build_constraints(self):
+        Q = _Quadratic(self.n)
+        n = self.n
+        for k in range(len(self.bodies)):
+            if k in self.prescribed_bodies:
+                continue
+            s0 = self.body_slice(k).start
+            for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)):
+                # d_i . d_j - delta_ij: Hessian couples the two axes
+                rows, cols, vals = [], [], []
+                for c in range(3):
+                    a, b = s0 + 3 + 3 * i + c, s0 + 3 + 3 * j + c
+                    rows += [a, b]
+                    cols += [b, a]
+                    vals += [1.0, 1.0]
+                H = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+                Q.add({}, e=(lambda d: (lambda t: (-d, 0.0, 0.0)))(1.0 if i == j else 0.0), H=H)
+        el = self.model.kernel
+        nd = el.n_dofs_per_node
+        for J in self.joints:
+            if isinstance(J, Spherical):
+                ra, ca = self._point_rows(J.a)
+                rb, cb = self._point_rows(J.b)
+                for c in range(3):
+                    coef = {}
+                    for idx, v in ra[c]:
+                        coef[idx] = coef.get(idx, 0.0) + v
+                    for idx, v in rb[c]:
+                        coef[idx] = coef.get(idx, 0.0) - v
+                    Q.add(coef, e=(lambda d: (lambda t: (d, 0.0, 0.0)))(ca[c] - cb[c]))
+            elif isinstance(J, Revolute):
+                b = self._body(J.body)
+                other = Ground(self._body_point_world(b, J.point)) if J.other is None else \
+                    BodyPoint(self._body(J.other), J.other_point or (0.0, 0.0, 0.0))
+                self.joints_expanded = True
+                ra, ca = self._point_rows(BodyPoint(b, J.point))
+                rb, cb = self._point_rows(other)
+                for c in range(3):
+                    coef = {}
+                    for idx, v in ra[c]:
+                        coef[idx] = coef.get(idx, 0.0) + v
+                    for idx, v in rb[c]:
+                        coef[idx] = coef.get(idx, 0.0) - v
+                    Q.add(coef, e=(lambda d: (lambda t: (d, 0.0, 0.0)))(ca[c] - cb[c]))
+                # axis (in body b) perpendicular to two directions p1, p2 perpendicular to it
+                R0 = np.asarray(self.bodies[b].orientation, float)
+                u = np.asarray(J.axis, float) / np.linalg.norm(J.axis)
+                w = R0 @ u
+                p1 = np.cross(w, [1.0, 0, 0]) if abs(w[0]) < 0.9 else np.cross(w, [0, 1.0, 0])
+                p1 /= np.linalg.norm(p1)
+                p2 = np.cross(w, p1)
+                sb = self.body_slice(b).start
+                for p in (p1, p2):
+                    if J.other is None:
+                        coef = {sb + 3 + 3 * i + c: u[i] * p[c] for i in range(3) for c in range(3)}
+                        Q.add(coef, e=lambda t: (0.0, 0.0, 0.0))
+                    else:
+                        o = self._body(J.other)
+                        so = self.body_slice(o).start
+                        Ro = np.asarray(self.bodies[o].orientation, float)
+                        pb = Ro.T @ p  # in the other body's axes
+                        rows, cols, vals = [], [], []
+                        for i in range(3):
+                            for j in range(3):
+                                for c in range(3):
+                                    a_, b_ = sb + 3 + 3 * i + c, so + 3 + 3 * j + c
+                                    rows += [a_, b_]
+                                    cols += [b_, a_]
+                                    vals += [u[i] * pb[j]] * 2
+                        Q.add({}, e=lambda t: (0.0, 0.0, 0.0), H=sp.csr_matrix((vals, (rows, cols)), shape=(n, n)))
+            elif isinstance(J, Fixed):
+                b = self._body(J.body)
+                if getattr(el, "rotation_dofs", None) is not None:
+                    raise InputError(f"a fixed joint needs gradient coordinates (ANCF); element {el.name!r} carries "
+                                     "rotations: use spherical joints")
+                if not 0 <= J.node < self.model.mesh.n_nodes:
+                    raise InputError(f"plate node {J.node} does not exist")
+                R0 = np.asarray(self.bodies[b].orientation, float)
+                q0n = self.model.q0.reshape(-1, nd)[J.node]
+                x0 = np.asarray(self.bodies[b].position, float)
+                s_local = R0.T @ (q0n[list(el.position_dofs)] - x0)
+                # position: node = x + sum s_i d_i
+                ra, _ = self._point_rows(PlateNode(J.node))
+                rb, _ = self._point_rows(BodyPoint(b, tuple(s_local)))
+                for c in range(3):
+                    coef = {idx: 1.0 for idx, _ in ra[c]}
+                    for idx, v in rb[c]:
+                        coef[idx] = coef.get(idx, 0.0) - v
+                    Q.add(coef, e=lambda t: (0.0, 0.0, 0.0))
+                sb = self.body_slice(b).start
+                for grad in ("x", "y"):
+                    names = [f"{comp}_{grad}" for comp in "xyz"]
+                    idx = [J.node * nd + el.dof_index(nm) for nm in names]
+                    g0 = q0n[[el.dof_index(nm) for nm in names]]
+                    cvec = R0.T @ g0
+                    for c in range(3):
+                        coef = {idx[c]: 1.0}
+                        for i in range(3):
+                            coef[sb + 3 + 3 * i + c] = coef.get(sb + 3 + 3 * i + c, 0.0) - cvec[i]
+                        Q.add(coef, e=lambda t: (0.0, 0.0, 0.0))
+            else:
+                raise InputError(f"unknown joint {J!r}; allowed: Spherical, Revolute, Fixed")
+        Q.build()
+        self._Q = Q
+        self._hess = _Hessian(Q.H, n)
+
+    def _body_point_world(self, b, s):
+        B = self.bodies[b]
+        return tuple(np.asarray(B.position, float) + np.asarray(B.orientation, float) @ np.asarray(s, float))
+
+    def constraints(self, q, t):
+        Q = self._Q
+        if Q.m == 0:
+            return None
+        Phi = Q.C @ q
+        rows = []
+        for k, (H, e) in enumerate(zip(Q.H, Q.e)):
+            ek, _, _ = e(t)
+            if H is not None:
+                Hq = H @ q
+                Phi[k] += 0.5 * q @ Hq
+                rows.append(Hq)
+            else:
+                rows.append(None)
+            Phi[k] += ek
+        Gh = sp.csr_matrix(np.array([r if r is not None else np.zeros(self.n) for r in rows]))
+        G = (Q.C + Gh).tocsr()
+        Phi_t = np.array([e(t)[1] for e in Q.e])
+        Phi_tt = np.array([e(t)[2] for e in Q.e])
+        return Phi, G, self._hess, Phi_t, Phi_tt

@@ -1,0 +1,113 @@
+"""Rigid bodies and joints (Lagrange multipliers) against elimination, closed forms and invariants."""
+
+import numpy as np
+import pytest
+
+from flexplate.analysis.dynamic import DynamicSettings, integrate, rigid_velocity
+from flexplate.errors import InputError
+from flexplate.material import Material, Section
+from flexplate.mesh import rectangle_quads, rectangle_triangles
+from flexplate.model import Model
+from flexplate.multibody import BodyPoint, Fixed, Ground, Multibody, PlateNode, Revolute, RigidBody, Spherical
+from flexplate.rotations import expmap
+
+SEC = Section(Material(1.0e5, 0.3, 1.0), 0.01)
+
+
+@pytest.mark.parametrize("element", ["ancf-tp", "dkt-spacar"])
+def test_spherical_joint_to_ground_equals_elimination(element):
+    mesh = rectangle_quads(2) if element == "ancf-tp" else rectangle_triangles(2, pattern="diamond")
+    s = DynamicSettings(dt=0.01, t_end=0.3)
+    pinned = Model(mesh, element, SEC, "FFFF", "full", tuple((0, d) for d in "xyz"))
+    r1 = integrate(pinned, s, gravity=(0, 0, -9.81))
+    free = Model(mesh, element, SEC, "FFFF", "full")
+    mb = Multibody(free, joints=[Spherical(PlateNode(0), Ground(tuple(mesh.points[0])))], gravity=(0, 0, -9.81))
+    r2 = integrate(mb, s)
+    assert np.abs(r1.q[-1] - r2.q[-1][: free.kernel.n_dofs]).max() < 1e-9
+    assert abs(r1.energy[-1] - r2.energy[-1]) < 1e-9 * abs(r1.gravity[0] - min(r1.gravity))
+
+
+def test_rigid_compound_pendulum_period_and_constraints():
+    """Small swings of a body about a spherical pivot: T = 2 pi sqrt(I_pivot / (m g d))."""
+    plate = Model(rectangle_quads(1), "ancf-tp", SEC, "CCCC", "full")  # a fixed bystander
+    m, J, d = 2.0, (0.3, 0.3, 0.05), 0.5
+    th0 = 0.02
+    R = expmap(np.array([[th0, 0.0, 0.0]]))[0]
+    pivot = np.array([0.0, 0.0, 0.5])
+    body = RigidBody(m, J, position=tuple(pivot - R @ np.array([0, 0, d])), orientation=R)
+    mb = Multibody(plate, bodies=[body], joints=[Spherical(BodyPoint(0, (0, 0, d)), Ground(tuple(pivot)))],
+                   gravity=(0, 0, -9.81))
+    T = 2 * np.pi * np.sqrt((J[0] + m * d * d) / (m * 9.81 * d))
+    h = T / 100
+    r = integrate(mb, DynamicSettings(dt=h, t_end=2 * T))
+    y = np.array([q[mb.body_slice(0)][1] for q in r.q])
+    t = np.array(r.t)
+    up = np.nonzero((y[:-1] < 0) & (y[1:] >= 0))[0]
+    cross = t[up] - y[up] * (t[up + 1] - t[up]) / (y[up + 1] - y[up])
+    # trapezoidal period elongation (w h)^2 / 12, amplitude correction th0^2 / 16
+    expected = T * (1 + (2 * np.pi * h / T) ** 2 / 12 + th0**2 / 16)
+    assert np.diff(cross).mean() == pytest.approx(expected, rel=2e-4)
+    assert np.abs(mb.constraints(r.q[-1], r.t[-1])[0]).max() < 1e-12
+    drop = r.gravity[0] - min(r.gravity)
+    assert np.abs(r.energy - r.energy[0]).max() < 1e-2 * drop
+
+
+def _hub_system():
+    mesh = rectangle_quads(4, 1, 1.0, 0.1)
+    plate = Model(mesh, "ancf-tp", Section(Material(1.0e5, 0.0, 1.0), 0.01), "FFFF", "full")
+    hub = RigidBody(1.0, (0.05, 0.05, 0.1), position=(-0.1, 0.05, 0.0))
+    joints = [Revolute(0, (0, 0, 0), (0, 0, 1))] + [Fixed(int(n), 0) for n in mesh.node_set("x0")]
+    return plate, Multibody(plate, bodies=[hub], joints=joints)
+
+
+def test_strip_welded_to_a_free_hub_on_a_revolute_joint():
+    """Spinning freely about the revolute axis: angular momentum about the pivot is conserved
+    (to the trapezoidal rule's O(dt^2)), energy too, constraints to round-off."""
+    plate, mb = _hub_system()
+    c = np.array([-0.1, 0.05, 0.0])
+    v0 = np.zeros(mb.n)
+    v0[: plate.kernel.n_dofs] = rigid_velocity(plate, plate.q0, [0, 0, 2.0], origin=c)
+    v0[mb.body_slice(0)] = mb.body_motion(0, c, np.eye(3), omega=(0, 0, 2.0))[1]
+    r = integrate(mb, DynamicSettings(dt=0.01, t_end=1.0), v0=v0)
+    P, L = np.array(r.momentum), np.array(r.angular_momentum)
+    Lp = L - np.cross(c, P)
+    assert np.abs(Lp[:, 2] - Lp[0, 2]).max() < 1e-3 * abs(Lp[0, 2])
+    assert np.abs(r.energy - r.energy[0]).max() < 1e-4 * r.energy[0]
+    assert np.abs(mb.constraints(r.q[-1], 1.0)[0]).max() < 1e-12
+    # the hub turned by about 2 rad about z and stayed on its axis
+    d1 = r.q[-1][mb.body_slice(0)][3:6]
+    assert abs(d1[2]) < 1e-10 and np.arctan2(d1[1], d1[0]) == pytest.approx(2.0, rel=2e-2)
+
+
+def test_prescribed_body_carries_a_welded_strip_rigidly():
+    mesh = rectangle_quads(3, 1, 1.0, 0.1)
+    plate = Model(mesh, "ancf-tp", SEC, "FFFF", "full")
+    hub = RigidBody(1.0, (0.1, 0.1, 0.1), position=(0.0, 0.05, 0.0))
+    mb = Multibody(plate, bodies=[hub], joints=[Fixed(int(n), 0) for n in mesh.node_set("x0")],
+                   prescribed_bodies={0})
+    vel = np.array([0.3, -0.1, 0.2])
+
+    def prescribed(t):
+        q, v, a = np.zeros(mb.n), np.zeros(mb.n), np.zeros(mb.n)
+        qb, vb, ab = mb.body_motion(0, np.array([0.0, 0.05, 0.0]) + vel * t, np.eye(3), v=vel)
+        q[mb.body_slice(0)], v[mb.body_slice(0)], a[mb.body_slice(0)] = qb, vb, ab
+        return q, v, a
+
+    v0 = np.zeros(mb.n)
+    v0[: plate.kernel.n_dofs] = rigid_velocity(plate, plate.q0, np.zeros(3), vel)
+    r = integrate(mb, DynamicSettings(dt=0.05, t_end=1.0), v0=v0, prescribed=prescribed)
+    moved = plate.kernel.rigid_transform(plate.q0, np.eye(3), vel * 1.0)
+    assert np.abs(r.q[-1][: plate.kernel.n_dofs] - moved).max() < 1e-10
+    assert max(r.strain) < 1e-20
+
+
+def test_bad_bodies_and_joints():
+    with pytest.raises(InputError, match="mass"):
+        RigidBody(0.0, (1, 1, 1))
+    with pytest.raises(InputError, match="triangle inequality"):
+        RigidBody(1.0, (1.0, 1.0, 5.0))
+    plate = Model(rectangle_triangles(1), "dkt-spacar", SEC, "FFFF", "full")
+    with pytest.raises(InputError, match="gradient coordinates"):
+        Multibody(plate, bodies=[RigidBody(1.0, (1, 1, 1))], joints=[Fixed(0, 0)])
+    with pytest.raises(InputError, match="body 3 does not exist"):
+        Multibody(plate, bodies=[RigidBody(1.0, (1, 1, 1))], joints=[Spherical(BodyPoint(3), Ground((0, 0, 0)))])
