@@ -18,6 +18,12 @@ def _default(o):
     raise TypeError(f"cannot write {type(o).__name__} to JSON")
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_text(path, text: str | bytes) -> Path:
     """Write ``text`` to ``path`` atomically (an interrupted run leaves no partial file)."""
     path = Path(path)
@@ -29,6 +35,8 @@ def write_text(path, text: str | bytes) -> Path:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
+        # mkstemp creates 0600; give the result the permissions a plain open() would
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
