@@ -120,6 +120,8 @@ def _parser():
     p.add_argument("model", help="the model file (.toml)")
     p.add_argument("--out", default=None, help="output folder (default ./<model name>-results)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--resume", action="store_true",
+                   help="dynamic blocks continue from their checkpoints OUT/<name>.ckpt (same result as one run)")
 
     p = sub.add_parser("example", help="run a nonlinear static or dynamic example with its checks")
     p.add_argument("name", nargs="?", default=None, help="example name (see --list)")
@@ -167,6 +169,8 @@ def cmd_modal(args):
         label = f"{args.mesh} ({mesh.n_cells} {mesh.cell_type}s)"
         mesh_json = {"file": args.mesh, "nodes": mesh.n_nodes, "cells": mesh.n_cells, "cell_type": mesh.cell_type}
     else:
+        from .elements.base import default_triangle
+
         cls = element_class(args.element or "dkt-spacar")
         nx = args.nx or args.mesh or 8
         ny = args.ny or args.mesh or nx
@@ -175,6 +179,10 @@ def cmd_modal(args):
 
             pattern = args.pattern or pattern_for(bc, sub)
             mesh = rectangle_triangles(nx, ny, a, b, pattern=pattern)
+            if args.element is None:
+                # the paper's triangle where it passes the patch test (one-way meshes),
+                # the convergent dkt-batoz elsewhere (docs/elements.md)
+                cls = element_class(default_triangle(mesh))
         else:
             pattern = "quad"
             mesh = rectangle_quads(nx, ny, a, b)
@@ -276,7 +284,7 @@ def cmd_reproduce(args):
 def cmd_run(args):
     from .modelfile import run_file
 
-    run_file(args.model, args.out, quiet=args.quiet)
+    run_file(args.model, args.out, quiet=args.quiet, resume=args.resume)
     return 0
 
 
