@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -24,17 +25,17 @@ def _umask() -> int:
     return mask
 
 
-def write_text(path, text: str | bytes) -> Path:
-    """Write ``text`` to ``path`` atomically (an interrupted run leaves no partial file)."""
+@contextmanager
+def atomic_target(path, suffix: str = ".tmp"):
+    """A temporary path beside ``path`` to write to; renamed onto ``path`` on
+    success, removed on failure (an interrupted run leaves no partial file).
+    ``suffix``: for writers that pick the format by the file name."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    mode = "wb" if isinstance(text, bytes) else "w"
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
+    os.close(fd)
     try:
-        with os.fdopen(fd, mode) as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
+        yield tmp
         # mkstemp creates 0600; give the result the permissions a plain open() would
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
@@ -42,7 +43,17 @@ def write_text(path, text: str | bytes) -> Path:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
-    return path
+
+
+def write_text(path, text: str | bytes) -> Path:
+    """Write ``text`` to ``path`` atomically (an interrupted run leaves no partial file)."""
+    mode = "wb" if isinstance(text, bytes) else "w"
+    with atomic_target(path) as tmp:
+        with open(tmp, mode) as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+    return Path(path)
 
 
 def write_json(path, obj) -> Path:

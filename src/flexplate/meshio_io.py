@@ -33,7 +33,6 @@ triangle meshes of a given element size, with named node sets.
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -275,16 +274,10 @@ def atomic_meshio_write(path, mesh_obj, file_format: str, **kwargs) -> Path:
     meshio = require_meshio()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    from .io import atomic_target
+
+    with atomic_target(path) as tmp:
         meshio.write(tmp, mesh_obj, file_format=file_format, **kwargs)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 
@@ -435,17 +428,10 @@ def gmsh_mesh(shape: str, size: float, *, a: float = 1.0, b: float | None = None
             ntags, _ = gmsh.model.mesh.getNodesForPhysicalGroup(dim, tag)
             sets[name] = np.array(sorted(index[int(t)] for t in ntags), dtype=np.int64)
         if path is not None:
-            path = Path(path)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".msh")
-            os.close(fd)
-            try:
+            from .io import atomic_target
+
+            with atomic_target(path, suffix=".msh") as tmp:
                 gmsh.write(tmp)
-                os.replace(tmp, path)
-            except BaseException:
-                if os.path.exists(tmp):
-                    os.unlink(tmp)
-                raise
         gmsh.model.remove()
     finally:
         if own:

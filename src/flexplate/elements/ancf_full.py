@@ -115,18 +115,6 @@ class ANCFFullPlate(ANCFPlate):
     def _kernel(self, q, want_tangent=True):
         return green_kernel(self.G, self._F(q), self.weights, self.D, want_tangent)
 
-    def strain_energy(self, q):
-        return self._kernel(q, want_tangent=False)[0]
-
-    def internal_force(self, q):
-        return self._kernel(q, want_tangent=False)[1]
-
-    def tangent(self, q):
-        return self._kernel(q)[2]
-
-    def force_and_tangent(self, q):
-        _, f, K = self._kernel(q)
-        return f, K
 
 
 @register

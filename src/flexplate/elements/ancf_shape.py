@@ -312,6 +312,21 @@ class ANCFPlate(Element):
     #: Gauss points per direction of the exact mass integration (integrand degree 6 per direction)
     mass_gauss = 4
 
+    # energy, force and tangent come together from one kernel ``_kernel(q, want_tangent)``
+    # returning (W, f, K) per cell, so that the three derive from one expression
+    def strain_energy(self, q):
+        return self._kernel(q, want_tangent=False)[0]
+
+    def internal_force(self, q):
+        return self._kernel(q, want_tangent=False)[1]
+
+    def tangent(self, q):
+        return self._kernel(q)[2]
+
+    def force_and_tangent(self, q):
+        _, f, K = self._kernel(q)
+        return f, K
+
     def __init__(self, mesh, section):
         super().__init__(mesh, section)
         self.maps = CellMaps(mesh)

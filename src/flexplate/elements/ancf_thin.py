@@ -173,15 +173,3 @@ class ANCFThinPlate(ANCFPlate):
         K = K + Kb + Kg.reshape(nc, 36, 36)
         return W, f, K
 
-    def strain_energy(self, q):
-        return self._kernel(q, want_tangent=False)[0]
-
-    def internal_force(self, q):
-        return self._kernel(q, want_tangent=False)[1]
-
-    def tangent(self, q):
-        return self._kernel(q)[2]
-
-    def force_and_tangent(self, q):
-        _, f, K = self._kernel(q)
-        return f, K
