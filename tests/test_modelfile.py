@@ -100,7 +100,9 @@ def _lam(omega, E=1.0, nu=0.3, rho=1.0, h=0.01, R=1.0):
 
 def test_every_example_is_run_by_a_test():
     tested = {"clamped_disk", "square_ssss_modal", "ancf_square_cccc", "cantilever_static", "cantilever_nonlinear",
-              "column_buckling", "annulus_gmsh"}
+              "column_buckling", "annulus_gmsh",
+              # run by tests/test_modelfile_dynamics.py
+              "pendulum", "spinning", "rollup", "elastica", "buckling"}
     assert {p.stem for p in EXAMPLES.glob("*.toml")} == tested
 
 

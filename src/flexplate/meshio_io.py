@@ -32,7 +32,6 @@ triangle meshes of a given element size, with named node sets.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np

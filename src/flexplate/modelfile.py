@@ -16,14 +16,15 @@ The format is described in ``docs/model-format.md``. In short::
     nu = 0.3
     rho = 1.0
 
-    [boundary]                     # edges x0 y0 x1 y1: F S C M; other node sets: F S C
-    boundary = "C"
+    [boundary]                     # edges x0 y0 x1 y1: F S C M; other node sets: F S C;
+    boundary = "C"                 # or an array of coordinate names to fix, e.g. x0 = ["x", "z"]
 
     [[load]]                       # edge | nodal_force | nodal_moment | gravity | pressure | slope_moment
+                                   # | edge_moment
     type = "pressure"
     p = 1.0
 
-    [[analysis]]                   # modal | static | nonlinear_static | buckling (dynamic: reserved)
+    [[analysis]]                   # modal | static | nonlinear_static | buckling | dynamic
     type = "modal"
     n_modes = 6
     output = ["json", "csv", "vtu"]
@@ -35,9 +36,10 @@ provides, optional packages the outputs need). Every error is a
 :class:`ModelFileError` naming the file, the line and the key path, e.g.
 ``plate.toml:9: material.nu: 0.5 is not allowed; allowed: -1 < nu < 0.5``.
 
-Rigid bodies, joints and dynamic analyses are reserved (``[[rigid_body]]``,
-``[[joint]]``, ``type = "dynamic"``): :func:`dynamics_hook` is the one place
-where they plug in.
+Dynamic analyses of the plate (``type = "dynamic"``: time integration by
+``analysis.dynamic.integrate``, checkpoints and ``--resume``) and, later,
+rigid bodies and joints (``[[rigid_body]]``, ``[[joint]]``: reserved, "not
+yet supported") plug in at :func:`dynamics_hook`.
 """
 
 from __future__ import annotations
@@ -57,7 +59,7 @@ ANALYSIS_TYPES = ("modal", "static", "nonlinear_static", "buckling", "dynamic")
 RESERVED_TABLES = ("rigid_body", "joint")
 OUTPUT_FORMATS = ("json", "csv", "vtu", "xdmf")
 GEOMETRY_TYPES = ("rectangle", "mesh", "circle", "annulus", "lshape")
-LOAD_TYPES = ("edge", "nodal_force", "nodal_moment", "gravity", "pressure", "slope_moment")
+LOAD_TYPES = ("edge", "nodal_force", "nodal_moment", "gravity", "pressure", "slope_moment", "edge_moment")
 EDGE_LETTERS = "FSCM"
 SET_LETTERS = "FSC"
 #: guards against runaway documents (a typo of 10000 for 100)
@@ -283,6 +285,29 @@ class Formats:
         return out
 
 
+class Stops:
+    """Load factors a nonlinear path must hit exactly (``NewtonSettings.stops``)."""
+
+    allowed = "an array of load factors > 0"
+
+    def __call__(self, src, path, v):
+        if not isinstance(v, list):
+            raise src.error(path, f"{_show(v)} is not allowed; allowed: {self.allowed}")
+        return tuple(Num("a load factor > 0", lambda x: x > 0)(src, f"{path}[{i}]", x) for i, x in enumerate(v))
+
+
+class Coordinates:
+    """A ``[boundary]`` entry as an array of coordinate names to fix (checked against the element in build)."""
+
+    def __call__(self, src, path, v):
+        if not v or not all(isinstance(x, str) and x for x in v):
+            raise src.error(path, f"{_show(v)} is not allowed; allowed: a letter or a non-empty array of "
+                            "coordinate names, e.g. [\"x\", \"z\"]")
+        if len(set(v)) != len(v):
+            raise src.error(path, "lists a coordinate twice")
+        return tuple(v)
+
+
 class Solver:
     def __call__(self, src, path, v):
         from .solvers import BACKENDS
@@ -344,6 +369,7 @@ LOADS = {
     "gravity": {"g": (Vec3(), (0.0, 0.0, -9.81))},
     "pressure": {"p": (FINITE, REQUIRED)},
     "slope_moment": {"nodes": (NodeRef(), REQUIRED), "moment": (FINITE, REQUIRED)},
+    "edge_moment": {"edge": (Str(r".+", "a node-set name"), REQUIRED), "moment": (FINITE, REQUIRED)},
 }
 ANALYSIS_COMMON = {
     "name": (NAME, None),
@@ -359,7 +385,7 @@ ANALYSES = {
                          "tol": (POSITIVE, 1e-9), "max_iter": (Int(1, 1000), 25), "max_cuts": (Int(0, 60), 10),
                          "line_search": (Bool(), True), "arc_length": (Bool(), False),
                          "arc_length_radius": (POSITIVE, None), "max_increments": (Int(1, 100000), 500),
-                         "extrapolate": (Bool(), True), "solver": (Solver(), "auto")},
+                         "extrapolate": (Bool(), True), "stops": (Stops(), ()), "solver": (Solver(), "auto")},
     "buckling": {"n_modes": (Int(1, 1000), 4), "solver": (Solver(), "auto")},
 }
 
@@ -429,17 +455,333 @@ class ModelSpec:
     element_name: str | None = None
     load_terms: list = field(default_factory=list)
     models: dict = field(default_factory=dict)
+    resume: bool = False  # flexplate run --resume: dynamic blocks continue from their checkpoints
+
+    def new_model(self, subproblem: str, extra_fixed=()):
+        """A new Model of a sub-problem: the [boundary] letters, its coordinate lists, and ``extra_fixed``."""
+        from .model import EDGE_NAMES, Model
+
+        letters = {k: v for k, v in self.boundary.items() if isinstance(v, str)}
+        bc = "".join(letters.get(e, "F") for e in EDGE_NAMES)
+        sets = {k: v for k, v in letters.items() if k not in EDGE_NAMES}
+        extra = [(int(n), name) for k, names in self.boundary.items() if not isinstance(names, str)
+                 for n in self.mesh.node_set(k) for name in names]
+        return Model(self.mesh, self.element_name, self.section, bc, subproblem,
+                     extra_fixed=tuple(extra) + tuple(extra_fixed), node_set_bcs=sets)
 
     def model(self, subproblem: str):
         """The Model of a sub-problem (built once)."""
-        from .model import EDGE_NAMES, Model
-
         if subproblem not in self.models:
-            bc = "".join(self.boundary.get(e, "F") for e in EDGE_NAMES)
-            sets = {k: v for k, v in self.boundary.items() if k not in EDGE_NAMES}
-            self.models[subproblem] = Model(self.mesh, self.element_name, self.section, bc, subproblem,
-                                            node_set_bcs=sets)
+            self.models[subproblem] = self.new_model(subproblem)
         return self.models[subproblem]
+
+
+# -- dynamic analyses ---------------------------------------------------------------------
+class Points:
+    """Plate-plane points ``[x, y]``: one (``single``: also ``[x, y]`` alone) or an array of them."""
+
+    def __init__(self, single=False):
+        self.single = single
+        self.allowed = ("[x, y] or an array of [x, y] points" if single else "an array of [x, y] points")
+
+    def __call__(self, src, path, v):
+        if self.single and isinstance(v, list) and len(v) == 2 and not any(isinstance(x, list) for x in v):
+            v, path_of = [v], (lambda i: path)
+        else:
+            path_of = (lambda i: f"{path}[{i}]")
+        if not isinstance(v, list) or not v or not all(isinstance(p, list) for p in v):
+            raise src.error(path, f"{_show(v)} is not allowed; allowed: {self.allowed}")
+        out = []
+        for i, p in enumerate(v):
+            if len(p) != 2:
+                raise src.error(path_of(i), f"{_show(p)} is not allowed; allowed: a point [x, y] in the plate plane")
+            out.append(tuple(Num("a finite number")(src, f"{path_of(i)}[{k}]", x) for k, x in enumerate(p)))
+        return tuple(out)
+
+
+class RigidVelocityTable:
+    """``initial_velocity = {omega = [...], v = [...], origin = [...]}``."""
+
+    schema = {"omega": (Vec3(), (0.0, 0.0, 0.0)), "v": (Vec3(), (0.0, 0.0, 0.0)),
+              "origin": (Vec3(), (0.0, 0.0, 0.0))}
+
+    def __call__(self, src, path, v):
+        if not isinstance(v, dict):
+            raise src.error(path, f"{_show(v)} is not allowed; allowed: a table {{omega = [wx, wy, wz], "
+                            "v = [vx, vy, vz], origin = [x, y, z]}")
+        return _fields(src, path, v, self.schema)
+
+
+class Pair:
+    allowed = "an array of 2 numbers >= 0 [alpha, beta]"
+
+    def __call__(self, src, path, v):
+        if not isinstance(v, list) or len(v) != 2:
+            raise src.error(path, f"{_show(v)} is not allowed; allowed: {self.allowed}")
+        return tuple(Num("a number >= 0", lambda x: x >= 0)(src, f"{path}[{i}]", x) for i, x in enumerate(v))
+
+
+#: at most this many time steps in one block (a typo of 1e-5 for 1e-2)
+MAX_STEPS = 10_000_000
+
+
+def _dynamic_schema():
+    from dataclasses import fields
+
+    from .analysis.dynamic import DynamicSettings
+
+    d = {f.name: f.default for f in fields(DynamicSettings) if f.name not in ("dt", "t_end")}
+    return {
+        "dt": (POSITIVE, REQUIRED),
+        "t_end": (POSITIVE, REQUIRED),
+        "rho_inf": (Num("0 <= rho_inf <= 1", lambda v: 0.0 <= v <= 1.0), None),
+        "method": (Choice("generalized-alpha", "newmark"), d["method"]),
+        "tol": (POSITIVE, d["tol"]),
+        "max_iter": (Int(1, 1000), d["max_iter"]),
+        "max_cuts": (Int(0, 60), d["max_cuts"]),
+        "rayleigh": (Pair(), tuple(d["rayleigh"])),
+        "save_every": (Int(1), d["save_every"]),
+        "solver": (Solver(), d["solver"]),
+        "gravity": (Vec3(), None),
+        "initial_velocity": (RigidVelocityTable(), None),
+        "pin": (Points(single=True), ()),
+        "load_factor": (Choice("constant", "ramp"), "constant"),
+        "ramp_time": (POSITIVE, None),
+        "record_nodes": (Points(), ()),
+        "checkpoint_every": (Int(1), 50),
+    }
+
+
+def _fingerprint(doc: dict, block: dict) -> str:
+    """What a checkpoint depends on: the document without titles and other analyses, and the
+    block without ``t_end`` (a resumed run may go further), its outputs and checkpoint interval."""
+    import hashlib
+    import json
+
+    base = {k: v for k, v in doc.items() if k not in ("analysis", "title")}
+    blk = {k: v for k, v in block.items() if k not in ("t_end", "output", "checkpoint_every")}
+    return hashlib.sha256(json.dumps([base, blk], sort_keys=True, default=str).encode()).hexdigest()
+
+
+def _nearest_nodes(mesh, points, src, path, single=False):
+    lo, hi = mesh.nodes.min(axis=0), mesh.nodes.max(axis=0)
+    tol = 1e-9 * max(mesh.size)
+    out = []
+    for i, p in enumerate(points):
+        pp = path if single and len(points) == 1 else f"{path}[{i}]"
+        if np.any(np.asarray(p) < lo - tol) or np.any(np.asarray(p) > hi + tol):
+            raise src.error(pp, f"{list(p)} lies outside the plate's bounding box [{lo[0]:g}, {hi[0]:g}] x "
+                            f"[{lo[1]:g}, {hi[1]:g}]")
+        n = int(np.argmin(np.linalg.norm(mesh.nodes - np.asarray(p), axis=1)))
+        if n in out:
+            raise src.error(pp, f"{list(p)} selects node {n} again (points nearest the same node)")
+        out.append(n)
+    return out
+
+
+class DynamicRunner:
+    """Validated ``type = "dynamic"`` blocks (plates; no rigid bodies yet) and their runs.
+
+    ``check(spec, a)`` is called by :func:`build` (the model-level checks, before anything
+    runs), ``runner(spec, a, out, progress)`` by :func:`run`.
+    """
+
+    def __init__(self):
+        self.blocks = {}
+        self.prepared = {}
+
+    def validate(self, doc, src, i, block):
+        p = f"analysis[{i}]"
+        s = _fields(src, p, block, _dynamic_schema(), also=("type", *ANALYSIS_COMMON))
+        if s["method"] == "newmark" and s["rho_inf"] is not None:
+            raise src.error(f"{p}.rho_inf", "rho_inf applies to method = 'generalized-alpha' only (Newmark's "
+                            "average acceleration has no parameter)")
+        if s["rho_inf"] is None:
+            s["rho_inf"] = 1.0
+        n = int(round(s["t_end"] / s["dt"]))
+        if n < 1 or abs(n * s["dt"] - s["t_end"]) > 1e-9 * s["t_end"]:
+            raise src.error(f"{p}.t_end", f"{s['t_end']!r} is not allowed; allowed: a whole number of time steps "
+                            f"dt = {s['dt']!r} (e.g. {max(n, 1) * s['dt']:.12g})")
+        if n > MAX_STEPS:
+            raise src.error(f"{p}.dt", f"{n} time steps is too many; allowed: at most {MAX_STEPS}")
+        if s["load_factor"] == "ramp" and s["ramp_time"] is None:
+            raise src.error(f"{p}.load_factor", "'ramp' needs ramp_time (the time [s] over which the loads grow "
+                            "from 0 to 1)")
+        if s["load_factor"] == "constant" and s["ramp_time"] is not None:
+            raise src.error(f"{p}.ramp_time", "ramp_time is allowed only with load_factor = 'ramp'")
+        if s["load_factor"] == "ramp" and not doc.get("load"):
+            raise src.error(f"{p}.load_factor", "a ramp scales the [[load]] tables; this file has none")
+        s["n_steps"] = n
+        s["fingerprint"] = _fingerprint(doc, block)
+        self.blocks[i] = s
+
+    # -- model-level checks ---------------------------------------------------------
+    def check(self, spec, a):
+        from .analysis.dynamic import rigid_velocity
+        from .loads import evaluate_loads
+
+        src, s, p = spec.source, self.blocks[a.index], a.path
+        mesh = spec.mesh
+        pins = _nearest_nodes(mesh, s["pin"], src, f"{p}.pin", single=True) if s["pin"] else []
+        where = "element" if spec.element else "geometry"
+        try:
+            probe = spec.new_model(a.subproblem)
+            names = [probe.element.dof_names[k] for k in probe.element.position_dofs]
+            model = spec.new_model(a.subproblem, [(n, d) for n in pins for d in names])
+            model.kernel  # noqa: B018  (ANCF: parallelogram cells)
+            fixed = model.fixed_mask
+        except FlexplateError as exc:
+            raise src.error(where if " needs a " in str(exc) else "boundary", str(exc)) from None
+        record = _nearest_nodes(mesh, s["record_nodes"], src, f"{p}.record_nodes") if s["record_nodes"] else []
+        v0 = None
+        if s["initial_velocity"] is not None:
+            iv = s["initial_velocity"]
+            v0 = rigid_velocity(model, model.q0, iv["omega"], iv["v"], iv["origin"])
+            scale = max(float(np.abs(v0).max()), 1e-300)
+            bad = np.nonzero(fixed & (np.abs(v0) > 1e-9 * scale))[0]
+            if bad.size:
+                nd = model.kernel.n_dofs_per_node
+                names = sorted({model.kernel.dof_names[k % nd] for k in bad})
+                why = ""
+                if getattr(model.kernel, "rotation_dofs", None) is not None and "rz" in names:
+                    why = (" (the DKT's drilling rotation rz is fixed: a spin about the plate normal is not "
+                           "representable)")
+                raise src.error(f"{p}.initial_velocity", f"the rigid velocity moves fixed coordinates {names} "
+                                f"of {len(set(bad // nd))} node(s){why}; a rigid initial velocity must vanish at "
+                                "the supports and pins (e.g. origin at the pin and v = [0, 0, 0])")
+        for lp, term in spec.load_terms:
+            try:
+                f, _ = evaluate_loads(model, [term], model.q0)
+            except FlexplateError as exc:
+                raise src.error(lp, str(exc)) from None
+            if not np.all(np.isfinite(f)):
+                raise src.error(lp, "the load is not finite")
+        if set(a.output) & {"vtu", "xdmf"}:
+            from .meshio_io import require_meshio
+
+            try:
+                require_meshio()
+                if "xdmf" in a.output:
+                    import h5py  # noqa: F401
+            except ImportError:
+                raise src.error(f"{p}.output", "XDMF output needs the optional package h5py: "
+                                "pip install 'flexplate[mesh]'") from None
+            except InputError as exc:
+                raise src.error(f"{p}.output", str(exc)) from None
+        from .solvers import resolve
+
+        try:
+            resolve(s["solver"])
+        except InputError as exc:
+            raise src.error(f"{p}.solver", str(exc)) from None
+        self.prepared[a.index] = (model, pins, record, v0)
+
+    # -- the run -------------------------------------------------------------------------
+    def _resume_state(self, spec, a, model, ckpt, meta):
+        """On --resume: the step of a checkpoint written by this same block, or 0 (none yet)."""
+        import json
+
+        src, s = spec.source, self.blocks[a.index]
+        if not ckpt.exists():
+            return 0
+        try:
+            info = json.loads(meta.read_text())
+            d = np.load(ckpt)
+            step, n_q = int(d["step"]), int(d["q"].shape[0])
+        except (OSError, ValueError, KeyError) as exc:
+            raise src.error(f"{a.path}.type", f"--resume: the checkpoint {ckpt} (or {meta.name}) cannot be read "
+                            f"({type(exc).__name__}); delete it to start over") from None
+        if info.get("fingerprint") != s["fingerprint"] or n_q != model.n_dofs:
+            raise src.error(f"{a.path}.type", f"--resume: {ckpt.name} was written by a different model or block "
+                            "(only t_end, output and checkpoint_every may change); run without --resume to "
+                            "start over")
+        if step > s["n_steps"]:
+            raise src.error(f"{a.path}.t_end", f"--resume: the checkpoint is at t = {step * s['dt']:.6g} s, beyond "
+                            f"t_end = {s['t_end']!r}")
+        return step
+
+    def __call__(self, spec, a, out, prog):
+        from .analysis.dynamic import DynamicSettings, integrate
+        from .io import write_json, write_text
+        from .post import vtk
+
+        s = self.blocks[a.index]
+        model, pins, record, v0 = self.prepared[a.index]
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        settings = DynamicSettings(dt=s["dt"], t_end=s["n_steps"] * s["dt"], rho_inf=s["rho_inf"],
+                                   method=s["method"], tol=s["tol"], max_iter=s["max_iter"], max_cuts=s["max_cuts"],
+                                   rayleigh=s["rayleigh"], save_every=s["save_every"], solver=s["solver"])
+        ckpt, meta = out / f"{a.name}.ckpt", out / f"{a.name}.ckpt.json"
+        start = self._resume_state(spec, a, model, ckpt, meta) if spec.resume else 0
+        if not spec.resume and ckpt.exists():
+            ckpt.unlink()  # a plain run starts over: no stale checkpoint for a later --resume
+        if not (spec.resume and start):
+            write_json(meta, {"model": spec.source.name, "analysis": a.name, "fingerprint": s["fingerprint"]})
+        load_factor = None
+        if s["load_factor"] == "ramp":
+            T = s["ramp_time"]
+            load_factor = lambda t: min(t / T, 1.0)  # noqa: E731
+        prog.total, prog.done = s["n_steps"], start
+        t0 = time.perf_counter()
+        res = integrate(model, settings, v0=v0, loads=[t for _, t in spec.load_terms], gravity=s["gravity"],
+                        load_factor=load_factor, progress=lambda t: prog.step(f"t = {t:.6g} s"),
+                        checkpoint=ckpt, checkpoint_every=s["checkpoint_every"], resume=spec.resume)
+        seconds = time.perf_counter() - t0
+        el = model.kernel
+        k_saved = list(range(0, len(res.t), s["save_every"]))[: len(res.q)]
+        E = res.energy
+        P, L = np.array(res.momentum), np.array(res.angular_momentum)
+        rows = []
+        for j, k in enumerate(k_saved):
+            x = el.node_translations(res.q[j])
+            rows.append((float(res.t[k]), float(res.kinetic[k]), float(res.strain[k]), float(res.gravity[k]),
+                         float(E[k]), *map(float, P[k]), *map(float, L[k]), int(res.iterations[k]),
+                         *[float(c) for n in record for c in x[n]]))
+        header = (["t", "kinetic", "strain", "gravity", "energy", "px", "py", "pz", "Lx", "Ly", "Lz",
+                   "newton_iterations"] + [f"node{n}_{c}" for n in record for c in "xyz"])
+        released = float(res.gravity[0] - min(res.gravity))
+        drift = float(np.abs(E - E[0]).max())
+        X0 = el.node_translations(model.q0)
+        doc = {**_header(spec, a, model),
+               "settings": {k: s[k] for k in ("dt", "t_end", "rho_inf", "method", "tol", "max_iter", "max_cuts",
+                                              "rayleigh", "save_every", "solver", "gravity", "load_factor",
+                                              "ramp_time", "checkpoint_every")},
+               "coefficients": dict(zip(("alpha_m", "alpha_f", "gamma", "beta"), settings.coefficients())),
+               "initial_velocity": s["initial_velocity"], "n_steps": s["n_steps"], "resumed_from_step": start or None,
+               "seconds": round(seconds, 3),
+               "pins": [{"node": n, "position": X0[n].tolist()} for n in pins],
+               "record_nodes": [{"node": n, "position": X0[n].tolist(),
+                                 "final_position": el.node_translations(res.q[-1])[n].tolist()} for n in record],
+               "energy": {"initial": float(E[0]), "final": float(E[-1]), "max_drift": drift,
+                          "gravity_released": released,
+                          "balance": drift / released if released > 0 else None,
+                          "kinetic_final": float(res.kinetic[-1]), "strain_final": float(res.strain[-1]),
+                          "gravity_final": float(res.gravity[-1]),
+                          "note": "kinetic + strain + gravity; the work of [[load]] tables is not included"},
+               "momentum": {"initial": P[0].tolist(), "final": P[-1].tolist()},
+               "angular_momentum": {"initial": L[0].tolist(), "final": L[-1].tolist()},
+               "newton_iterations": {"max": int(max(res.iterations)), "total": int(sum(res.iterations))},
+               "final_displacement": vtk.displacements(model, res.q[-1])}
+        files = []
+        for fmt in a.output:
+            f = out / f"{a.name}.{fmt}"
+            if fmt == "json":
+                files.append(write_json(f, doc))
+            elif fmt == "csv":
+                files.append(write_text(f, _csv(rows, header)))
+            else:
+                files += vtk.write_series(out, a.name, model, res.q, [res.t[k] for k in k_saved], fmt)
+        files += [ckpt, meta]
+        summary = {"name": a.name, "type": a.type, "files": [str(Path(f).relative_to(out)) for f in files],
+                   "t_end": float(res.t[-1]), "steps": len(res.t) - 1, "energy_drift": drift,
+                   "energy_balance": doc["energy"]["balance"], "resumed_from_step": start or None}
+        bal = f", energy balance {doc['energy']['balance']:.3g} of the potential released" if released > 0 else ""
+        lines = [f"{a.name}: dynamic ({s['method']}, rho_inf = {s['rho_inf']:g}), {len(res.t) - 1} steps of "
+                 f"dt = {s['dt']:g} s to t = {res.t[-1]:.6g} s"
+                 + (f" (resumed at step {start})" if start else "")
+                 + f", max |E - E0| = {drift:.3g} J{bal}"]
+        return summary, lines
 
 
 def dynamics_hook(doc: dict, src: Source, spec: ModelSpec):
@@ -447,25 +789,27 @@ def dynamics_hook(doc: dict, src: Source, spec: ModelSpec):
 
     Called during validation (before anything is computed) when the document
     has ``[[rigid_body]]`` or ``[[joint]]`` tables or a ``type = "dynamic"``
-    analysis block. An implementation validates those tables (raising
+    analysis block. It validates those tables (raising
     ``src.error(key_path, message)``) and returns a runner
     ``runner(spec, analysis: AnalysisSpec, out: Path, progress) -> dict``
-    (the summary of one dynamic block, with a ``"files"`` list), which
-    :func:`run` calls for every ``type = "dynamic"`` block.
+    (the summary of one dynamic block, with a ``"files"`` list; or
+    ``(summary, lines)``), which :func:`run` calls for every
+    ``type = "dynamic"`` block; a runner with a ``check(spec, analysis)``
+    method gets the model-level checks from :func:`build`.
 
-    This version has no multibody dynamics yet: it reports the first such
-    table as not supported.
+    This version integrates plates (:class:`DynamicRunner`); rigid bodies and
+    joints are not supported yet.
     """
     for key in RESERVED_TABLES:
         if key in doc:
             raise src.error(f"{key}[0]" if isinstance(doc[key], list) else key,
                             f"[[{key}]] tables are not yet supported by this version of flexplate "
-                            "(rigid bodies and joints come with the dynamic analyses)")
+                            "(rigid bodies and joints come with the multibody dynamics)")
+    runner = DynamicRunner()
     for i, a in enumerate(doc.get("analysis") or []):
         if isinstance(a, dict) and a.get("type") == "dynamic":
-            raise src.error(f"analysis[{i}].type", "type = \"dynamic\" is not yet supported by this version of "
-                            "flexplate; allowed now: 'modal', 'static', 'nonlinear_static', 'buckling'")
-    return None
+            runner.validate(doc, src, i, a)
+    return runner
 
 
 def check_document(doc: dict, src: Source, folder: Path | None = None) -> ModelSpec:
@@ -485,7 +829,10 @@ def check_document(doc: dict, src: Source, folder: Path | None = None) -> ModelS
     if "boundary" in doc:
         for k, v in _table(src, "boundary", doc["boundary"]).items():
             letters = EDGE_LETTERS if k in ("x0", "y0", "x1", "y1") else SET_LETTERS
-            boundary[k] = Choice(*letters, upper=True)(src, f"boundary.{k}", v)
+            if isinstance(v, list):
+                boundary[k] = Coordinates()(src, f"boundary.{k}", v)
+            else:
+                boundary[k] = Choice(*letters, upper=True)(src, f"boundary.{k}", v)
     loads = []
     raw_loads = doc.get("load", [])
     if not isinstance(raw_loads, list):
@@ -525,8 +872,10 @@ def check_document(doc: dict, src: Source, folder: Path | None = None) -> ModelS
         if name in names:
             raise src.error(f"{p}.name", f"{name!r} is used by an earlier analysis; names must be unique")
         names.add(name)
-        spec.analyses.append(AnalysisSpec(i, p, kind, name, common["subproblem"] or top["subproblem"],
-                                          common["output"], settings, runner if kind == "dynamic" else None))
+        # a dynamic block moves in 3-D: the sub-problem "full" unless the block or the file names one
+        sub = common["subproblem"] or (top["subproblem"] if kind != "dynamic" or "subproblem" in doc else "full")
+        spec.analyses.append(AnalysisSpec(i, p, kind, name, sub, common["output"], settings,
+                                          runner if kind == "dynamic" else None))
     return spec
 
 
@@ -582,7 +931,8 @@ def _mesh(spec: ModelSpec):
             if pattern is None:
                 from .paper.reproduce import pattern_for
 
-                bc = "".join(spec.boundary.get(e, "F") for e in ("x0", "y0", "x1", "y1"))
+                bc = "".join(v if isinstance(v := spec.boundary.get(e, "F"), str) else "F"
+                             for e in ("x0", "y0", "x1", "y1"))
                 pattern = pattern_for(bc, spec.subproblem)
             return meshgen.structured_triangles(nx, ny, g["a"], g["b"], pattern)
         if kind == "mesh":
@@ -671,9 +1021,41 @@ def _load_terms(spec: ModelSpec):
             out.append((p, L.Gravity(ld["g"])))
         elif t == "pressure":
             out.append((p, L.Pressure(ld["p"])))
+        elif t == "edge_moment":
+            if ld["edge"] not in mesh.node_sets:
+                raise src.error(f"{p}.edge", f"unknown node set {ld['edge']!r}; this mesh has {sorted(mesh.node_sets)}")
+            nodes = _ordered_edge(mesh, mesh.node_set(ld["edge"]), src, f"{p}.edge")
+            P = mesh.nodes[nodes]
+            if np.ptp(P[:, 0]) > 1e-9 * max(mesh.size):
+                raise src.error(f"{p}.edge", "an edge_moment bends the plate in the x-z plane: it needs an edge "
+                                "along y (x = const), e.g. x1")
+            seg = np.abs(np.diff(P[:, 1]))
+            w = np.zeros(len(nodes))
+            w[:-1] += seg / 2
+            w[1:] += seg / 2
+            out.append((p, _EdgeMoment(nodes, ld["moment"] * w)))
         else:
             out.append((p, L.SlopeMoment(nodes_of(ld["nodes"], f"{p}.nodes"), ld["moment"])))
     return out
+
+
+@dataclass(frozen=True, eq=False)
+class _EdgeMoment:
+    """A moment per length about -y on an edge along y, lumped to its nodes (``moments``: N m per node),
+    as ``examples.statics`` applies end moments: ``NodalMoment`` (dead, global) on elements with rotation
+    coordinates, ``SlopeMoment`` (conservative in x-z bending) on the ANCF ones."""
+
+    nodes: np.ndarray
+    moments: np.ndarray
+
+    def evaluate(self, model, q):
+        from .loads import NodalMoment, SlopeMoment
+
+        if getattr(model.kernel, "rotation_dofs", None) is not None:
+            m = np.zeros((len(self.nodes), 3))
+            m[:, 1] = -self.moments
+            return NodalMoment(self.nodes, m).evaluate(model, q)
+        return SlopeMoment(self.nodes, self.moments).evaluate(model, q)
 
 
 @dataclass(frozen=True)
@@ -706,13 +1088,24 @@ def build(spec: ModelSpec) -> ModelSpec:
         spec.section = Section(Material(**spec.material), spec.thickness)
     except InputError as exc:
         raise src.error("material", str(exc)) from None
-    for name in spec.boundary:
+    from .elements.base import element_class
+
+    dof_names = element_class(spec.element_name).dof_names
+    for name, v in spec.boundary.items():
         if name not in mesh.node_sets:
             raise src.error(f"boundary.{name}", f"unknown edge or node set {name!r}; this mesh has "
                             f"{', '.join(sorted(mesh.node_sets))}")
+        if not isinstance(v, str):
+            for i, c in enumerate(v):
+                if c not in dof_names:
+                    raise src.error(f"boundary.{name}[{i}]", f"{c!r} is not a coordinate of element "
+                                    f"{spec.element_name!r}; allowed: {', '.join(dof_names)}")
     spec.load_terms = _load_terms(spec)
     for a in spec.analyses:
         if a.type == "dynamic":
+            check = getattr(a.runner, "check", None)
+            if check is not None:
+                check(spec, a)
             continue
         where = "element" if spec.element else "geometry"
         try:
@@ -912,22 +1305,25 @@ RUNNERS = {"modal": _run_modal, "static": _run_static, "nonlinear_static": _run_
            "buckling": _run_buckling}
 
 
-def run(spec: ModelSpec, out, quiet: bool = False, echo=print) -> dict:
+def run(spec: ModelSpec, out, quiet: bool = False, echo=print, resume: bool = False) -> dict:
     """Run every analysis block of a built model; write the outputs under ``out``.
 
+    ``resume``: dynamic blocks continue from their checkpoints ``out/<name>.ckpt``.
     Returns the summary (also written as ``summary.json``).
     """
     from .io import write_json
     from .progress import Progress
 
     out = Path(out)
+    spec.resume = resume
     results = []
     t0 = time.perf_counter()
     for a in spec.analyses:
         prog = Progress(0, quiet, label=a.name, delay=1.0)
         try:
             if a.type == "dynamic":
-                summary, lines = a.runner(spec, a, out, prog), []
+                r = a.runner(spec, a, out, prog)
+                summary, lines = r if isinstance(r, tuple) else (r, [])
             else:
                 summary, lines = RUNNERS[a.type](spec, a, spec.model(a.subproblem), out, prog)
         except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:
@@ -945,9 +1341,9 @@ def run(spec: ModelSpec, out, quiet: bool = False, echo=print) -> dict:
     return summary
 
 
-def run_file(path, out=None, quiet: bool = False, echo=print) -> dict:
+def run_file(path, out=None, quiet: bool = False, echo=print, resume: bool = False) -> dict:
     """``flexplate run``: load (validating everything), then run; outputs in ``out``
-    (default ``./<model name>-results``)."""
+    (default ``./<model name>-results``); ``resume``: ``flexplate run --resume``."""
     spec = load(path)
     out = Path(out) if out is not None else Path.cwd() / f"{Path(path).stem}-results"
-    return run(spec, out, quiet, echo)
+    return run(spec, out, quiet, echo, resume)
