@@ -106,7 +106,8 @@ SQUARE = [(0, 0), (1, 0), (1, 1), (0, 1)]
         ('title = "bad input base"', 'titel = "x"', ("model.toml:1: titel", "unknown key 'titel'")),
         ('type = "rectangle"', 'type = "hexagon"', ("geometry.type", "'hexagon' is not allowed", "'rectangle'")),
         ('type = "modal"', 'type = "eigen"', ("analysis[0].type", "'modal', 'static', 'nonlinear_static'")),
-        ('type = "modal"', 'type = "dynamic"', ("analysis[0].type", "not yet supported by this version")),
+        # dynamic blocks have their own keys (tests/test_modelfile_dynamics.py)
+        ('type = "modal"', 'type = "dynamic"', ("analysis[0].n_modes", "unknown key 'n_modes'", "dt, t_end")),
         ("nx = 2", "nx = = 2", ("model.toml:6: malformed TOML",)),
         ('title = "bad input base"', 'title = "unterminated', ("model.toml:1: malformed TOML",)),
         ("[material]", "[material]\n[material]", ("malformed TOML",)),
