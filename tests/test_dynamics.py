@@ -120,3 +120,32 @@ def test_interrupted_run_resumes_to_the_same_result(tmp_path, element):
     np.testing.assert_allclose(resumed.q[-1], full.q[-1], rtol=0, atol=1e-13)
     np.testing.assert_allclose(resumed.energy, full.energy, rtol=1e-13)
     assert not list(tmp_path.glob(".*tmp"))
+
+
+def test_nan_during_a_run_names_the_element():
+    """A state the kernel cannot evaluate stops with the time and the element named, not a
+    NumPy traceback: here one node starts absurdly far away (the strain energy overflows)."""
+    model = Model(rectangle_quads(2), "ancf-tp", Section(Material(1.0, 0.3, 1.0), 0.01), "FFFF", "full")
+    q0 = model.q0.copy()
+    q0[8 * model.kernel.n_dofs_per_node] = 1e200  # x of the corner node 8
+    with pytest.raises(DynamicsError, match=r"element 3 \(ancf-tp"):
+        integrate(model, DynamicSettings(dt=0.01, t_end=0.02, max_cuts=1), q0=q0)
+    # NaN appearing during the run (a load that turns NaN) stops at that step
+    from flexplate.loads import NodalForce
+
+    with pytest.raises(DynamicsError, match="t = 0.01"):
+        integrate(model, DynamicSettings(dt=0.01, t_end=0.05, max_cuts=1), loads=[NodalForce(0, (0, 0, 1.0))],
+                  load_factor=lambda t: np.nan if t > 0.015 else 1.0)
+
+
+def test_singular_mass_is_a_clear_error():
+    from flexplate.multibody import Multibody
+
+    plate = Model(rectangle_quads(1), "ancf-tp", Section(Material(1.0, 0.3, 1.0), 0.01), "FFFF", "full")
+
+    class Massless(Multibody):
+        def mass(self, q):
+            return 0.0 * super().mass(q)
+
+    with pytest.raises(DynamicsError, match="singular"):
+        integrate(Massless(plate), DynamicSettings(dt=0.01, t_end=0.02))

@@ -287,8 +287,16 @@ def integrate(
     M = sysm.mass(q)
     f, _, _ = sysm.forces(q, v, 0.0, False)
     con = sysm.constraints(q, 0.0)
+    if not np.all(np.isfinite(f)):
+        raise DynamicsError(f"initial state: {_non_finite_report(sysm, q, 0.0)}")
     if con is None:
-        a[free] = factorize(M[free][:, free], settings.solver)(-(f + M @ a)[free])
+        try:
+            a[free] = factorize(M[free][:, free], settings.solver)(-(f + M @ a)[free])
+        except RuntimeError:
+            raise DynamicsError("the mass matrix of the free coordinates is singular: some coordinates carry "
+                                "no inertia (fix them, or check the density and the rigid bodies)") from None
+        if not np.all(np.isfinite(a)):
+            raise DynamicsError("the mass matrix of the free coordinates is singular (non-finite accelerations)")
     else:
         v[free] = _project_velocity(M, con, v, free)
         a[free] = _initial_acceleration(M, f, con, v, a, free)
@@ -326,9 +334,9 @@ def integrate(
                 break
             h /= 2
         else:
+            why = getattr(sysm, "last_failure", None) or "Newton did not converge"
             raise DynamicsError(
-                f"time step from t = {t:.6g} s failed after {settings.max_cuts} cuts of dt = {dt:g} s "
-                "(Newton did not converge or produced NaN)"
+                f"time step from t = {t:.6g} s failed after {settings.max_cuts} cuts of dt = {dt:g} s: {why}"
             )
         qn, vn, an, abn, iters = out
         # sub-steps after a cut: continue with the small step up to the grid time
@@ -340,7 +348,8 @@ def integrate(
                 break
             out = _step(sysm, free, prescribe, q, v, a, abar, t, h, coef, settings)
             if out is None:
-                raise DynamicsError(f"time step at t = {t:.6g} s failed with the cut step {h:g} s")
+                why = getattr(sysm, "last_failure", None) or "Newton did not converge"
+                raise DynamicsError(f"time step at t = {t:.6g} s failed with the cut step {h:g} s: {why}")
             qn, vn, an, abn, iters = out
         t = t_target
         step += 1
@@ -428,6 +437,25 @@ def _load_checkpoint(path, el, res):
         raise DynamicsError(f"checkpoint {path} cannot be read ({exc}); delete it to start over") from None
 
 
+def _non_finite_report(sysm, q, t) -> str:
+    """Which cell produced NaN or Inf, for the error message."""
+    el = getattr(sysm, "el", None)
+    if el is None:
+        return "NaN or Inf in the equations"
+    n = getattr(sysm, "n_plate", len(q))
+    qp = q[:n]
+    if not np.all(np.isfinite(qp)):
+        node = int(np.nonzero(~np.isfinite(qp))[0][0]) // el.n_dofs_per_node
+        return f"NaN or Inf in the coordinates of node {node} at t = {t:.6g} s"
+    with np.errstate(all="ignore"):
+        f = el.internal_force(qp)
+    bad = np.nonzero(~np.all(np.isfinite(f), axis=1))[0]
+    if bad.size:
+        return (f"NaN or Inf in the internal forces of element {int(bad[0])} ({el.name}, nodes "
+                f"{el.mesh.cells[bad[0]].tolist()}) at t = {t:.6g} s")
+    return f"NaN or Inf in the inertia or load terms at t = {t:.6g} s"
+
+
 def _stagnated(hist) -> bool:
     """The residual stopped falling far below the force scale: its round-off
     floor (positions are stored, so stiff membranes limit the absolute force
@@ -474,6 +502,7 @@ def _step(sysm, free, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
         nr = np.linalg.norm(r)
         nc = 0.0 if con is None else np.linalg.norm(Phi) / max(1.0, np.abs(q1).max())
         if not np.isfinite(nr + nc):
+            sysm.last_failure = _non_finite_report(sysm, q1, t1)
             return None
         hist.append(nr / scale + nc)
         if (nr <= s.tol * scale and nc <= s.tol) or _stagnated(hist):

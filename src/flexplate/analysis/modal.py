@@ -36,7 +36,11 @@ class ModalSettings:
         Shift sigma of shift-invert, in units of the reference omega^2;
         default -0.5 (below zero so that a singular K works).
     rigid_tol : float
-        Modes with Omega below this are rigid-body modes.
+        Modes with Omega below this are rigid-body modes. On fine meshes the
+        rounding floor of shift-invert, ``lam ~ eps max_i(K_ii / M_ii)``, grows
+        like N^4 and lifts the computed rigid modes above any fixed tolerance
+        (Omega ~ 3e-4 at 128 x 128); modes with ``lam < 10 eps max_i(K_ii/M_ii)``
+        are therefore rigid too.
     dense_limit : int
         Up to this many free coordinates, solve densely.
     solver : str
@@ -135,6 +139,13 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None, extra
     w_ref = _reference_omega(model, ref_kind)
     sigma = (-0.5 if settings.shift is None else settings.shift) * w_ref**2
     scale = None
+    lam_floor = 0.0
+    if not distributed:
+        dm = M.diagonal()
+        ratio = np.abs(K.diagonal()) / np.where(dm > 0, dm, np.inf)
+        lam_floor = 10.0 * np.finfo(float).eps * float(ratio.max(initial=0.0))
+    else:
+        lam_floor = 10.0 * np.finfo(float).eps * eigs.max_diag_ratio
     if settings.scale and not distributed:
         d = np.abs(K.diagonal() - sigma * M.diagonal())
         scale = 1.0 / np.sqrt(np.where(d > 0, d, 1.0))
@@ -181,7 +192,7 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None, extra
         if scale is not None:
             vec = scale[:, None] * vec
         omega = np.sqrt(np.abs(lam))
-        rigid = omega < settings.rigid_tol * w_ref
+        rigid = (omega < settings.rigid_tol * w_ref) | (np.abs(lam) < lam_floor)
         shapes = model.expand(vec)
         kinds = classify(model, shapes)
         elastic = [i for i in np.nonzero(~rigid)[0] if settings.kind is None or kinds[i] == settings.kind]

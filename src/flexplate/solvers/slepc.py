@@ -186,6 +186,10 @@ class ShiftInvert:
         t0 = time.perf_counter()
         self.K, self.M = distributed_matrices(model, q)
         self.n = self.K.getSize()[0]
+        r = self.K.getDiagonal()
+        r.pointwiseDivide(r, self.M.getDiagonal())  # max_i K_ii / M_ii over all ranks
+        r.abs()
+        self.max_diag_ratio = float(r.max()[1])
         self.timings = {"assembly": time.perf_counter() - t0, "factorization": 0.0, "eigensolve": 0.0}
         self.scale = scale
         self._eps = None
