@@ -12,3 +12,21 @@ def section():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+def assert_force_and_tangent_match_energy(el, q, rtol_force=1e-7, rtol_tangent=1e-6):
+    """Force = central differences of the energy, tangent = central differences of the
+    force, for a one-cell element at coordinates q."""
+    f, K = el.force_and_tangent(q)
+    n = len(q)
+    h = 1e-6
+    fd = np.zeros(n)
+    Kfd = np.zeros((n, n))
+    for i in range(n):
+        d = np.zeros(n)
+        d[i] = h
+        fd[i] = (el.strain_energy(q + d) - el.strain_energy(q - d))[0] / (2 * h)
+        Kfd[:, i] = (el.internal_force(q + d) - el.internal_force(q - d))[0] / (2 * h)
+    assert np.abs(fd - f[0]).max() < rtol_force * np.abs(f).max()
+    assert np.abs(Kfd - K[0]).max() < rtol_tangent * np.abs(K).max()
+    np.testing.assert_allclose(K[0], K[0].T, atol=1e-14 * np.abs(K).max())

@@ -5,6 +5,7 @@ from math import factorial
 
 import numpy as np
 import pytest
+from conftest import assert_force_and_tangent_match_energy
 
 from flexplate.elements.dkt_spacar import W27, DKTSpacar
 from flexplate.material import Material, Section
@@ -96,18 +97,7 @@ def test_strains_of_a_deformed_element_are_rotation_invariant(rng):
 def test_force_and_tangent_match_finite_differences(rng, scale):
     el = _one()
     q = el.initial_coordinates() + rng.normal(size=18) * scale
-    f, K = el.force_and_tangent(q)
-    h = 1e-6
-    fd = np.zeros(18)
-    Kfd = np.zeros((18, 18))
-    for i in range(18):
-        d = np.zeros(18)
-        d[i] = h
-        fd[i] = (el.strain_energy(q + d) - el.strain_energy(q - d))[0] / (2 * h)
-        Kfd[:, i] = (el.internal_force(q + d) - el.internal_force(q - d))[0] / (2 * h)
-    assert np.abs(fd - f[0]).max() < 1e-7 * np.abs(f).max()
-    assert np.abs(Kfd - K[0]).max() < 1e-6 * np.abs(K).max()
-    np.testing.assert_allclose(K[0], K[0].T, atol=1e-14 * np.abs(K).max())
+    assert_force_and_tangent_match_energy(el, q)
 
 
 def test_inplane_stiffness_equals_constant_strain_triangle():

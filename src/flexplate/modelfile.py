@@ -656,18 +656,7 @@ class DynamicRunner:
                 raise src.error(lp, str(exc)) from None
             if not np.all(np.isfinite(f)):
                 raise src.error(lp, "the load is not finite")
-        if set(a.output) & {"vtu", "xdmf"}:
-            from .meshio_io import require_meshio
-
-            try:
-                require_meshio()
-                if "xdmf" in a.output:
-                    import h5py  # noqa: F401
-            except ImportError:
-                raise src.error(f"{p}.output", "XDMF output needs the optional package h5py: "
-                                "pip install 'flexplate[mesh]'") from None
-            except InputError as exc:
-                raise src.error(f"{p}.output", str(exc)) from None
+        _check_output_packages(src, p, a.output)
         from .solvers import resolve
 
         try:
@@ -782,6 +771,23 @@ class DynamicRunner:
                  + (f" (resumed at step {start})" if start else "")
                  + f", max |E - E0| = {drift:.3g} J{bal}"]
         return summary, lines
+
+
+def _check_output_packages(src, path: str, output) -> None:
+    """VTU/XDMF output needs meshio (and h5py for XDMF): say so before computing."""
+    if not set(output) & {"vtu", "xdmf"}:
+        return
+    from .meshio_io import require_meshio
+
+    try:
+        require_meshio()
+        if "xdmf" in output:
+            import h5py  # noqa: F401  (meshio's XDMF writer imports it)
+    except ImportError:
+        raise src.error(f"{path}.output", "XDMF output needs the optional package h5py: "
+                        "pip install 'flexplate[mesh]'") from None
+    except InputError as exc:
+        raise src.error(f"{path}.output", str(exc)) from None
 
 
 def dynamics_hook(doc: dict, src: Source, spec: ModelSpec):
@@ -1124,18 +1130,7 @@ def build(spec: ModelSpec) -> ModelSpec:
                 resolve(a.settings["solver"])
             except InputError as exc:
                 raise src.error(f"{a.path}.solver", str(exc)) from None
-        if set(a.output) & {"vtu", "xdmf"}:
-            from .meshio_io import require_meshio
-
-            try:
-                require_meshio()
-                if "xdmf" in a.output:
-                    import h5py  # noqa: F401  (meshio's XDMF writer imports it)
-            except ImportError:
-                raise src.error(f"{a.path}.output", "XDMF output needs the optional package h5py: "
-                                "pip install 'flexplate[mesh]'") from None
-            except InputError as exc:
-                raise src.error(f"{a.path}.output", str(exc)) from None
+        _check_output_packages(src, a.path, a.output)
         if a.type in ("static", "nonlinear_static", "buckling"):
             if not spec.load_terms:
                 raise src.error(f"{a.path}.type", f"a {a.type} analysis needs loads; add [[load]] tables")
