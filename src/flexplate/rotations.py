@@ -53,21 +53,28 @@ def coefficient_functions(phi):
     phi = np.asarray(phi, dtype=float)
     x = phi * phi
     small = phi < _SERIES_LIMIT
-    out = [_horner(cf, x) for cf in _COEFFS]
+    with np.errstate(over="ignore", invalid="ignore"):
+        # the series is only used below the limit; elsewhere it may overflow harmlessly
+        out = [_horner(cf, x) for cf in _COEFFS]
     if np.any(~small):
         p = phi[~small]
         s, co = np.sin(p), np.cos(p)
-        closed = (
-            s / p,
-            (1 - co) / p**2,
-            (p * co - s) / p**3,
-            (p * s + 2 * co - 2) / p**4,
-            (-(p**2) * s - 3 * p * co + 3 * s) / p**5,
-            (p**2 * co - 5 * p * s - 8 * co + 8) / p**6,
-        )
+        with np.errstate(over="ignore", under="ignore"):
+            closed = _closed_forms(p, s, co)
         for o, cval in zip(out, closed):
             o[~small] = cval
     return tuple(out)
+
+
+def _closed_forms(p, s, co):
+    return (
+        s / p,
+        (1 - co) / p**2,
+        (p * co - s) / p**3,
+        (p * s + 2 * co - 2) / p**4,
+        (-(p**2) * s - 3 * p * co + 3 * s) / p**5,
+        (p**2 * co - 5 * p * s - 8 * co + 8) / p**6,
+    )
 
 
 def skew(v):
