@@ -105,3 +105,16 @@ def test_degenerate_and_inverted_cells_are_rejected():
         from_arrays([[0, 0], [1, 0], [0, 1]], [[0, 2, 1]])
     with pytest.raises(MeshError, match="not used"):
         from_arrays([[0, 0], [1, 0], [0, 1], [5, 5]], [[0, 1, 2]])
+
+
+def test_rigid_modes_are_found_by_their_shape_whatever_their_eigenvalue(section):
+    """With the frequency threshold switched off, the rigid modes of a free plate are
+    still recognized (they lie in the span of the admissible rigid motions)."""
+    model = Model(rectangle_triangles(6, pattern="/"), "dkt-spacar", section, "FFFF")
+    strict = modal(model, ModalSettings(5, rigid_tol=1e-300))
+    default = modal(model, ModalSettings(5))
+    assert strict.rigid_modes == default.rigid_modes == 3
+    np.testing.assert_allclose(strict.Omega, default.Omega, rtol=1e-10)
+    inplane = modal(Model(rectangle_triangles(6, pattern="/"), "dkt-spacar", section, "FFFF", "inplane"),
+                    ModalSettings(3, rigid_tol=1e-300))
+    assert inplane.rigid_modes == 3

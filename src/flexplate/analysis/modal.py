@@ -17,6 +17,7 @@ import scipy.sparse.linalg as spla
 
 from ..errors import InputError
 from ..model import Model
+from .static import rigid_null_combinations
 from ..solvers import as_operator, eig_dense, factorize, resolve
 
 KINDS = ("transverse", "inplane")
@@ -107,6 +108,33 @@ def classify(model: Model, shapes: np.ndarray) -> list[str]:
     return out
 
 
+def _rigid_basis(model: Model, M):
+    """An orthonormal basis, in the metric P = Z^T M-weighted sense, of the rigid motions
+    that the constraints admit, on the free coordinates (None when there are none)."""
+    R = model.kernel.rigid_motions()
+    R = R / np.linalg.norm(R, axis=1, keepdims=True)
+    C = rigid_null_combinations(R, model.fixed_mask)
+    if len(C) == 0:
+        return None
+    Zf = (C @ R)[:, model.free].T  # (n_free, k)
+    G = Zf.T @ (M @ Zf)
+    w, U = np.linalg.eigh(G)
+    keep = w > 1e-12 * max(w.max(), 1e-300)
+    if not keep.any():
+        return None
+    Zm = Zf @ (U[:, keep] / np.sqrt(w[keep]))  # M-orthonormal columns
+    return Zm, M
+
+
+def _rigid_fraction(Z, vec):
+    """M-norm fraction of each mode inside the rigid span: |Z^T M v| / |v|_M."""
+    Zm, M = Z
+    Mv = M @ vec
+    proj = Zm.T @ Mv
+    norm = np.sqrt(np.maximum(np.einsum("ij,ij->j", vec, Mv), 1e-300))
+    return np.linalg.norm(proj, axis=0) / norm
+
+
 def _reference_omega(model: Model, kind: str) -> float:
     return model.omega_inplane if kind == "inplane" else model.omega_transverse
 
@@ -146,6 +174,7 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None, extra
         lam_floor = 10.0 * np.finfo(float).eps * float(ratio.max(initial=0.0))
     else:
         lam_floor = 10.0 * np.finfo(float).eps * eigs.max_diag_ratio
+    Z = None if distributed else _rigid_basis(model, M)
     if settings.scale and not distributed:
         d = np.abs(K.diagonal() - sigma * M.diagonal())
         scale = 1.0 / np.sqrt(np.where(d > 0, d, 1.0))
@@ -193,6 +222,10 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None, extra
             vec = scale[:, None] * vec
         omega = np.sqrt(np.abs(lam))
         rigid = (omega < settings.rigid_tol * w_ref) | (np.abs(lam) < lam_floor)
+        if Z is not None:
+            # a mode in the span of the admissible rigid motions is rigid whatever
+            # round-off did to its eigenvalue (large free plates)
+            rigid |= _rigid_fraction(Z, vec) > 0.9
         shapes = model.expand(vec)
         kinds = classify(model, shapes)
         elastic = [i for i in np.nonzero(~rigid)[0] if settings.kind is None or kinds[i] == settings.kind]

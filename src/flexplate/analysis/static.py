@@ -11,6 +11,16 @@ from ..solvers import factorize, resolve
 RIGID_NAMES = ("translation x", "translation y", "translation z", "rotation about x", "rotation about y", "rotation about z")
 
 
+def rigid_null_combinations(R: np.ndarray, fixed_mask: np.ndarray, tol: float = 1e-8) -> np.ndarray:
+    """Combinations ``c`` (rows) of the unit rigid motions ``R`` (6, n) that vanish on every
+    fixed coordinate, from the 6 x 6 Gram matrix (never an n x n factor)."""
+    fixed = R[:, fixed_mask]
+    if fixed.size == 0:
+        return np.eye(len(R))
+    w, V = np.linalg.eigh(fixed @ fixed.T)
+    return V[:, w <= tol**2].T
+
+
 def free_rigid_motions(model: Model, tol: float = 1e-8) -> list[str]:
     """Names of the rigid motions (plate axes) that the constraints leave free.
 
@@ -20,11 +30,7 @@ def free_rigid_motions(model: Model, tol: float = 1e-8) -> list[str]:
     """
     R = model.kernel.rigid_motions()  # (6, n_dofs)
     R = R / np.linalg.norm(R, axis=1, keepdims=True)
-    fixed = R[:, model.fixed_mask]
-    s = np.linalg.svd(fixed.T, compute_uv=False) if fixed.size else np.zeros(0)
-    s = np.concatenate([s, np.zeros(6 - len(s))])
-    _, _, vt = np.linalg.svd(fixed.T if fixed.size else np.zeros((1, 6)), full_matrices=True)
-    null = vt[s <= tol] if fixed.size else np.eye(6)
+    null = rigid_null_combinations(R, model.fixed_mask, tol)
     names = [RIGID_NAMES[int(np.argmax(np.abs(c)))] for c in null]
     return sorted(set(names), key=RIGID_NAMES.index)
 
