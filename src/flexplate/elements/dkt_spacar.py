@@ -241,8 +241,10 @@ class DKTSpacar(Element):
         if not want_tangent:
             return f, None
         D = Dm.reshape(n, 9, 18)
-        K = np.einsum("nik,nij,njl->nkl", D[:, :3], self.S_membrane, D[:, :3])
-        K += np.einsum("nik,nij,njl->nkl", D[:, 3:], self.S_bending, D[:, 3:])
+        # D^T S D as batched matmuls (a three-operand einsum is several times slower here)
+        Dm, Db = D[:, :3], D[:, 3:]
+        K = np.swapaxes(Dm, 1, 2) @ (self.S_membrane @ Dm)
+        K += np.swapaxes(Db, 1, 2) @ (self.S_bending @ Db)
         Kg = np.zeros((n, 3, 6, 3, 6))
         I3 = np.eye(3)
         for e in range(3):
