@@ -25,11 +25,19 @@ def test_free_3d_plate_has_exactly_six_zero_frequencies(section):
     assert lam[6] > 1e-2 * scale
 
 
-def test_rotated_model_gives_the_same_frequencies(section):
-    mesh = rectangle_triangles(4, pattern="/")
+def _perturbed_unionjack():
+    from flexplate import meshgen
+
+    return meshgen.perturbed(meshgen.structured_triangles(4, pattern="unionjack"), 0.2, seed=5)
+
+
+@pytest.mark.parametrize("element,make_mesh", [("dkt-spacar", lambda: rectangle_triangles(4, pattern="/")),
+                                               ("dkt-batoz", _perturbed_unionjack)])
+def test_rotated_model_gives_the_same_frequencies(section, element, make_mesh):
+    mesh = make_mesh()
     Q = expmap(np.array([[0.3, -1.1, 0.7]]))[0]
-    base = modal(Model(mesh, "dkt-spacar", section, "FFFF", "full"), ModalSettings(12))
-    rot = modal(Model(mesh.placed(Q, [1.0, -2.0, 0.5]), "dkt-spacar", section, "FFFF", "full"), ModalSettings(12))
+    base = modal(Model(mesh, element, section, "FFFF", "full"), ModalSettings(12))
+    rot = modal(Model(mesh.placed(Q, [1.0, -2.0, 0.5]), element, section, "FFFF", "full"), ModalSettings(12))
     np.testing.assert_allclose(rot.omega, base.omega, rtol=1e-9)
     assert rot.kind == base.kind
     assert base.rigid_modes == rot.rigid_modes == 6

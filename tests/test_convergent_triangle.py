@@ -138,17 +138,6 @@ def test_free_3d_plate_has_exactly_six_zero_frequencies():
     assert lam[6] > 1e-2 * scale
 
 
-def test_rotated_model_gives_the_same_frequencies():
-    mesh = meshgen.perturbed(meshgen.structured_triangles(4, pattern="unionjack"), 0.2, seed=5)
-    Q = expmap(np.array([[0.3, -1.1, 0.7]]))[0]
-    base = modal(Model(mesh, "dkt-batoz", SECTION, "FFFF", "full"), ModalSettings(12))
-    rot = modal(Model(mesh.placed(Q, [1.0, -2.0, 0.5]), "dkt-batoz", SECTION, "FFFF", "full"), ModalSettings(12))
-    np.testing.assert_allclose(rot.omega, base.omega, rtol=1e-9)
-    assert rot.kind == base.kind
-    assert base.rigid_modes == rot.rigid_modes == 6
-
-
-# --- convergence ---------------------------------------------------------------------
 def test_clamped_disk_reference_values():
     lam = clamped_disk_lambdas(8)
     np.testing.assert_allclose(lam, [10.2158, 21.2604, 21.2604, 34.8770, 34.8770, 39.7711, 51.0300, 51.0300],

@@ -649,13 +649,7 @@ class DynamicRunner:
                 raise src.error(f"{p}.initial_velocity", f"the rigid velocity moves fixed coordinates {names} "
                                 f"of {len(set(bad // nd))} node(s){why}; a rigid initial velocity must vanish at "
                                 "the supports and pins (e.g. origin at the pin and v = [0, 0, 0])")
-        for lp, term in spec.load_terms:
-            try:
-                f, _ = evaluate_loads(model, [term], model.q0)
-            except FlexplateError as exc:
-                raise src.error(lp, str(exc)) from None
-            if not np.all(np.isfinite(f)):
-                raise src.error(lp, "the load is not finite")
+        _check_loads(src, model, spec.load_terms)
         _check_output_packages(src, p, a.output)
         from .solvers import resolve
 
@@ -771,6 +765,19 @@ class DynamicRunner:
                  + (f" (resumed at step {start})" if start else "")
                  + f", max |E - E0| = {drift:.3g} J{bal}"]
         return summary, lines
+
+
+def _check_loads(src, model, load_terms) -> None:
+    """Each [[load]] evaluates on the model and is finite: say which one before computing."""
+    from .loads import evaluate_loads
+
+    for path, term in load_terms:
+        try:
+            f, _ = evaluate_loads(model, [term], model.q0)
+        except FlexplateError as exc:
+            raise src.error(path, str(exc)) from None
+        if not np.all(np.isfinite(f)):
+            raise src.error(path, "the load is not finite")
 
 
 def _check_output_packages(src, path: str, output) -> None:
@@ -1139,13 +1146,7 @@ def build(spec: ModelSpec) -> ModelSpec:
                 raise src.error(f"{a.path}.type", f"the {a.type} problem is not restrained: {', '.join(free)} free "
                                 f"(boundary conditions {model.bc!r}, sub-problem {model.subproblem!r}); "
                                 "fix more edges in [boundary]")
-            for p, term in spec.load_terms:
-                try:
-                    f, _ = evaluate_loads(model, [term], model.q0)
-                except FlexplateError as exc:
-                    raise src.error(p, str(exc)) from None
-                if not np.all(np.isfinite(f)):
-                    raise src.error(p, "the load is not finite")
+            _check_loads(src, model, spec.load_terms)
             f, _ = evaluate_loads(model, [t for _, t in spec.load_terms], model.q0)
             if not np.any(model.reduce(f)):
                 raise src.error(f"{a.path}.type", f"the loads do nothing on the free coordinates of the "
