@@ -213,8 +213,9 @@ def test_supported_ancf_fp_prints_fit_one_stiffer_normal_block():
     """One parameter for all 20 supported entries: the in-plane normal block of D (lambda + 2 mu,
     lambda) 3.06e-5 stiffer, every shear modulus unchanged, brings SSSS (tangential director
     fixed) and CCCC within 1.05e-6 of every printed ANCFfp entry (FFFF's own agreement:
-    1.5e-6); the same change moves FFFF off the print by up to 1e-4, so the supported runs used
-    other material data (docs/reproduction.md#ancffp-tables-7-8)."""
+    1.5e-6); the same change moves FFFF off the print by up to 1e-4. It is the shape of the
+    round-off of HOTINT's finite-difference tangent with the supported runs' step
+    (tests/test_hotint_fd.py, docs/reproduction.md#hotint-fd)."""
     from flexplate.analysis.modal import ModalSettings, modal
     from flexplate.elements.base import element_class
     from flexplate.material import Material, Section

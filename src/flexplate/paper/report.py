@@ -47,15 +47,14 @@ REASONS = {
     "ancffp-cantilever": ("ANCFfp cantilever: Poisson locking reproduced; the print's clamp leaves the director "
                           "free (column ANCFfp_director_clamp: within 1.1e-4, the printed differences exact), the "
                           "rest one common factor per mesh of alternating sign", "ancffp-cantilever"),
-    "ancffp-t5": ("ANCFfp coarse meshes (mass 3x3 Gauss in-plane, as the paper): ours up to 4.4e-5 relative "
-                  "above the print; no model change fits, and the 1x1 print splits a symmetric pair (noise); "
-                  "1x1 modes 6-10 are in-plane modes", "ancffp-table-5"),
-    "ancffp-t6": ("ANCFfp 16x16 FFFF: 1-2e-6 off (same run as Table 5's 16x16 column, which agrees)",
-                  "ancffp-table-6"),
-    "ancffp-edges": ("ANCFfp SSSS (tangential director fixed, column ANCFfp_rxz) and CCCC: 1.1-1.4e-5 below "
-                     "the print; one fitted material factor (in-plane normal block of D, 3.06e-5) gives all 20 "
-                     "to 1e-6 but spoils FFFF: other material data in the paper's supported runs",
-                     "ancffp-tables-7-8"),
+    "ancffp-t5": ("ANCFfp (mass 3x3 Gauss in-plane, as the paper): the print carries the round-off of HOTINT's "
+                  "finite-difference tangent; the emulated column ANCFfp_hotint agrees with 49 of 50 (4x4 mode 2 "
+                  "0.004 units short of the rounding boundary); 1x1 modes 6-10 are in-plane modes", "ancffp-table-5"),
+    "ancffp-t6": ("ANCFfp 16x16 FFFF: 1-2e-6 off, the round-off of HOTINT's finite-difference tangent (column "
+                  "ANCFfp_hotint: 9 of 10, mode 1 on the rounding boundary)", "hotint-fd"),
+    "ancffp-edges": ("ANCFfp SSSS (the print fixes the tangential director too) and CCCC: the print carries the "
+                     "round-off of HOTINT's finite-difference tangent, which acts as a stiffer in-plane normal "
+                     "block of D; the emulated column ANCFfp_hotint agrees with all 20", "ancffp-tables-7-8"),
     "ritz-cccc": ("CCCC modes 9/10: the printed value lies below the Ritz upper bound of the trial space "
                   "that reproduces modes 1-8 (round-off in the original)", "ritz-cccc-9-10"),
     "undocumented": ("not documented: a regression, investigate", "deviations"),
@@ -229,6 +228,30 @@ def summary_line(t: int, ours: dict, paper: dict) -> str:
     if miss:
         parts.append(f"{miss} not computed")
     return "; ".join(parts) + "."
+
+
+def extra_agreement(t: int, xcols: list[dict], ours: dict, paper: dict) -> str:
+    """One line for the extra columns compared with a printed column: how many entries agree.
+
+    Per-mesh columns (Table 5's 'NAME NxN') are counted together under NAME. Empty when no
+    extra column of the table is compared with the print.
+    """
+    labels = set(column_labels(t, paper))
+    counts: dict = {}
+    for xc in xcols:
+        if xc.get("compare") not in labels:
+            continue
+        ok_n = counts.setdefault(xc["name"].split(" ")[0], [0, 0])
+        for r, c, o, pv in table_rows(t, ours, paper):
+            v = xc["values"].get(r)
+            if c != xc["compare"] or pv is None or v is None:
+                continue
+            ok_n[0] += bool(agrees(v, pv, PRINTED_DECIMALS[t]))
+            ok_n[1] += 1
+    if not counts:
+        return ""
+    return ("Extra columns against the print (same rule): "
+            + "; ".join(f"{name} {ok} of {n}" for name, (ok, n) in counts.items()) + ".")
 
 
 def _fmt(v, d):
@@ -409,6 +432,10 @@ def render_markdown(ours: dict, paper: dict, tables, extras: dict | None = None,
         lines.append("")
         lines.append(summary_line(t, o, p))
         lines.append("")
+        xline = extra_agreement(t, xcols, o, p)
+        if xline:
+            lines.append(xline)
+            lines.append("")
         layout = _layout(t, p, xcols)
         cells: dict = {}
         rows: list = []
@@ -509,6 +536,9 @@ def render_html(ours: dict, paper: dict, tables, extras: dict | None = None, fig
         out.append(f"<h2 id='table-{t}'>Table {t}: {esc(p['title'])}</h2>")
         out.append(f"<p>Setup: {esc(TABLE_SETUP[t])}.</p>")
         out.append(f"<p class='sum'>{esc(summary_line(t, o, p))}</p>")
+        xline = extra_agreement(t, xcols, o, p)
+        if xline:
+            out.append(f"<p>{esc(xline)}</p>")
         head1 = ["<tr><th rowspan=2></th>"]
         head2 = ["<tr>"]
         for k, c in layout:

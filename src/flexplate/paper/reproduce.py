@@ -112,6 +112,16 @@ EXTRA_COLUMNS = {
                        "every edge node (x_z on y0, y1; y_z on x0, x1: Sec. 3.1's 'r_x,z' variant); deviation from "
                        "the printed ANCFfp value: every mode lies below the print by 1.07-1.42e-5 relative",
     },
+    "ANCFfp_hotint": {
+        "tables": [5, 6, 7, 8], "element": "ancf-fp", "options": {"mass_rule": 3},
+        "numdiffepsi": {"FFFF": 1e-9, "SSSS": 2e-9, "CCCC": 2e-9}, "extra_fixed": {"7": "tangential_director"},
+        "beside": "ANCFfp", "compare": "ANCFfp",
+        "description": "ancf-fp as the ANCFfp column (mass 3x3), the stiffness as HOTINT computes it: forward "
+                       "differences of the forces with the Green strain F^T F/2 - I/2, 4x4x2 Gauss points, step "
+                       "2 numdiffepsi max(1e-2, |q|), numdiffepsi 1e-9 (FFFF) and 2e-9 (SSSS with the tangential "
+                       "director fixed, CCCC); flexplate.paper.hotint; deviation from the printed ANCFfp value "
+                       "(Table 5: one such column beside each mesh, named 'ANCFfp_hotint NxN')",
+    },
     "ANCFfp_director_clamp": {
         "tables": [1, 2], "element": "ancf-fp", "nu": list(CANTILEVER_NUS),
         "case": {"clamp_free": ["x_z"], "moment_on": "director", "phi_from": "rotation"},
@@ -161,7 +171,8 @@ def available(element: str) -> bool:
 
 
 def modal_column(element: str, n: int, bc: str, subproblem: str, n_modes: int = 10,
-                 element_options: dict | None = None, classified: bool = True, extra_fixed=()):
+                 element_options: dict | None = None, classified: bool = True, extra_fixed=(),
+                 numdiffepsi: float | None = None):
     """Omega of the lowest ``n_modes`` modes of the requested kind; None past the available modes.
 
     ``element_options`` go to the model (e.g. ``{"mass_rule": 3}`` for ancf-fp, :data:`MODAL_OPTIONS`).
@@ -169,6 +180,8 @@ def modal_column(element: str, n: int, bc: str, subproblem: str, n_modes: int = 
     sub-problem's reference frequency (omega_0 transverse, omega_n in-plane), as Table 5 prints them.
     ``extra_fixed``: the model's further fixed coordinates, or a function of the mesh that returns
     them (e.g. :func:`flexplate.paper.cases.tangential_director_fixed`).
+    ``numdiffepsi``: ancf-fp only, the stiffness as HOTINT's finite differences with this step
+    (:mod:`flexplate.paper.hotint`) instead of the exact tangent.
     """
     from ..analysis.modal import ModalSettings, modal
     from ..elements.base import element_class
@@ -181,7 +194,13 @@ def modal_column(element: str, n: int, bc: str, subproblem: str, n_modes: int = 
     model = Model(mesh, cls, Section(Material(1.0, 0.3, 1.0), PAPER_THICKNESS), bc, subproblem, extra,
                   element_options=dict(element_options or {}))
     kind = "inplane" if subproblem == "inplane" else "transverse"
-    res = modal(model, ModalSettings(n_modes=n_modes, kind=kind if classified else None))
+    extra_stiffness = None
+    if numdiffepsi is not None:
+        from .hotint import stiffness_correction
+
+        extra_stiffness = stiffness_correction(model, numdiffepsi)
+    res = modal(model, ModalSettings(n_modes=n_modes, kind=kind if classified else None),
+                extra_stiffness=extra_stiffness)
     if classified:
         om = res.Omega
     else:
@@ -271,6 +290,9 @@ def _jobs(tables, quick: bool, paper: dict):
                 if label == "ANCFfp" and t in EXACT_MASS_TABLES:
                     name = "ANCFfp_exact_mass" + (f" {col['mesh']}" if table_el == "ANCFfp" else "")
                     jobs.append((t, "modal-extra", ci, name, "ancf-fp", _mesh_n(col["mesh"])))
+                if label == "ANCFfp" and t in EXTRA_COLUMNS["ANCFfp_hotint"]["tables"]:
+                    name = "ANCFfp_hotint" + (f" {col['mesh']}" if table_el == "ANCFfp" else "")
+                    jobs.append((t, "modal-extra", ci, name, "ancf-fp", _mesh_n(col["mesh"])))
                 if label == "ANCFfp" and t in EXTRA_COLUMNS["ANCFfp_rxz"]["tables"]:
                     jobs.append((t, "modal-extra", ci, "ANCFfp_rxz", "ancf-fp", _mesh_n(col["mesh"])))
         jobs.append((t, "modal-extra", "Ritz_converged", "Ritz_converged", "ritz", None))
@@ -323,11 +345,11 @@ def compute_reproduction(tables=ALL_TABLES, quick: bool = False, quiet: bool = F
     modal_cache: dict = {}
     ritz_cache: dict = {}
 
-    def modal_run(el, n, bc, sub, options=None, classified=True, fixed=None):
-        key = (el, n, bc, sub, tuple(sorted((options or {}).items())), classified, fixed)
+    def modal_run(el, n, bc, sub, options=None, classified=True, fixed=None, numdiffepsi=None):
+        key = (el, n, bc, sub, tuple(sorted((options or {}).items())), classified, fixed, numdiffepsi)
         if key not in modal_cache:
             vals, model = modal_column(el, n, bc, sub, element_options=options, classified=classified,
-                                       extra_fixed=EXTRA_FIXED[fixed] if fixed else ())
+                                       extra_fixed=EXTRA_FIXED[fixed] if fixed else (), numdiffepsi=numdiffepsi)
             modal_cache[key] = (vals, int(model.n_dofs_paper))
         return modal_cache[key]
 
@@ -394,6 +416,16 @@ def compute_reproduction(tables=ALL_TABLES, quick: bool = False, quiet: bool = F
             beside = spec["columns"][key].get("element") or spec["columns"][key]["mesh"]
             ex["columns"].append({"name": col, "element": el, "mesh": f"{n}x{n}", "dofs": dofs,
                                   "options": dict(meta["options"]), "beside": beside, "compare": beside})
+        elif col.startswith("ANCFfp_hotint"):
+            meta = EXTRA_COLUMNS["ANCFfp_hotint"]
+            fixed = meta["extra_fixed"].get(str(t))
+            nde = meta["numdiffepsi"][bc]
+            vals, dofs = ([None] * 10, None) if skip else modal_run(el, n, bc, sub, meta["options"], classified,
+                                                                    fixed, nde)
+            beside = spec["columns"][key].get("element") or spec["columns"][key]["mesh"]
+            ex["columns"].append({"name": col, "element": el, "mesh": f"{n}x{n}", "dofs": dofs,
+                                  "options": dict(meta["options"]), "numdiffepsi": nde, "extra_fixed": fixed,
+                                  "beside": beside, "compare": beside})
         elif col == "ANCFfp_rxz":
             meta = EXTRA_COLUMNS[col]
             vals, dofs = ([None] * 10, None) if skip else modal_run(el, n, bc, sub, meta["options"], classified,

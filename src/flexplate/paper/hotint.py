@@ -1,0 +1,124 @@
+r"""HOTINT's numerically differentiated ANCFfp stiffness, emulated (docs/reproduction.md#hotint-fd).
+
+The paper's ANCFfp eigenvalues come from HOTINT, which does not differentiate the
+internal forces analytically (Eq. 42): its element Jacobian is a forward difference
+of the forces, column by column, and the forces evaluate the Green strain of
+the 3-D deformation gradient as ``E = F^T F / 2 - I / 2``::
+
+    eps_i = numdiffepsi * max(1e-2, |q_i|)           HOTINT's step rule (q: absolute coordinates)
+    K[:, i] = (f(q + 2 eps_i e_i) - f(q)) / (2 eps_i)
+    F = I + grad u,   u = (q + 2 eps_i e_i) - q0
+    E_jj = (F_1j^2 + F_2j^2 + F_3j^2) / 2 - 1/2      <- 1 + a is rounded to the grid of 1
+
+About the reference state the perturbation of a normal strain is ``a ~ 1e-13 ... 1e-10``:
+``fl(1 + a) - 1`` keeps only a few thousand units of round-off of it, so each column
+carries a relative error of up to 1e-4 in its *normal* strains (never in the shear
+strains, which are products without the subtraction). The error is a fixed,
+deterministic function of the step, the Gauss points and the cell size: it shifts the
+bending eigenvalues as a small change of the in-plane normal block of the elastic law
+would, by up to 1e-4 and with a sign that jumps with the step.
+
+:func:`stiffness_correction` computes that matrix the way HOTINT computes it (double
+precision, the same operations where the rounding happens) and returns
+``K_fd - K_exact`` for :func:`flexplate.analysis.modal.modal`'s ``extra_stiffness``.
+With 4 x 4 x 2 Gauss points and ``numdiffepsi`` 1e-9 for the free plate and 2e-9 for
+the supported ones (:data:`NUMDIFFEPSI`) it reproduces 78 of the 80 printed ANCFfp
+eigenvalues of Tables 5-8; the other two lie on a rounding boundary.
+
+This module is for the reproduction only: flexplate's own tangent is exact.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import InputError
+
+#: Gauss points (in-plane per direction, through the thickness) of the emulated stiffness
+GAUSS = (4, 2)
+#: HOTINT's ``numdiffepsi`` that reproduces each group of the paper's ANCFfp eigenvalue runs
+#: (Tables 5, 6: FFFF; Tables 7, 8: SSSS with the tangential director fixed, CCCC)
+NUMDIFFEPSI = {"FFFF": 1e-9, "SSSS": 2e-9, "CCCC": 2e-9}
+#: cells per batch (memory: about 40 kB per cell)
+CHUNK = 256
+
+
+def green_forces(Phi: np.ndarray, weights: np.ndarray, lam: float, mu: float, U: np.ndarray) -> np.ndarray:
+    """HOTINT's internal forces of displacements ``U`` (St. Venant-Kirchhoff, Eq. 37).
+
+    Parameters
+    ----------
+    Phi : (c, P, 3, 16) — d/dX_k of the 16 nodal vectors' shape functions at the points
+    weights : (c, P) — Gauss weights times the volume Jacobian [m^3]
+    lam, mu : float — Lame constants [Pa]
+    U : (c, L, 16, 3) — L displacement states of each cell's 16 nodal vectors [m]
+
+    Returns
+    -------
+    (c, L, 48) internal forces [N], the strain evaluated as ``F^T F / 2 - I / 2``.
+    """
+    F = np.einsum("cpki,clij->clpjk", Phi, U)
+    F[..., 0, 0] += 1.0
+    F[..., 1, 1] += 1.0
+    F[..., 2, 2] += 1.0
+    E = 0.5 * np.einsum("clpki,clpkj->clpij", F, F)
+    for d in range(3):
+        E[..., d, d] -= 0.5
+    S = 2.0 * mu * E
+    tr = lam * (E[..., 0, 0] + E[..., 1, 1] + E[..., 2, 2])
+    for d in range(3):
+        S[..., d, d] += tr
+    f = np.einsum("cp,cpki,clpjk->clij", weights, Phi, F @ S)
+    return f.reshape(f.shape[0], f.shape[1], -1)
+
+
+def fd_stiffness(element, q0: np.ndarray, numdiffepsi: float) -> np.ndarray:
+    """HOTINT's forward-difference element stiffness about the reference state ``q0``.
+
+    Parameters
+    ----------
+    element : an ``ancf-fp`` element (its ``Phi``, ``weights`` and section)
+    q0 : (n_cells, 48) — the cells' reference coordinates (absolute, as HOTINT stores them)
+    numdiffepsi : float — HOTINT's relative step (``eps = numdiffepsi * max(1e-2, |q|)``)
+
+    Returns
+    -------
+    (n_cells, 48, 48) stiffness [N/m], column i the difference quotient of coordinate i.
+    """
+    if not numdiffepsi > 0:
+        raise InputError(f"numdiffepsi = {numdiffepsi!r} is not allowed; allowed: a positive step")
+    m = element.section.material
+    lam = m.E * m.nu / ((1 + m.nu) * (1 - 2 * m.nu))
+    mu = m.E / (2 * (1 + m.nu))
+    n_cells, nq = q0.shape
+    K = np.empty((n_cells, nq, nq))
+    eye = np.eye(nq)
+    for s in range(0, n_cells, CHUNK):
+        c = slice(s, min(s + CHUNK, n_cells))
+        x = q0[c]
+        eps = numdiffepsi * np.maximum(1e-2, np.abs(x))
+        du = (x + 2.0 * eps) - x  # the step as the absolute coordinates see it (rounded to their grid)
+        U = (eye[None] * du[:, :, None]).reshape(x.shape[0], nq, nq // 3, 3)
+        f = green_forces(element.Phi[c], element.weights[c], lam, mu, U)  # f(q0) = 0 exactly
+        K[c] = np.swapaxes(f, 1, 2) / (2.0 * eps[:, None, :])
+    return K
+
+
+def stiffness_correction(model, numdiffepsi: float, symmetric: bool = True) -> sp.csr_matrix:
+    """``K_fd - K_exact`` of an ``ancf-fp`` model about its reference state (global, sparse).
+
+    Both parts use :data:`GAUSS` (the exact part is exact for any rule from 4 x 4 x 2 up),
+    so ``model.stiffness() + correction`` is HOTINT's finite-difference stiffness.
+    ``symmetric``: its symmetric part (the eigenvalues are the same to 1e-9).
+    """
+    from ..elements.ancf_full import ANCFFullPlate
+
+    if model.element.name != "ancf-fp":
+        raise InputError(f"the HOTINT finite-difference emulation is for ancf-fp; the model has {model.element.name!r}")
+    el = ANCFFullPlate(model.mesh, model.section, gauss=GAUSS)
+    q0 = el.gather(model.q0)
+    D = fd_stiffness(el, q0, numdiffepsi) - el.tangent(model.q0)
+    if symmetric:
+        D = 0.5 * (D + np.swapaxes(D, 1, 2))
+    return model.assembler.matrix(D)

@@ -1,0 +1,134 @@
+"""HOTINT's finite-difference ANCFfp stiffness (flexplate.paper.hotint) against the print.
+
+Layers: the emulated difference quotient tends to flexplate's analytic tangent at first
+order in the step (an independent strain form, ``F^T F / 2 - I / 2``); at the paper's tiny
+steps its round-off acts on the bending modes as a stiffer in-plane normal block of the
+elastic law, the same in SSSS and CCCC; and with the paper's steps it reproduces the
+printed ANCFfp eigenvalues of Tables 5-8 (docs/reproduction.md#hotint-fd).
+"""
+
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from flexplate.analysis.modal import ModalSettings, modal
+from flexplate.elements.ancf_full import ANCFFullPlate
+from flexplate.elements.base import element_class
+from flexplate.errors import InputError
+from flexplate.material import Material, Section
+from flexplate.model import Model
+from flexplate.paper import load_tables, table_column
+from flexplate.paper.cases import PAPER_THICKNESS, paper_mesh, tangential_director_fixed
+from flexplate.paper.hotint import GAUSS, NUMDIFFEPSI, fd_stiffness, stiffness_correction
+from flexplate.paper.reproduce import EXTRA_COLUMNS, EXTRA_FIXED, modal_column
+
+FP = element_class("ancf-fp")
+SEC = Section(Material(1.0, 0.3, 1.0), PAPER_THICKNESS)
+MASS3 = {"mass_rule": 3}
+
+
+def close(ours, printed, decimals):
+    return abs(ours - printed) <= 0.5 * 10**-decimals * (1 + 1e-9)
+
+
+def test_difference_quotient_tends_to_the_analytic_tangent_at_first_order():
+    mesh = paper_mesh(FP, 2)
+    model = Model(mesh, FP, SEC, "FFFF", "transverse")
+    el = ANCFFullPlate(mesh, SEC, gauss=GAUSS)
+    K = el.tangent(model.q0)
+    err = [np.abs(fd_stiffness(el, el.gather(model.q0), s) - K).max() / np.abs(K).max() for s in (1e-5, 1e-6, 1e-7)]
+    assert err[2] < 1e-6
+    assert err[0] / err[1] == pytest.approx(10, rel=0.01) and err[1] / err[2] == pytest.approx(10, rel=0.02)
+
+
+@lru_cache(maxsize=None)
+def _supported(bc):
+    mesh = paper_mesh(FP, 16)
+    fixed = tangential_director_fixed(mesh) if bc == "SSSS" else ()
+    model = Model(mesh, FP, SEC, bc, "transverse", fixed, element_options=MASS3)
+    settings = ModalSettings(n_modes=10, kind="transverse")
+    exact = modal(model, settings).Omega
+    fd = modal(model, settings, extra_stiffness=stiffness_correction(model, NUMDIFFEPSI[bc])).Omega
+    el = model.kernel
+    D = el.D.copy()
+    el.D = np.zeros_like(D)
+    el.D[:2, :2] = D[:2, :2]  # the in-plane normal block (lambda + 2 mu, lambda) alone
+    K_normal = model.assembler.matrix(el.tangent(model.q0))
+    el.D = D
+    normal = modal(model, settings, extra_stiffness=1e-5 * K_normal).Omega
+    return exact, fd, normal
+
+
+def test_round_off_acts_as_a_stiffer_in_plane_normal_block_alike_in_ssss_and_cccc():
+    """The fitted 'material factor' of the supported runs is the finite differences' round-off."""
+    factors = []
+    for bc in ("SSSS", "CCCC"):
+        exact, fd, normal = _supported(bc)
+        s, s_n = fd / exact - 1, normal / exact - 1
+        c = s @ s_n / (s_n @ s_n)
+        assert np.abs(s - c * s_n).max() < 0.01 * np.abs(s).max()
+        factors.append(c * 1e-5)
+    assert factors[0] == pytest.approx(factors[1], rel=0.003)
+    assert 3.04e-5 < factors[0] < 3.08e-5  # the print asks for 3.06e-5 (test_paper_ancf)
+
+
+@pytest.mark.parametrize("table,bc", [(7, "SSSS"), (8, "CCCC")])
+def test_supported_tables_reproduced_with_hotints_steps(table, bc):
+    exact, fd, _ = _supported(bc)
+    printed = table_column(table, 2)
+    assert all(close(v, p, 6) for v, p in zip(fd, printed)), fd
+    assert not any(close(v, p, 6) for v, p in zip(exact, printed))
+
+
+#: entries of Tables 5, 6 the emulation misses, each within 0.005 units of a rounding boundary:
+#: (table, mesh, mode) -> the boundary
+ON_BOUNDARY = {(5, 4, 2): 2.07605, (6, 16, 1): 1.3738805}
+
+
+@pytest.mark.parametrize("ci,n", list(enumerate((1, 2, 4, 8, 16))))
+def test_table5_reproduced_with_hotints_step(ci, n):
+    vals, _ = modal_column("ancf-fp", n, "FFFF", "transverse", element_options=MASS3, classified=False,
+                           numdiffepsi=NUMDIFFEPSI["FFFF"])
+    printed = table_column(5, ci)
+    for m, (v, p) in enumerate(zip(vals, printed), start=1):
+        if (5, n, m) in ON_BOUNDARY:
+            assert not close(v, p, 4) and abs(v - ON_BOUNDARY[5, n, m]) < 0.005e-4
+        else:
+            assert close(v, p, 4), (m, v, p)
+
+
+def test_table6_reproduced_with_hotints_step():
+    vals, _ = modal_column("ancf-fp", 16, "FFFF", "transverse", element_options=MASS3,
+                           numdiffepsi=NUMDIFFEPSI["FFFF"])
+    for m, (v, p) in enumerate(zip(vals, table_column(6, 2)), start=1):
+        if (6, 16, m) in ON_BOUNDARY:
+            assert not close(v, p, 6) and abs(v - ON_BOUNDARY[6, 16, m]) < 0.005e-6
+        else:
+            assert close(v, p, 6), (m, v, p)
+
+
+def test_the_1x1_print_splits_the_symmetric_pair_as_the_round_off_does():
+    """Table 5, 1x1, modes 7/8 (in-plane, degenerate by symmetry): printed 93.5137 / 93.5144."""
+    exact, _ = modal_column("ancf-fp", 1, "FFFF", "transverse", element_options=MASS3, classified=False)
+    fd, _ = modal_column("ancf-fp", 1, "FFFF", "transverse", element_options=MASS3, classified=False,
+                         numdiffepsi=NUMDIFFEPSI["FFFF"])
+    assert exact[7] - exact[6] < 1e-9 * exact[6]
+    assert [round(v, 4) for v in fd[6:8]] == table_column(5, 0)[6:8] == [93.5137, 93.5144]
+
+
+def test_report_column_ancf_fp_hotint():
+    meta = EXTRA_COLUMNS["ANCFfp_hotint"]
+    assert meta["tables"] == [5, 6, 7, 8] and meta["options"] == MASS3
+    assert meta["numdiffepsi"] == NUMDIFFEPSI and EXTRA_FIXED[meta["extra_fixed"]["7"]] is tangential_director_fixed
+    assert load_tables()["7"]["columns"][2]["element"] == "ANCFfp"
+
+
+def test_bad_input():
+    mesh = paper_mesh(FP, 1)
+    model = Model(mesh, FP, SEC, "FFFF", "transverse")
+    with pytest.raises(InputError, match="numdiffepsi = 0"):
+        stiffness_correction(model, 0.0)
+    tp = element_class("ancf-tp")
+    with pytest.raises(InputError, match="for ancf-fp"):
+        stiffness_correction(Model(paper_mesh(tp, 1), tp, SEC, "FFFF", "transverse"), 1e-9)
