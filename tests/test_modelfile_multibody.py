@@ -672,7 +672,68 @@ def test_strip_hinged_to_a_held_hub_equals_the_strip_free_to_turn_about_the_hing
     assert _run(ancf, tmp_path / "a") != 0
 
 
-def test_spinning_modal_block_is_refused_with_bodies(tmp_path, capsys):
-    text = _pendulum_text((0.0, 0.0, 0.0)).replace('name = "swing"', 'name = "swing"\nspin = { rate = 1.0 }')
-    err = model_file_error(tmp_path, capsys, text)
-    assert ".spin: a spinning plate's modes are not yet supported with rigid bodies and joints" in err
+TOP = """title = "a symmetric top in its turning frame"
+element = "ancf-tp"
+thickness = 0.01
+subproblem = "full"
+
+[geometry]                           # a tiny carrier plate, every coordinate fixed: it takes no part
+type = "rectangle"
+a = 0.1
+nx = 1
+
+[material]
+E = 1.0e5
+nu = 0.3
+rho = 1.0
+
+[boundary]
+x0 = {all}
+x1 = {all}
+
+[[rigid_body]]
+name = "top"
+mass = 2.0
+inertia = [0.1, 0.1, 0.16]
+position = [0.0, 0.0, 1.0]
+orientation = [0.0, 0.0, 0.4]
+
+[[joint]]
+type = "spherical"
+body = "top"
+point = [0.0, 0.0, 0.0]
+ground = [0.0, 0.0, 1.0]
+
+[[analysis]]
+type = "modal"
+name = "spin"
+n_modes = 4
+spin = {{ rate = 2.0, n_steps = 1 }}
+output = ["json", "csv"]
+
+[[analysis]]
+type = "modal"
+name = "plain"
+n_modes = 4
+spin = {{ rate = 2.0, coriolis = false, n_steps = 1 }}
+output = ["json"]
+"""
+
+
+def test_spinning_modal_block_with_a_body_is_the_symmetric_top(tmp_path):
+    """tests/test_constrained.py's symmetric top as a model file: held at its centre and seen in the
+    frame turning with its spin W, its modes are the torque-free nutation (J3 - J)/J W and W, the spin
+    a rigid mode; without the Coriolis coupling omega^2 = (J3 - J)/J W^2 twice."""
+    f = tmp_path / "top.toml"
+    f.write_text(TOP.format(all=ANCF_ALL))
+    out = tmp_path / "out"
+    assert _run(f, out) == 0
+    J, J3, W = 0.1, 0.16, 2.0
+    spin = _json(out / "spin.json")
+    assert spin["spin"] == {"rate": W, "axis": [0.0, 0.0, 1.0], "coriolis": True}
+    assert spin["state"]["about"] == "equilibrium" and spin["rigid_modes"] == 1 and spin["dofs"] == 3
+    np.testing.assert_allclose([m["omega"] for m in spin["modes"]], [(J3 - J) / J * W, W], rtol=1e-9)
+    np.testing.assert_allclose(_csv(out / "spin.csv")["omega"], [(J3 - J) / J * W, W], rtol=1e-9)
+    plain = _json(out / "plain.json")
+    np.testing.assert_allclose([m["omega2"] for m in plain["modes"]], [(J3 - J) / J * W**2] * 2, rtol=1e-9)
+    assert "Coriolis" not in plain["note"] and "complex" in spin["note"]

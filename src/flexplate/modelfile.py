@@ -1079,8 +1079,10 @@ class DynamicRunner:
             load_factor = lambda t: min(t / T, 1.0)  # noqa: E731
         presc = {k for k, b in enumerate(self.bodies) if b["prescribed"] is not None}
         try:
+            spin = s.get("spin")
             system = mb.Multibody(model, bodies, joints, loads=[t for _, t in spec.load_terms], gravity=s["gravity"],
-                                  load_factor=load_factor, rayleigh=s["rayleigh"], prescribed_bodies=presc)
+                                  load_factor=load_factor, rayleigh=s["rayleigh"], prescribed_bodies=presc,
+                                  spin=None if spin is None else (spin["rate"], tuple(spin["axis"])))
         except InputError as exc:
             raise src.error("joint", str(exc)) from None
         # initial velocity: the rigid field on the plate and on every body that is not prescribed
@@ -1341,7 +1343,8 @@ class MultibodyBlock:
             raise src.error(where if " needs a " in str(exc) else "boundary", str(exc)) from None
         _check_output_packages(src, p, a.output)
         s = {"gravity": a.settings["gravity"], "load_factor": "constant", "ramp_time": None,
-             "rayleigh": (0.0, 0.0), "initial_velocity": None}
+             "rayleigh": (0.0, 0.0), "initial_velocity": None,
+             "spin": a.settings.get("spin") if a.type == "modal" else None}
         system, _, _ = self.dyn._multibody(spec, a, model, None, s)
         _check_loads(src, model, spec.load_terms)
         if a.type != "modal" and not spec.load_terms and s["gravity"] is None:
@@ -1505,12 +1508,17 @@ class MultibodyBlock:
         from .post import vtk
 
         model, system, loaded = self.prepared
-        eq = self._equilibrium(system, NewtonSettings(), prog) if loaded else None
+        spin = a.settings.get("spin")
+        newton = NewtonSettings() if spin is None else NewtonSettings(n_steps=spin["n_steps"])
+        eq = self._equilibrium(system, newton, prog) if loaded else None
         q, mu = (eq.q, eq.mu) if eq is not None else (system.q0, None)
         kw = {k: a.settings[k] for k in ("rigid_tol", "dense_limit") if k in self.given}
+        if spin is not None:
+            kw["coriolis"] = spin["coriolis"]
         res = system_modal(system, q, mu, SystemModalSettings(n_modes=a.settings["n_modes"],
                                                               load_factor=1.0 if loaded else 0.0, **kw))
         prog.step("modal solve")
+        shapes = np.real(res.shapes)  # with the Coriolis coupling the shapes are complex: their real parts
         modes = []
         for k in range(len(res.omega2)):
             w = float(res.omega[k])
@@ -1520,7 +1528,7 @@ class MultibodyBlock:
             if self.dyn.bodies:
                 m["bodies"] = {}
                 for i, b in enumerate(self.dyn.bodies):
-                    du, theta = _body_increment(system, i, q, res.shapes[:, k])
+                    du, theta = _body_increment(system, i, q, shapes[:, k])
                     m["bodies"][b["name"]] = {"translation": du.tolist(), "rotation": theta.tolist()}
             modes.append(m)
         state = {"about": "reference"}
@@ -1533,11 +1541,17 @@ class MultibodyBlock:
                "note": "omega2 [rad^2/s^2] (< 0: unstable, omega and f null); shapes M-orthonormal: the bodies' "
                        "translation [m kg^-1/2] and small rotation [rad kg^-1/2]; vtu/xdmf: the plate's, scaled "
                        "to a largest nodal displacement of 1"}
+        if spin is not None:
+            doc["spin"] = {"rate": spin["rate"], "axis": list(spin["axis"]), "coriolis": spin["coriolis"]}
+            doc["note"] += ("; seen in the frame turning at spin.rate about spin.axis through the origin, about the "
+                            "centrifugal equilibrium with the spin softening of plate and bodies"
+                            + ("; with the Coriolis coupling the shapes are complex: their real parts are written"
+                               if spin["coriolis"] else ""))
         n = system.n_plate
         files = _write(out, a, doc, lambda: _csv([(i + 1, float(res.omega2[i]), float(res.omega[i]),
                                                    float(res.f[i])) for i in range(len(modes))],
                                                  ["mode", "omega2", "omega", "f"]),
-                       lambda p, fmt: [vtk.write_modes(p, model, res.shapes[:n], fmt)])
+                       lambda p, fmt: [vtk.write_modes(p, model, shapes[:n], fmt)])
         about = "the reference state" if eq is None else f"the equilibrium at load factor {state['load_factor']:.6g}"
         lines = [f"{a.name}: modes of {len(self.dyn.bodies)} rigid bodies, {len(self.dyn.joints)} joints and the "
                  f"plate ({spec.mesh.n_cells} {spec.mesh.cell_type}s) about {about}: {res.dofs} dofs, "
@@ -1568,10 +1582,6 @@ def _multibody_block_errors(src, p, kind, block):
         if "shift" in block:
             raise src.error(f"{p}.shift", f"{_show(block['shift'])} is not allowed with rigid bodies and joints (the "
                             "constrained eigensolver shifts below zero by itself); allowed: no shift")
-        if "spin" in block:
-            raise src.error(f"{p}.spin", "a spinning plate's modes are not yet supported with rigid bodies and "
-                            "joints by this version of flexplate; allowed: no spin (spin a prescribed body in a "
-                            "dynamic block instead)")
 
 
 def _check_loads(src, model, load_terms) -> None:
