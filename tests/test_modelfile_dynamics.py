@@ -480,12 +480,11 @@ def test_bad_modal_initial_velocities_give_one_line_errors(tmp_path, capsys):
         "amplitude = 0.001 }", 'amplitude = 0.001, kind = "inplane" }')
     assert (f"bad.toml:{line + 1}: analysis[0].initial_velocity.kind: 'inplane' modes do not exist in the "
             "'transverse' sub-problem; allowed: 'transverse' or 'any'") in _error(tmp_path, capsys, sub)
-    # rigid bodies and joints: the plate's modes alone would violate the joints
-    hub = base + ('\n[[rigid_body]]\nname = "hub"\nmass = 1.0\ninertia = [0.05, 0.05, 0.1]\n'
-                  'position = [-0.1, 0.25, 0.0]\n')
-    assert (f"{where}.mode: a modal initial velocity is not available with rigid bodies and joints (the modes of "
-            "the plate alone do not satisfy the joints); allowed here: the rigid form {omega, v, origin}") in _error(
-        tmp_path, capsys, hub)
+    # rigid bodies and joints: the modes of the whole system, not sorted by kind
+    hub = base.replace("amplitude = 0.001 }", 'amplitude = 0.001, kind = "transverse" }') + (
+        '\n[[rigid_body]]\nname = "hub"\nmass = 1.0\ninertia = [0.05, 0.05, 0.1]\nposition = [-0.1, 0.25, 0.0]\n')
+    assert (f"{where}.kind: 'transverse' is not allowed with rigid bodies and joints (the modes of the whole "
+            "system are not sorted by kind); allowed: 'any'") in _error(tmp_path, capsys, hub)
 
 
 def test_docs_modal_initial_velocity_snippet_and_errors(tmp_path, capsys):
@@ -505,7 +504,7 @@ def test_docs_modal_initial_velocity_snippet_and_errors(tmp_path, capsys):
              text.replace(iv, iv.replace("mode = 1", 'mode = 13, kind = "transverse"')),
              text.replace(iv, iv.replace("0.001", "0.0")),
              text.replace(iv, iv.replace(", amplitude = 0.001", "")),
-             text + hub]
+             text.replace(iv, iv.replace("0.001", '0.001, kind = "transverse"')) + hub]
     for bad in cases:
         msg = _error(tmp_path, capsys, bad, name="vib.toml")
         line = msg.replace(str(tmp_path / "vib.toml"), "vib.toml")

@@ -737,3 +737,87 @@ def test_spinning_modal_block_with_a_body_is_the_symmetric_top(tmp_path):
     plain = _json(out / "plain.json")
     np.testing.assert_allclose([m["omega2"] for m in plain["modes"]], [(J3 - J) / J * W**2] * 2, rtol=1e-9)
     assert "Coriolis" not in plain["note"] and "complex" in spin["note"]
+
+TIP_MASS = """title = "a strip with a tip mass, started in its first mode"
+element = "ancf-tp"
+thickness = 0.01
+subproblem = "full"
+
+[geometry]
+type = "rectangle"
+a = 1.0
+b = 0.1
+nx = 8
+ny = 1
+
+[material]
+E = 1.0e5
+nu = 0.0
+rho = 1.0                            # strip mass 1e-3 kg
+
+[boundary]
+x0 = "C"
+
+[[rigid_body]]
+name = "tip"
+mass = 0.0005                        # half the strip's mass, its centre on the tip edge
+inertia = [1.0e-10, 1.0e-10, 1.0e-10]
+position = [1.0, 0.05, 0.0]
+
+[[joint]]
+type = "fixed"
+node_set = "x1"
+body = "tip"
+
+[[analysis]]
+type = "dynamic"
+name = "vib"
+dt = {dt!r}
+t_end = {t_end!r}
+initial_velocity = {{ mode = 1, amplitude = 0.001 }}
+record_nodes = [[1.0, 0.0]]
+checkpoint_every = 1000
+output = ["json", "csv"]
+"""
+
+
+def test_modal_initial_velocity_with_a_body_starts_the_systems_mode(tmp_path):
+    """A clamped strip with a point mass welded to its tip, started in the first mode of strip, body
+    and joint together: its frequency is the Euler-Bernoulli closed form of a cantilever with a tip
+    mass, 1 + cos bL cosh bL + (m_t / m L) bL (cos bL sinh bL - sin bL cosh bL) = 0 (to 1e-6); the
+    velocity satisfies the weld (residual at round-off), and the tip vibrates at the trapezoidal
+    rule's frequency 2/dt atan(w dt/2) (to 3e-6)."""
+    from scipy.optimize import brentq
+
+    EI, rho_a, ratio = 1.0e5 * 0.1 * 0.01**3 / 12, 1.0e-3, 0.5
+    eq = lambda b: 1 + np.cos(b) * np.cosh(b) + ratio * b * (np.cos(b) * np.sinh(b) - np.sin(b) * np.cosh(b))  # noqa
+    w_exact = brentq(eq, 0.5, 1.875) ** 2 * np.sqrt(EI / rho_a)
+    spec = modelfile.load_text(TIP_MASS.format(dt=0.1, t_end=0.1), "tip.toml")
+    w = spec.analyses[0].runner.modes[0]["omega"]
+    assert w == pytest.approx(w_exact, rel=1e-6)  # 2.9e-7 measured
+    dt = 2 * np.pi / w / 100
+    f = tmp_path / "tip.toml"
+    f.write_text(TIP_MASS.format(dt=dt, t_end=325 * dt))
+    out = tmp_path / "out"
+    assert _run(f, out) == 0
+    m = _json(out / "vib.json")["initial_mode"]
+    assert m["mode"] == 1 and m["omega"] == pytest.approx(w, rel=1e-12) and m["amplitude"] == 1e-3
+    d = _csv(out / "vib.csv")
+    assert d["joint_residual"].max() < 1e-12
+    assert np.abs(d["energy"] - d["energy"][0]).max() < 1e-6 * d["energy"][0]
+    t, z = d["t"], d["tip_z"]
+    assert z[1] > 0 and np.abs(z).max() == pytest.approx(1e-3 / w, rel=1e-3)  # the body moves fastest here
+    i = np.nonzero(np.sign(z[2:]) != np.sign(z[1:-1]))[0] + 1
+    tc = t[i] - z[i] * (t[i + 1] - t[i]) / (z[i + 1] - z[i])
+    assert len(tc) == 6
+    w_measured = np.pi / np.polyfit(np.arange(len(tc)), tc, 1)[0]
+    assert w_measured / (2 / dt * np.arctan(w * dt / 2)) == pytest.approx(1.0, abs=3e-6)
+
+
+def test_modal_initial_velocity_with_bodies_takes_no_kind(tmp_path, capsys):
+    text = TIP_MASS.format(dt=0.1, t_end=0.1).replace("amplitude = 0.001 }", 'amplitude = 0.001, kind = "transverse" }')
+    err = model_file_error(tmp_path, capsys, text)
+    assert "initial_velocity.kind: 'transverse' is not allowed with rigid bodies and joints" in err
+    text = TIP_MASS.format(dt=0.1, t_end=0.1).replace("mode = 1,", "mode = 400,")
+    err = model_file_error(tmp_path, capsys, text)
+    assert "initial_velocity.mode: 400 is not allowed; the block's system (plate, bodies and joints) has only" in err

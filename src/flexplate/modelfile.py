@@ -881,10 +881,9 @@ class DynamicRunner:
         if s["load_factor"] == "ramp" and not doc.get("load"):
             raise src.error(f"{p}.load_factor", "a ramp scales the [[load]] tables; this file has none")
         iv = s["initial_velocity"]
-        if iv is not None and "mode" in iv and (self.bodies or self.joints):
-            raise src.error(f"{p}.initial_velocity.mode", "a modal initial velocity is not available with rigid "
-                            "bodies and joints (the modes of the plate alone do not satisfy the joints); allowed "
-                            "here: the rigid form {omega, v, origin}")
+        if iv is not None and "mode" in iv and (self.bodies or self.joints) and iv["kind"] != "any":
+            raise src.error(f"{p}.initial_velocity.kind", f"{iv['kind']!r} is not allowed with rigid bodies and "
+                            "joints (the modes of the whole system are not sorted by kind); allowed: 'any'")
         s["n_steps"] = n
         s["fingerprint"] = _fingerprint(doc, block)
         self.blocks[i] = s
@@ -937,14 +936,19 @@ class DynamicRunner:
             resolve(s["solver"])
         except InputError as exc:
             raise src.error(f"{p}.solver", str(exc)) from None
-        if v0 is not None and "mode" in s["initial_velocity"]:
-            # the modal part (zero on the fixed coordinates), added to the rigid one
-            dv, self.modes[a.index] = _modal_velocity(src, f"{p}.initial_velocity", model, s["initial_velocity"],
-                                                      s["solver"])
-            v0 = v0 + dv
+        modal_iv = v0 is not None and "mode" in s["initial_velocity"]
         system = prescribed = None
-        if self.bodies or self.joints:
+        if not (self.bodies or self.joints):
+            if modal_iv:  # the modal part (zero on the fixed coordinates), added to the rigid one
+                dv, self.modes[a.index] = _modal_velocity(src, f"{p}.initial_velocity", model,
+                                                          s["initial_velocity"], s["solver"])
+                v0 = v0 + dv
+        else:
             system, v0, prescribed = self._multibody(spec, a, model, v0)
+            if modal_iv:  # a mode of plate, bodies and joints together: it satisfies the joints
+                dv, self.modes[a.index] = _system_modal_velocity(src, f"{p}.initial_velocity", system,
+                                                                 s["initial_velocity"], [b["name"] for b in self.bodies])
+                v0 = v0 + dv
         self.prepared[a.index] = (model, pins, record, v0, system, prescribed)
 
     # -- rigid bodies and joints ------------------------------------------------------
@@ -1279,6 +1283,47 @@ def _modal_velocity(src, path, model, iv, solver):
             "displacement_amplitude": A / omega if omega > 0 else None,
             "note": "velocity A phi / max_n |u_n(phi)|: A the largest nodal translation speed [m/s] (at node); "
                     "linear free vibration u = v0 sin(omega t) / omega"}
+    return v, info
+
+
+def _system_modal_velocity(src, path, system, iv, body_names):
+    """The modal part of ``initial_velocity = {mode = k, amplitude = A}`` in a file with rigid bodies
+    and joints: the k-th elastic mode of the whole constrained system about its unloaded reference
+    state (``system_modal(system, system.q0)``; it satisfies ``G phi = 0``), scaled so that the
+    largest translation speed of a plate node or a body's centre is A [m/s], its largest translation
+    component positive. Returns the system velocity and the mode's data (``initial_mode``)."""
+    from .analysis.constrained import SystemModalSettings, system_modal
+
+    k, A = iv["mode"], iv["amplitude"]
+    try:
+        r = system_modal(system, system.q0, None, SystemModalSettings(n_modes=k, load_factor=0.0))
+    except FlexplateError as exc:
+        raise src.error(f"{path}.mode", f"the block's system has no modes: {exc}") from None
+    if len(r.omega) < k:
+        raise src.error(f"{path}.mode", f"{k} is not allowed; the block's system (plate, bodies and joints) has "
+                        f"only {len(r.omega)} elastic mode(s) about its reference state (allowed: mode <= "
+                        f"{len(r.omega)})" if r.omega.size else
+                        f"{k} is not allowed; the block's system has no elastic modes about its reference state")
+    omega = float(r.omega[k - 1])
+    if not np.isfinite(omega):
+        raise src.error(f"{path}.mode", f"mode {k} of the block's system is unstable about its reference state "
+                        f"(omega^2 = {float(r.omega2[k - 1]):.6g}); allowed: a stable mode")
+    phi = r.shapes[:, k - 1]
+    n = system.n_plate
+    u = np.vstack([system.model.kernel.node_translations(phi[:n])]
+                  + [phi[system.body_slice(i)][:3][None] for i in range(len(body_names))])
+    speed = np.linalg.norm(u, axis=1)
+    at = int(np.argmax(speed))
+    c = u.flat[int(np.argmax(np.abs(u)))]
+    v = phi * (A / speed[at]) * (1.0 if c > 0 else -1.0)
+    n_nodes = u.shape[0] - len(body_names)
+    where = {"node": at} if at < n_nodes else {"body": body_names[at - n_nodes]}
+    info = {"mode": k, "kind": "any", "omega": omega, "f": omega / (2 * np.pi), "period": 2 * np.pi / omega,
+            "amplitude": A, **where, "displacement_amplitude": A / omega,
+            "note": "velocity A phi / max |u(phi)| over the plate nodes and the bodies' centres: phi the k-th elastic "
+                    "mode of plate, bodies and joints together about the unloaded reference state (it satisfies "
+                    "the joints), A the largest translation speed [m/s]; linear free vibration "
+                    "u = v0 sin(omega t) / omega"}
     return v, info
 
 
