@@ -61,6 +61,26 @@ def test_modal_element_options(tmp_path, capsys):
                                                "allowed: mass_rule")
 
 
+def test_modal_hotint_fd(tmp_path, capsys):
+    """--hotint-fd: HOTINT's finite-difference stiffness; with the paper's step and mass the CCCC
+    16x16 ANCFfp column of Table 8 to every printed digit (docs/reproduction.md#hotint-fd)."""
+    from flexplate.paper import table_column
+
+    f = tmp_path / "cccc.json"
+    assert main(["modal", "--element", "ancf-fp", "--mesh", "16", "--bc", "CCCC", "--option", "mass_rule=3",
+                 "--hotint-fd", "2e-9", "--json", str(f)]) == 0
+    assert "HOTINT's finite-difference stiffness (numdiffepsi 2e-09)" in capsys.readouterr().out
+    d = json.loads(f.read_text())
+    assert d["hotint_numdiffepsi"] == 2e-9
+    for m, p in zip(d["modes"], table_column(8, 2)):
+        assert abs(m["Omega"] - p) <= 0.5e-6, (m["Omega"], p)
+    assert main(["modal", "--element", "ancf-tp", "--mesh", "2", "--hotint-fd", "1e-9"]) == 2
+    assert capsys.readouterr().err.strip() == ("flexplate: error: the HOTINT finite-difference emulation is for "
+                                               "ancf-fp; the model has 'ancf-tp'")
+    assert main(["modal", "--element", "ancf-fp", "--mesh", "2", "--hotint-fd", "1e-9", "--spin", "1"]) == 2
+    assert "--hotint-fd and --spin are not allowed together" in capsys.readouterr().err
+
+
 def test_static_json(tmp_path):
     f = tmp_path / "static.json"
     assert main(["static", "--element", "dkt", "--mesh", "2", "--load", "moment", "--json", str(f)]) == 0

@@ -114,6 +114,10 @@ def _parser():
                    help="spin rate [rad/s] about the plate normal through the origin: modes seen in the turning "
                         "frame about the centrifugally stretched state (3-D problem), with the Coriolis coupling")
     p.add_argument("--no-coriolis", action="store_true", help="with --spin: without the Coriolis coupling")
+    p.add_argument("--hotint-fd", type=_float, default=None, metavar="NUMDIFFEPSI",
+                   help="ancf-fp: the stiffness as HOTINT's forward-difference Jacobian with this step instead of "
+                        "the exact tangent (the paper's runs: 1e-9 free, 2e-9 supported plates, with "
+                        "--option mass_rule=3; docs/reproduction.md#hotint-fd)")
     _add_material(p)
     _add_solver(p)
     p.add_argument("--json", default=None, help="write the result as JSON to this file")
@@ -185,6 +189,9 @@ def cmd_modal(args):
         sub = "full"
     elif args.no_coriolis:
         raise FlexplateError("--no-coriolis needs --spin W")
+    if args.hotint_fd is not None and args.spin is not None:
+        raise FlexplateError("--hotint-fd and --spin are not allowed together: the emulated stiffness is HOTINT's "
+                             "about the flat reference state")
     if isinstance(args.mesh, str):
         from .elements.base import default_triangle
         from .meshio_io import read_mesh
@@ -221,12 +228,18 @@ def cmd_modal(args):
     root = _use_solver(args)
     if args.spin is not None:
         return _spinning_modal(args, model, label, mesh_json, root)
+    extra = None
+    if args.hotint_fd is not None:
+        from .paper.hotint import stiffness_correction
+
+        extra = stiffness_correction(model, args.hotint_fd)
     res = modal(model, ModalSettings(n_modes=args.modes, kind="inplane" if args.inplane else "transverse",
-                                     solver=args.solver))
+                                     solver=args.solver), extra_stiffness=extra)
     if not root:
         return 0
     print(f"{cls.name}, {label}, {bc}, {sub}: {model.n_dofs_paper} dofs "
-          f"({model.n_free} free), {res.rigid_modes} rigid modes")
+          f"({model.n_free} free), {res.rigid_modes} rigid modes"
+          + ("" if extra is None else f", HOTINT's finite-difference stiffness (numdiffepsi {args.hotint_fd:g})"))
     print(_modes_table(zip(res.Omega, res.omega, res.f, res.kind)))
     if args.json:
         write_json(args.json, {
@@ -235,7 +248,7 @@ def cmd_modal(args):
             "size": [a, b], "thickness": args.thickness,
             "material": {"E": args.E, "nu": args.nu, "rho": args.rho},
             "dofs": model.n_dofs_paper, "free_dofs": model.n_free, "rigid_modes": res.rigid_modes,
-            "solver": res.timings.get("backend"),
+            "solver": res.timings.get("backend"), "hotint_numdiffepsi": args.hotint_fd,
             "modes": [{"Omega": float(O), "omega": float(o), "f": float(f), "kind": k}
                       for O, o, f, k in zip(res.Omega, res.omega, res.f, res.kind)],
         })
