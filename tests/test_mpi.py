@@ -68,3 +68,18 @@ def test_mpi_static_matches_serial():
     assert out.count("w/w_exact") == 1
     w = float(out.split("w/w_exact = ")[1].split(",")[0])
     assert abs(w - r.w) <= 1e-6 * abs(r.w)  # printed to 6 decimals
+
+
+def test_mpi_modal_with_an_added_stiffness_matches_serial(tmp_path):
+    """modal(extra_stiffness=...) on the distributed backend (each rank adds its rows): HOTINT's
+    finite-difference ancf-fp stiffness (flexplate modal --hotint-fd) as the serial run."""
+    from flexplate.cli import main
+
+    serial, par = tmp_path / "serial.json", tmp_path / "mpi.json"
+    args = ["modal", "--element", "ancf-fp", "--mesh", "6", "--bc", "CCCC", "--modes", "6", "--hotint-fd", "1e-9"]
+    assert main(args + ["--solver", "scipy", "--json", str(serial)]) == 0
+    solvers.set_default("auto")
+    _run(args + ["--solver", "slepc", "--json", str(par)])
+    a, b = json.loads(serial.read_text()), json.loads(par.read_text())
+    assert b["solver"] == "slepc" and b["hotint_numdiffepsi"] == 1e-9
+    np.testing.assert_allclose([m["Omega"] for m in b["modes"]], [m["Omega"] for m in a["modes"]], rtol=1e-9)

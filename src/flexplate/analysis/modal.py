@@ -159,13 +159,11 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None, extra
     c_start = time.process_time()
     timings = {"backend": backend, "assembly": 0.0, "factorization": 0.0, "eigensolve": 0.0, "solve": 0.0, "solves": 0}
     distributed = backend == "slepc" and model.n_free > settings.dense_limit
-    if distributed and extra_stiffness is not None:
-        raise InputError("extra_stiffness is not available with the distributed slepc backend; allowed: a "
-                         "serial backend (flexplate.solvers.BACKENDS)")
     if distributed:
         from ..solvers.slepc import ShiftInvert
 
-        eigs = ShiftInvert(model, q, scale=settings.scale)
+        extra = None if extra_stiffness is None else model.reduce(sp.csr_matrix(extra_stiffness))
+        eigs = ShiftInvert(model, q, scale=settings.scale, extra_stiffness=extra)
         n = eigs.n
     else:
         K, M = model.reduced_matrices(q)

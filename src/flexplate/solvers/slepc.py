@@ -168,6 +168,20 @@ def distributed_matrices(model, q=None, what=("tangent", "mass")):
     return mats
 
 
+def add_owned_rows(A, B) -> None:
+    """Add to the PETSc matrix ``A`` the rows this rank owns of the scipy matrix ``B`` (same size;
+    collective: every rank calls it)."""
+    P = petsc()
+    if B.shape != tuple(A.getSize()):
+        raise InputError(f"the added matrix has shape {B.shape}; the distributed one {tuple(A.getSize())}")
+    r0, r1 = A.getOwnershipRange()
+    S = sp.csr_matrix(B)[r0:r1]
+    if S.nnz:
+        A.setValuesIJV(S.indptr.astype(P.IntType), S.indices.astype(P.IntType), S.data,
+                       addv=P.InsertMode.ADD_VALUES, rowmap=np.arange(r0, r1).astype(P.IntType))
+    A.assemble()
+
+
 def _to_all(vec) -> np.ndarray:
     P = petsc()
     sc, out = P.Scatter.toAll(vec)
@@ -181,10 +195,14 @@ def _to_all(vec) -> np.ndarray:
 class ShiftInvert:
     """SLEPc Krylov-Schur, shift-and-invert with MUMPS, on a model's free coordinates."""
 
-    def __init__(self, model, q=None, scale: bool = True):
+    def __init__(self, model, q=None, scale: bool = True, extra_stiffness=None):
+        """``extra_stiffness``: a scipy matrix on the free coordinates added to K (every rank
+        holds it whole and adds the rows it owns), e.g. a load stiffness."""
         self.P, self.S = _import()
         t0 = time.perf_counter()
         self.K, self.M = distributed_matrices(model, q)
+        if extra_stiffness is not None:
+            add_owned_rows(self.K, extra_stiffness)
         self.n = self.K.getSize()[0]
         r = self.K.getDiagonal()
         r.pointwiseDivide(r, self.M.getDiagonal())  # max_i K_ii / M_ii over all ranks
