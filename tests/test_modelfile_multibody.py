@@ -306,12 +306,12 @@ def test_bad_bodies_and_joints_give_one_line_errors(tmp_path, capsys):
 G = 9.81
 ANCF_ALL = '["x", "y", "z", "x_x", "y_x", "z_x", "x_y", "y_y", "z_y"]'
 
-PENDULUM = """title = "a rigid body on a spherical joint"
-element = "ancf-tp"
+#: a tiny carrier plate, every coordinate fixed: it takes no part (a model file needs a plate)
+CARRIER = """element = "ancf-tp"
 thickness = 0.01
 subproblem = "full"                  # the statics and modes of bodies and joints (dynamic blocks: the default)
 
-[geometry]                           # a tiny carrier plate, every coordinate fixed: it takes no part
+[geometry]
 type = "rectangle"
 a = 0.1
 nx = 1
@@ -324,7 +324,8 @@ rho = 1.0
 [boundary]
 x0 = {all}
 x1 = {all}
-
+"""
+PENDULUM = 'title = "a rigid body on a spherical joint"\n' + CARRIER + """
 [[rigid_body]]
 name = "bob"
 mass = 2.0
@@ -672,25 +673,7 @@ def test_strip_hinged_to_a_held_hub_equals_the_strip_free_to_turn_about_the_hing
     assert _run(ancf, tmp_path / "a") != 0
 
 
-TOP = """title = "a symmetric top in its turning frame"
-element = "ancf-tp"
-thickness = 0.01
-subproblem = "full"
-
-[geometry]                           # a tiny carrier plate, every coordinate fixed: it takes no part
-type = "rectangle"
-a = 0.1
-nx = 1
-
-[material]
-E = 1.0e5
-nu = 0.3
-rho = 1.0
-
-[boundary]
-x0 = {all}
-x1 = {all}
-
+TOP = 'title = "a symmetric top in its turning frame"\n' + CARRIER + """
 [[rigid_body]]
 name = "top"
 mass = 2.0
@@ -737,6 +720,7 @@ def test_spinning_modal_block_with_a_body_is_the_symmetric_top(tmp_path):
     plain = _json(out / "plain.json")
     np.testing.assert_allclose([m["omega2"] for m in plain["modes"]], [(J3 - J) / J * W**2] * 2, rtol=1e-9)
     assert "Coriolis" not in plain["note"] and "complex" in spin["note"]
+
 
 TIP_MASS = """title = "a strip with a tip mass, started in its first mode"
 element = "ancf-tp"
