@@ -99,6 +99,32 @@ def test_auto_falls_back_on_an_indefinite_matrix():
         np.testing.assert_allclose(B @ x, np.ones(60))
 
 
+def test_unsymmetric_matrices_never_reach_a_cholesky_backend(monkeypatch):
+    """A stand-in Cholesky backend that, like CHOLMOD, reads one triangle: under auto an unsymmetric
+    matrix (a follower load's tangent, a gyroscopic dynamic step) goes to SuperLU and is solved
+    exactly; a named Cholesky backend refuses it; a symmetric matrix still reaches the backend."""
+    import scipy.sparse.linalg as spla
+
+    calls = []
+
+    def lower_triangle_only(A):
+        calls.append(A.shape)
+        return spla.factorized(sp.csc_matrix(sp.tril(A) + sp.tril(A, -1).T))
+
+    monkeypatch.setitem(solvers._FACTORIZERS, "cholmod", lower_triangle_only)
+    monkeypatch.setattr(solvers, "available", lambda b: b in ("scipy", "cholmod"))
+    A = sp.csc_matrix(np.array([[4.0, 1.0, 0.0], [0.5, 3.0, 0.2], [0.0, 0.0, 2.0]]))
+    b = np.array([1.0, 2.0, 3.0])
+    assert solvers.resolve("auto") == "cholmod" and solvers.asymmetry(A) == pytest.approx(0.125)
+    np.testing.assert_allclose(A @ solvers.factorize(A, "auto")(b), b, rtol=1e-14)
+    assert calls == []
+    with pytest.raises(solvers.NotSymmetricError, match="the cholmod backend factorizes symmetric matrices only"):
+        solvers.factorize(A, "cholmod")
+    S = sp.csc_matrix(A + A.T)
+    np.testing.assert_allclose(S @ solvers.factorize(S, "auto")(b), b, rtol=1e-14)
+    assert calls == [(3, 3)]
+
+
 # -- assembly ------------------------------------------------------------------------
 @pytest.mark.parametrize("element, mesh", [
     ("dkt-spacar", rectangle_triangles(7, 5, pattern="/")),

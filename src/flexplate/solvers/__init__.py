@@ -25,7 +25,10 @@ Backends (``BACKENDS``):
     backends need a positive definite matrix; when one reports that it is
     not (an indefinite tangent past a limit point), ``auto`` falls back to
     SuperLU, while an explicitly named backend raises
-    :class:`NotPositiveDefiniteError`.
+    :class:`NotPositiveDefiniteError`. Likewise an unsymmetric matrix (relative
+    asymmetry above ``SYMMETRY_RTOL``: follower loads, a gyroscopic dynamic step)
+    goes to SuperLU under ``auto`` and raises :class:`NotSymmetricError` with a
+    named Cholesky backend, which would otherwise read one triangle only.
 
 ``resolve(backend)`` names the backend ``auto`` would use; ``installed()``
 lists the installed ones; ``set_default(backend)`` makes ``auto`` mean that
@@ -43,6 +46,8 @@ import scipy.sparse.linalg as spla
 from ..errors import FlexplateError, InputError
 
 BACKENDS = ("auto", "scipy", "cholmod", "cholespy", "pardiso", "slepc")
+#: relative asymmetry above which a matrix goes to SuperLU (the Cholesky backends read one triangle)
+SYMMETRY_RTOL = 1e-10
 AUTO_ORDER = ("cholmod", "pardiso", "cholespy", "scipy")
 CHOLESKY = ("cholmod", "cholespy", "pardiso", "slepc")
 
@@ -73,6 +78,19 @@ def set_default(backend: str) -> None:
 
 class NotPositiveDefiniteError(FlexplateError):
     """A Cholesky backend found the matrix not positive definite."""
+
+
+class NotSymmetricError(FlexplateError):
+    """A symmetric-only (Cholesky) backend was named for an unsymmetric matrix."""
+
+
+def asymmetry(A) -> float:
+    """``max |A - A^T| / max |A|`` of a sparse matrix (0 for a symmetric one)."""
+    D = (A - A.T).tocoo()
+    if D.nnz == 0:
+        return 0.0
+    scale = abs(A).max()
+    return float(abs(D.data).max() / scale) if scale > 0 else 0.0
 
 
 def _importable(module: str) -> bool:
@@ -131,6 +149,15 @@ def factorize(A, backend: str = "auto"):
     """
     name = resolve(backend)
     A = sp.csc_matrix(A)
+    explicit = backend != "auto" or _DEFAULT["backend"] != "auto"
+    if name != "scipy" and asymmetry(A) > SYMMETRY_RTOL:
+        # a follower load's stiffness, or the Coriolis and convective terms of a dynamic step: the
+        # Cholesky backends read one triangle and would solve another system without a word
+        if explicit:
+            raise NotSymmetricError(f"the matrix is not symmetric (max |A - A^T| = {asymmetry(A):.2e} max |A|, "
+                                    f"e.g. follower loads or a gyroscopic step); the {name} backend factorizes "
+                                    "symmetric matrices only; allowed: solver 'scipy' or 'auto' (SuperLU)")
+        return _superlu(A)
     if name != "scipy":
         try:
             return _FACTORIZERS[name](A)
