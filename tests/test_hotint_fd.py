@@ -20,7 +20,7 @@ from flexplate.material import Material, Section
 from flexplate.model import Model
 from flexplate.paper import load_tables, table_column
 from flexplate.paper.cases import PAPER_THICKNESS, paper_mesh, tangential_director_fixed
-from flexplate.paper.hotint import GAUSS, NUMDIFFEPSI, fd_stiffness, stiffness_correction
+from flexplate.paper.hotint import GAUSS, NUMDIFFEPSI, RUNS, fd_stiffness, stiffness_correction
 from flexplate.paper.reproduce import EXTRA_COLUMNS, EXTRA_FIXED, modal_column
 
 FP = element_class("ancf-fp")
@@ -117,10 +117,28 @@ def test_the_1x1_print_splits_the_symmetric_pair_as_the_round_off_does():
     assert [round(v, 4) for v in fd[6:8]] == table_column(5, 0)[6:8] == [93.5137, 93.5144]
 
 
+def test_table10_in_plane_with_a_5x5_rule_and_the_supported_step():
+    """Table 10's in-plane ANCFfp column: 10 of 10 with 5 x 5 in-plane points and numdiffepsi 2e-9
+    (4 with the exact tangent); suggestive only: a different rule from Tables 5-8, and random
+    steps with it give at most 9 (1 of 80) and typically 5 (docs/reproduction.md#hotint-fd)."""
+    nde, gauss = RUNS[10]
+    assert (nde, gauss) == (2e-9, (5, 2))
+    printed = table_column(10, 2)
+    exact, _ = modal_column("ancf-fp", 16, "FFFF", "inplane", element_options=MASS3)
+    fd, _ = modal_column("ancf-fp", 16, "FFFF", "inplane", element_options=MASS3, numdiffepsi=nde,
+                         hotint_gauss=gauss)
+    assert sum(close(v, p, 6) for v, p in zip(exact, printed)) == 4
+    assert all(close(v, p, 6) for v, p in zip(fd, printed)), fd
+    assert fd[2] - fd[1] == pytest.approx(printed[2] - printed[1], abs=2e-6)  # the split pair 2/3
+
+
 def test_report_column_ancf_fp_hotint():
     meta = EXTRA_COLUMNS["ANCFfp_hotint"]
-    assert meta["tables"] == [5, 6, 7, 8] and meta["options"] == MASS3
-    assert meta["numdiffepsi"] == NUMDIFFEPSI and EXTRA_FIXED[meta["extra_fixed"]["7"]] is tangential_director_fixed
+    assert meta["tables"] == [5, 6, 7, 8, 10] and meta["options"] == MASS3
+    assert {int(t): (nde, tuple(g)) for t, (nde, g) in meta["runs"].items()} == RUNS
+    assert all(RUNS[t][0] == NUMDIFFEPSI[bc] and RUNS[t][1] == GAUSS
+               for t, bc in ((5, "FFFF"), (6, "FFFF"), (7, "SSSS"), (8, "CCCC")))
+    assert EXTRA_FIXED[meta["extra_fixed"]["7"]] is tangential_director_fixed
     assert load_tables()["7"]["columns"][2]["element"] == "ANCFfp"
 
 
@@ -129,6 +147,8 @@ def test_bad_input():
     model = Model(mesh, FP, SEC, "FFFF", "transverse")
     with pytest.raises(InputError, match="numdiffepsi = 0"):
         stiffness_correction(model, 0.0)
+    with pytest.raises(InputError, match=r"gauss = \(3, 2\) is not allowed"):
+        stiffness_correction(model, 1e-9, gauss=(3, 2))
     tp = element_class("ancf-tp")
     with pytest.raises(InputError, match="for ancf-fp"):
         stiffness_correction(Model(paper_mesh(tp, 1), tp, SEC, "FFFF", "transverse"), 1e-9)

@@ -23,7 +23,8 @@ precision, the same operations where the rounding happens) and returns
 ``K_fd - K_exact`` for :func:`flexplate.analysis.modal.modal`'s ``extra_stiffness``.
 With 4 x 4 x 2 Gauss points and ``numdiffepsi`` 1e-9 for the free plate and 2e-9 for
 the supported ones (:data:`NUMDIFFEPSI`) it reproduces 78 of the 80 printed ANCFfp
-eigenvalues of Tables 5-8; the other two lie on a rounding boundary.
+eigenvalues of Tables 5-8; the other two lie on a rounding boundary. With a 5 x 5 rule
+and 2e-9 it reproduces the 10 in-plane ones of Table 10 (:data:`RUNS`).
 
 This module is for the reproduction only: flexplate's own tangent is exact.
 """
@@ -37,9 +38,12 @@ from ..errors import InputError
 
 #: Gauss points (in-plane per direction, through the thickness) of the emulated stiffness
 GAUSS = (4, 2)
-#: HOTINT's ``numdiffepsi`` that reproduces each group of the paper's ANCFfp eigenvalue runs
-#: (Tables 5, 6: FFFF; Tables 7, 8: SSSS with the tangential director fixed, CCCC)
+#: HOTINT's ``numdiffepsi`` that reproduces each group of the paper's transverse ANCFfp eigenvalue
+#: runs (Tables 5, 6: FFFF; Tables 7, 8: SSSS with the tangential director fixed, CCCC), with GAUSS
 NUMDIFFEPSI = {"FFFF": 1e-9, "SSSS": 2e-9, "CCCC": 2e-9}
+#: (numdiffepsi, Gauss rule) per table: Table 10 (in-plane) is reproduced with a 5 x 5 in-plane
+#: rule and the supported runs' step (suggestive only: docs/reproduction.md#hotint-fd)
+RUNS = {5: (1e-9, GAUSS), 6: (1e-9, GAUSS), 7: (2e-9, GAUSS), 8: (2e-9, GAUSS), 10: (2e-9, (5, 2))}
 #: cells per batch (memory: about 40 kB per cell)
 CHUNK = 256
 
@@ -105,18 +109,23 @@ def fd_stiffness(element, q0: np.ndarray, numdiffepsi: float) -> np.ndarray:
     return K
 
 
-def stiffness_correction(model, numdiffepsi: float, symmetric: bool = True) -> sp.csr_matrix:
+def stiffness_correction(model, numdiffepsi: float, symmetric: bool = True, gauss=GAUSS) -> sp.csr_matrix:
     """``K_fd - K_exact`` of an ``ancf-fp`` model about its reference state (global, sparse).
 
-    Both parts use :data:`GAUSS` (the exact part is exact for any rule from 4 x 4 x 2 up),
-    so ``model.stiffness() + correction`` is HOTINT's finite-difference stiffness.
+    Both parts use the Gauss rule ``gauss`` (in-plane points per direction, through the
+    thickness; the exact part is exact for any rule from 4 x 4 x 2 up), so
+    ``model.stiffness() + correction`` is HOTINT's finite-difference stiffness.
     ``symmetric``: its symmetric part (the eigenvalues are the same to 1e-9).
     """
     from ..elements.ancf_full import ANCFFullPlate
 
     if model.element.name != "ancf-fp":
         raise InputError(f"the HOTINT finite-difference emulation is for ancf-fp; the model has {model.element.name!r}")
-    el = ANCFFullPlate(model.mesh, model.section, gauss=GAUSS)
+    ng, nz = (int(g) for g in gauss)
+    if ng < 4 or nz < 2:
+        raise InputError(f"gauss = {tuple(gauss)!r} is not allowed; allowed: at least 4 points in the plane and 2 "
+                         "through the thickness (the exact part must be exact)")
+    el = ANCFFullPlate(model.mesh, model.section, gauss=(ng, nz))
     q0 = el.gather(model.q0)
     D = fd_stiffness(el, q0, numdiffepsi) - el.tangent(model.q0)
     if symmetric:

@@ -43,7 +43,8 @@ REASONS = {
     "ancftp-t4": ("ANCFtp 2x2 modes 6, 9, 10: < 1 unit of the last digit off, independent of the quadrature; "
                   "no rounding convention fits all three", "ancftp-table-4"),
     "ancf-t10": ("print noise of the original in-plane ANCF runs: it splits symmetric pairs and lies below "
-                 "the Ritz upper bound", "ancf-table-10"),
+                 "the Ritz upper bound; for ANCFfp HOTINT's finite-difference tangent with 5x5 points and "
+                 "numdiffepsi 2e-9 gives all 10 (column ANCFfp_hotint, suggestive only)", "ancf-table-10"),
     "ancffp-cantilever": ("ANCFfp cantilever: Poisson locking reproduced; the print's clamp leaves the director "
                           "free (column ANCFfp_director_clamp: within 1.1e-4, the printed differences exact), the "
                           "rest one common factor per mesh of alternating sign", "ancffp-cantilever"),

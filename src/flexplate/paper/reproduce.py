@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 from . import load_tables
 from .cases import PAPER_THICKNESS, cantilever, paper_mesh, tangential_director_fixed
+from .hotint import RUNS as HOTINT_RUNS
 
 #: paper column label -> flexplate element name
 ELEMENT_OF_COLUMN = {"SPACAR": "dkt-spacar", "ANCFtp": "ancf-tp", "ANCFfp": "ancf-fp"}
@@ -113,14 +114,16 @@ EXTRA_COLUMNS = {
                        "the printed ANCFfp value: every mode lies below the print by 1.07-1.42e-5 relative",
     },
     "ANCFfp_hotint": {
-        "tables": [5, 6, 7, 8], "element": "ancf-fp", "options": {"mass_rule": 3},
-        "numdiffepsi": {"FFFF": 1e-9, "SSSS": 2e-9, "CCCC": 2e-9}, "extra_fixed": {"7": "tangential_director"},
+        "tables": [5, 6, 7, 8, 10], "element": "ancf-fp", "options": {"mass_rule": 3},
+        "runs": {str(t): [nde, list(g)] for t, (nde, g) in HOTINT_RUNS.items()},
+        "extra_fixed": {"7": "tangential_director"},
         "beside": "ANCFfp", "compare": "ANCFfp",
         "description": "ancf-fp as the ANCFfp column (mass 3x3), the stiffness as HOTINT computes it: forward "
                        "differences of the forces with the Green strain F^T F/2 - I/2, 4x4x2 Gauss points, step "
                        "2 numdiffepsi max(1e-2, |q|), numdiffepsi 1e-9 (FFFF) and 2e-9 (SSSS with the tangential "
-                       "director fixed, CCCC); flexplate.paper.hotint; deviation from the printed ANCFfp value "
-                       "(Table 5: one such column beside each mesh, named 'ANCFfp_hotint NxN')",
+                       "director fixed, CCCC); Table 10 (in-plane, suggestive only): 5x5x2 points and 2e-9; "
+                       "flexplate.paper.hotint; deviation from the printed ANCFfp value (Table 5: one such column "
+                       "beside each mesh, named 'ANCFfp_hotint NxN')",
     },
     "ANCFfp_director_clamp": {
         "tables": [1, 2], "element": "ancf-fp", "nu": list(CANTILEVER_NUS),
@@ -172,7 +175,7 @@ def available(element: str) -> bool:
 
 def modal_column(element: str, n: int, bc: str, subproblem: str, n_modes: int = 10,
                  element_options: dict | None = None, classified: bool = True, extra_fixed=(),
-                 numdiffepsi: float | None = None):
+                 numdiffepsi: float | None = None, hotint_gauss=None):
     """Omega of the lowest ``n_modes`` modes of the requested kind; None past the available modes.
 
     ``element_options`` go to the model (e.g. ``{"mass_rule": 3}`` for ancf-fp, :data:`MODAL_OPTIONS`).
@@ -181,7 +184,8 @@ def modal_column(element: str, n: int, bc: str, subproblem: str, n_modes: int = 
     ``extra_fixed``: the model's further fixed coordinates, or a function of the mesh that returns
     them (e.g. :func:`flexplate.paper.cases.tangential_director_fixed`).
     ``numdiffepsi``: ancf-fp only, the stiffness as HOTINT's finite differences with this step
-    (:mod:`flexplate.paper.hotint`) instead of the exact tangent.
+    (:mod:`flexplate.paper.hotint`) instead of the exact tangent; ``hotint_gauss`` their Gauss
+    rule (default :data:`flexplate.paper.hotint.GAUSS`).
     """
     from ..analysis.modal import ModalSettings, modal
     from ..elements.base import element_class
@@ -196,9 +200,9 @@ def modal_column(element: str, n: int, bc: str, subproblem: str, n_modes: int = 
     kind = "inplane" if subproblem == "inplane" else "transverse"
     extra_stiffness = None
     if numdiffepsi is not None:
-        from .hotint import stiffness_correction
+        from .hotint import GAUSS, stiffness_correction
 
-        extra_stiffness = stiffness_correction(model, numdiffepsi)
+        extra_stiffness = stiffness_correction(model, numdiffepsi, gauss=hotint_gauss or GAUSS)
     res = modal(model, ModalSettings(n_modes=n_modes, kind=kind if classified else None),
                 extra_stiffness=extra_stiffness)
     if classified:
@@ -345,11 +349,13 @@ def compute_reproduction(tables=ALL_TABLES, quick: bool = False, quiet: bool = F
     modal_cache: dict = {}
     ritz_cache: dict = {}
 
-    def modal_run(el, n, bc, sub, options=None, classified=True, fixed=None, numdiffepsi=None):
-        key = (el, n, bc, sub, tuple(sorted((options or {}).items())), classified, fixed, numdiffepsi)
+    def modal_run(el, n, bc, sub, options=None, classified=True, fixed=None, numdiffepsi=None, gauss=None):
+        key = (el, n, bc, sub, tuple(sorted((options or {}).items())), classified, fixed, numdiffepsi,
+               None if gauss is None else tuple(gauss))
         if key not in modal_cache:
             vals, model = modal_column(el, n, bc, sub, element_options=options, classified=classified,
-                                       extra_fixed=EXTRA_FIXED[fixed] if fixed else (), numdiffepsi=numdiffepsi)
+                                       extra_fixed=EXTRA_FIXED[fixed] if fixed else (), numdiffepsi=numdiffepsi,
+                                       hotint_gauss=gauss)
             modal_cache[key] = (vals, int(model.n_dofs_paper))
         return modal_cache[key]
 
@@ -419,13 +425,13 @@ def compute_reproduction(tables=ALL_TABLES, quick: bool = False, quiet: bool = F
         elif col.startswith("ANCFfp_hotint"):
             meta = EXTRA_COLUMNS["ANCFfp_hotint"]
             fixed = meta["extra_fixed"].get(str(t))
-            nde = meta["numdiffepsi"][bc]
+            nde, gauss = meta["runs"][str(t)]
             vals, dofs = ([None] * 10, None) if skip else modal_run(el, n, bc, sub, meta["options"], classified,
-                                                                    fixed, nde)
+                                                                    fixed, nde, gauss)
             beside = spec["columns"][key].get("element") or spec["columns"][key]["mesh"]
             ex["columns"].append({"name": col, "element": el, "mesh": f"{n}x{n}", "dofs": dofs,
-                                  "options": dict(meta["options"]), "numdiffepsi": nde, "extra_fixed": fixed,
-                                  "beside": beside, "compare": beside})
+                                  "options": dict(meta["options"]), "numdiffepsi": nde, "gauss": list(gauss),
+                                  "extra_fixed": fixed, "beside": beside, "compare": beside})
         elif col == "ANCFfp_rxz":
             meta = EXTRA_COLUMNS[col]
             vals, dofs = ([None] * 10, None) if skip else modal_run(el, n, bc, sub, meta["options"], classified,
