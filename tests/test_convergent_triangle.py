@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 from conftest import assert_force_and_tangent_match_energy
-from scipy import optimize, special
 
 from flexplate import meshgen
 from flexplate.analysis.modal import ModalSettings, modal

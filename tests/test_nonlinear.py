@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from flexplate.analysis.modal import ModalSettings, modal
-from flexplate.analysis.nonlinear import ConvergenceError, NewtonSettings, linear_buckling, solve_static
+from flexplate.analysis.nonlinear import ConvergenceError, NewtonSettings, solve_static
 from flexplate.examples import statics
 from flexplate.loads import EdgeLoad, NodalForce, NodalMoment, Pressure
 from flexplate.material import Material, Section
