@@ -482,23 +482,25 @@ def _step(sysm, free, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
     scale = None
     hist = []
     for it in range(1, s.max_iter + 1):
-        M = sysm.mass(q1)
-        f, K, Ct = sysm.forces(q1, v1, t1, True)
-        con = sysm.constraints(q1, t1)
-        r = M @ a1 + f
-        if con is not None:
-            Phi, G, H, _, _ = con
-            if lam is None:
-                lam = np.zeros(G.shape[0])
-            r = r + G.T @ lam
-        r = r[free]
-        if scale is None:
-            # |M v| / h: the force that would stop the motion within the step, a floor for
-            # a (near-)rigid motion whose inertia and elastic forces both vanish
-            scale = max(np.linalg.norm((M @ a1)[free]), np.linalg.norm(f[free]),
-                        np.linalg.norm((M @ v1)[free]) / h, 1e-300)
-        nr = np.linalg.norm(r)
-        nc = 0.0 if con is None else np.linalg.norm(Phi) / max(1.0, np.abs(q1).max())
+        # a diverging iterate may overflow: the isfinite test below fails the step (it is cut), quietly
+        with np.errstate(over="ignore", invalid="ignore"):
+            M = sysm.mass(q1)
+            f, K, Ct = sysm.forces(q1, v1, t1, True)
+            con = sysm.constraints(q1, t1)
+            r = M @ a1 + f
+            if con is not None:
+                Phi, G, H, _, _ = con
+                if lam is None:
+                    lam = np.zeros(G.shape[0])
+                r = r + G.T @ lam
+            r = r[free]
+            if scale is None:
+                # |M v| / h: the force that would stop the motion within the step, a floor for
+                # a (near-)rigid motion whose inertia and elastic forces both vanish
+                scale = max(np.linalg.norm((M @ a1)[free]), np.linalg.norm(f[free]),
+                            np.linalg.norm((M @ v1)[free]) / h, 1e-300)
+            nr = np.linalg.norm(r)
+            nc = 0.0 if con is None else np.linalg.norm(Phi) / max(1.0, np.abs(q1).max())
         if not np.isfinite(nr + nc):
             sysm.last_failure = _non_finite_report(sysm, q1, t1)
             return None
