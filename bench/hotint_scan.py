@@ -23,7 +23,7 @@ from flexplate.material import Material, Section
 from flexplate.model import Model
 from flexplate.paper import table_column
 from flexplate.paper.cases import PAPER_THICKNESS, paper_mesh, tangential_director_fixed
-from flexplate.paper.hotint import green_forces
+from flexplate.paper.hotint import fd_stiffness
 
 FP = element_class("ancf-fp")
 SEC = Section(Material(1.0, 0.3, 1.0), PAPER_THICKNESS)
@@ -44,21 +44,6 @@ def _cases():
     return out
 
 
-def _fd(el, q0, numdiffepsi, scheme):
-    m = el.section.material
-    lam, mu = m.E * m.nu / ((1 + m.nu) * (1 - 2 * m.nu)), m.E / (2 * (1 + m.nu))
-    c, nq = q0.shape
-    eye = np.eye(nq)
-    eps = numdiffepsi * np.maximum(1e-2, np.abs(q0))
-
-    def forces(step):
-        du = (q0 + step) - q0
-        return green_forces(el.Phi, el.weights, lam, mu, (eye[None] * du[:, :, None]).reshape(c, nq, nq // 3, 3))
-
-    f = forces(2 * eps) if scheme == "forward" else forces(eps) - forces(-eps)
-    return np.swapaxes(f, 1, 2) / (2 * eps[:, None, :])
-
-
 def _matched(case, D):
     A = case["shapes"].T @ (case["model"].assembler.matrix(D) @ case["shapes"])
     lam = np.sort(np.linalg.eigvalsh(0.5 * (A + A.T) + np.diag(case["omega"] ** 2)))[:10]
@@ -75,7 +60,7 @@ def _corrections(cases, ng, nz, numdiffepsi, scheme, els):
             q = el.initial_coordinates()
             els[ng, nz, n] = (el, el.gather(q), el.tangent(q))
         el, q0, K = els[ng, nz, n]
-        out[n] = _fd(el, q0, numdiffepsi, scheme) - K
+        out[n] = fd_stiffness(el, q0, numdiffepsi, scheme) - K
     return out
 
 

@@ -48,6 +48,11 @@ class Material:
         """Shear modulus [Pa]."""
         return self.E / (2.0 * (1.0 + self.nu))
 
+    @property
+    def lame_lambda(self) -> float:
+        """Lame's first parameter of the 3-D law [Pa] (G is the second)."""
+        return self.E * self.nu / ((1.0 + self.nu) * (1.0 - 2.0 * self.nu))
+
 
 @dataclass(frozen=True)
 class Section:

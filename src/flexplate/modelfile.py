@@ -1269,14 +1269,10 @@ def _modal_velocity(src, path, model, iv, solver):
                         f"{len(r.omega)} elastic{of} mode(s) (allowed: mode <= {len(r.omega)})"
                         if r.omega.size else f"{k} is not allowed; the block's model has no elastic{of} modes")
     phi = r.shapes[:, k - 1]
-    u = model.kernel.node_translations(phi)
-    speed = np.linalg.norm(u, axis=1)
-    node = int(np.argmax(speed))
-    if not speed[node] > 0:
+    v, node = _scaled_to_speed(phi, model.kernel.node_translations(phi), A)
+    if v is None:
         raise src.error(f"{path}.mode", f"mode {k} moves no node (rotations only): it cannot be scaled to a "
                         "nodal translation speed")
-    c = u.flat[int(np.argmax(np.abs(u)))]
-    v = phi * (A / speed[node]) * (1.0 if c > 0 else -1.0)
     omega = float(r.omega[k - 1])
     info = {"mode": k, "kind": r.kind[k - 1], "omega": omega, "f": omega / (2 * np.pi),
             "period": 2 * np.pi / omega if omega > 0 else None, "amplitude": A, "node": node,
@@ -1284,6 +1280,17 @@ def _modal_velocity(src, path, model, iv, solver):
             "note": "velocity A phi / max_n |u_n(phi)|: A the largest nodal translation speed [m/s] (at node); "
                     "linear free vibration u = v0 sin(omega t) / omega"}
     return v, info
+
+
+def _scaled_to_speed(phi, u, A):
+    """``phi`` scaled so that the fastest row of its translations ``u`` (n, 3) moves at speed A,
+    the largest translation component positive; and that row. ``(None, None)`` if nothing moves."""
+    speed = np.linalg.norm(u, axis=1)
+    at = int(np.argmax(speed))
+    if not speed[at] > 0:
+        return None, None
+    c = u.flat[int(np.argmax(np.abs(u)))]
+    return phi * (A / speed[at]) * (1.0 if c > 0 else -1.0), at
 
 
 def _system_modal_velocity(src, path, system, iv, body_names):
@@ -1312,10 +1319,10 @@ def _system_modal_velocity(src, path, system, iv, body_names):
     n = system.n_plate
     u = np.vstack([system.model.kernel.node_translations(phi[:n])]
                   + [phi[system.body_slice(i)][:3][None] for i in range(len(body_names))])
-    speed = np.linalg.norm(u, axis=1)
-    at = int(np.argmax(speed))
-    c = u.flat[int(np.argmax(np.abs(u)))]
-    v = phi * (A / speed[at]) * (1.0 if c > 0 else -1.0)
+    v, at = _scaled_to_speed(phi, u, A)
+    if v is None:
+        raise src.error(f"{path}.mode", f"mode {k} translates no plate node and no body's centre (rotations "
+                        "only): it cannot be scaled to a translation speed")
     n_nodes = u.shape[0] - len(body_names)
     where = {"node": at} if at < n_nodes else {"body": body_names[at - n_nodes]}
     info = {"mode": k, "kind": "any", "omega": omega, "f": omega / (2 * np.pi), "period": 2 * np.pi / omega,

@@ -109,8 +109,7 @@ class ANCFFullPlate(ANCFPlate):
     def material_matrix(section) -> np.ndarray:
         """Isotropic 3-D law on (E_xx, E_yy, E_zz, 2E_yz, 2E_xz, 2E_xy)."""
         m = section.material
-        lam = m.E * m.nu / ((1 + m.nu) * (1 - 2 * m.nu))
-        return isotropic_voigt(lam, m.G, 3)
+        return isotropic_voigt(m.lame_lambda, m.G, 3)
 
     def _F(self, q):
         """Deformation gradient (n, P, 3, 3): global component, material direction."""

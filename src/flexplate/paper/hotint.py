@@ -77,14 +77,16 @@ def green_forces(Phi: np.ndarray, weights: np.ndarray, lam: float, mu: float, U:
     return f.reshape(f.shape[0], f.shape[1], -1)
 
 
-def fd_stiffness(element, q0: np.ndarray, numdiffepsi: float) -> np.ndarray:
-    """HOTINT's forward-difference element stiffness about the reference state ``q0``.
+def fd_stiffness(element, q0: np.ndarray, numdiffepsi: float, scheme: str = "forward") -> np.ndarray:
+    """HOTINT's finite-difference element stiffness about the reference state ``q0``.
 
     Parameters
     ----------
     element : an ``ancf-fp`` element (its ``Phi``, ``weights`` and section)
     q0 : (n_cells, 48) — the cells' reference coordinates (absolute, as HOTINT stores them)
     numdiffepsi : float — HOTINT's relative step (``eps = numdiffepsi * max(1e-2, |q|)``)
+    scheme : "forward" (HOTINT's unsymmetric mode: ``f(q + 2 eps)``, the paper's runs) or
+        "central" (its symmetric mode: ``f(q + eps) - f(q - eps)``)
 
     Returns
     -------
@@ -92,9 +94,9 @@ def fd_stiffness(element, q0: np.ndarray, numdiffepsi: float) -> np.ndarray:
     """
     if not numdiffepsi > 0:
         raise InputError(f"numdiffepsi = {numdiffepsi!r} is not allowed; allowed: a positive step")
+    if scheme not in ("forward", "central"):
+        raise InputError(f"scheme = {scheme!r} is not allowed; allowed: 'forward', 'central'")
     m = element.section.material
-    lam = m.E * m.nu / ((1 + m.nu) * (1 - 2 * m.nu))
-    mu = m.E / (2 * (1 + m.nu))
     n_cells, nq = q0.shape
     K = np.empty((n_cells, nq, nq))
     eye = np.eye(nq)
@@ -102,9 +104,13 @@ def fd_stiffness(element, q0: np.ndarray, numdiffepsi: float) -> np.ndarray:
         c = slice(s, min(s + CHUNK, n_cells))
         x = q0[c]
         eps = numdiffepsi * np.maximum(1e-2, np.abs(x))
-        du = (x + 2.0 * eps) - x  # the step as the absolute coordinates see it (rounded to their grid)
-        U = (eye[None] * du[:, :, None]).reshape(x.shape[0], nq, nq // 3, 3)
-        f = green_forces(element.Phi[c], element.weights[c], lam, mu, U)  # f(q0) = 0 exactly
+
+        def forces(step):
+            du = (x + step) - x  # the step as the absolute coordinates see it (rounded to their grid)
+            U = (eye[None] * du[:, :, None]).reshape(x.shape[0], nq, nq // 3, 3)
+            return green_forces(element.Phi[c], element.weights[c], m.lame_lambda, m.G, U)
+
+        f = forces(2.0 * eps) if scheme == "forward" else forces(eps) - forces(-eps)  # f(q0) = 0 exactly
         K[c] = np.swapaxes(f, 1, 2) / (2.0 * eps[:, None, :])
     return K
 

@@ -150,11 +150,12 @@ def factorize(A, backend: str = "auto"):
     name = resolve(backend)
     A = sp.csc_matrix(A)
     explicit = backend != "auto" or _DEFAULT["backend"] != "auto"
-    if name != "scipy" and asymmetry(A) > SYMMETRY_RTOL:
+    skew = asymmetry(A) if name != "scipy" else 0.0
+    if skew > SYMMETRY_RTOL:
         # a follower load's stiffness, or the Coriolis and convective terms of a dynamic step: the
         # Cholesky backends read one triangle and would solve another system without a word
         if explicit:
-            raise NotSymmetricError(f"the matrix is not symmetric (max |A - A^T| = {asymmetry(A):.2e} max |A|, "
+            raise NotSymmetricError(f"the matrix is not symmetric (max |A - A^T| = {skew:.2e} max |A|, "
                                     f"e.g. follower loads or a gyroscopic step); the {name} backend factorizes "
                                     "symmetric matrices only; allowed: solver 'scipy' or 'auto' (SuperLU)")
         return _superlu(A)
@@ -162,7 +163,7 @@ def factorize(A, backend: str = "auto"):
         try:
             return _FACTORIZERS[name](A)
         except NotPositiveDefiniteError:
-            if backend != "auto" or _DEFAULT["backend"] != "auto":
+            if explicit:
                 raise
     return _superlu(A)
 
