@@ -2,6 +2,8 @@
 
     python bench/hotint_scan.py scan       # Gauss rule x step x scheme: printed ANCFfp entries of Tables 5-8 matched
     python bench/hotint_scan.py controls   # random steps with the 4x4x2 forward rule: how often they match
+    python bench/hotint_scan.py cantilever           # Tables 1, 2 at nu = 0: Gauss rule x step, last increment 0.3
+    python bench/hotint_scan.py cantilever-controls  # random steps with 5x5x3: how often they match
 
 Eigenvalues under HOTINT's finite-difference stiffness are computed to first order in the
 perturbation, in the subspace of the exact model's lowest modes (Rayleigh-Ritz), so that one
@@ -96,5 +98,37 @@ def controls(n_free=400, n_supported=3000, seed=0):
           f"free (of 60) max {max(free)} over {len(free)}")
 
 
+def _cantilever_matched(numdiffepsi, gauss, last=0.3):
+    """Printed nu = 0 ANCFfp entries of Tables 1, 2 matched by HOTINT's static solve (20 at most)."""
+    from flexplate.paper import load_tables
+    from flexplate.paper.cases import cantilever
+
+    t1, t2 = (load_tables()[k]["data"] for k in ("1", "2"))
+    solve = {"numdiffepsi": numdiffepsi, "gauss": gauss, "load_factors": (1.0 - last, 1.0) if last < 1 else (1.0,)}
+    hits = 0
+    for n in (1, 2, 4, 8, 16):
+        m = f"{n}x{n}"
+        for load, t in (("moment", t1), ("force", t2)):
+            r = cantilever("ancf-fp", n, load, nu=0.0, clamp_free=("x_z",), moment_on="director",
+                           phi_from="rotation", shear_factor=5 / 6, hotint_fd=solve)
+            hits += sum(abs(round(v, 6) - t[q][m]["ANCFfp_nu0.0"]) < 1e-9 for q, v in (("w", r.w), ("phi", r.phi)))
+    return hits
+
+
+def cantilever_scan():
+    for gauss in ((4, 2), (5, 2), (4, 3), (5, 3), (6, 2), (6, 3), (5, 4), (4, 4)):
+        for nde in (1e-10, 2e-10, 5e-10, 1e-9, 2e-9, 5e-9, 1e-8):
+            print(f"gauss {gauss} numdiffepsi {nde:.0e}: {_cantilever_matched(nde, gauss)} of 20", flush=True)
+    for last in (0.2, 0.28, 0.3, 0.32, 0.5, 1.0):
+        print(f"5x5x3, 1e-9, last increment {last}: {_cantilever_matched(1e-9, (5, 3), last)} of 20", flush=True)
+
+
+def cantilever_controls(n=300, seed=7):
+    rng = np.random.default_rng(seed)
+    counts = np.array([_cantilever_matched(10 ** rng.uniform(-10, -8), (5, 3)) for _ in range(n)])
+    print(f"{n} random steps (5x5x3, last increment 0.3): matched", dict(zip(*np.unique(counts, return_counts=True))))
+
+
 if __name__ == "__main__":
-    {"scan": scan, "controls": controls}[sys.argv[1] if len(sys.argv) > 1 else "scan"]()
+    {"scan": scan, "controls": controls, "cantilever": cantilever_scan,
+     "cantilever-controls": cantilever_controls}[sys.argv[1] if len(sys.argv) > 1 else "scan"]()

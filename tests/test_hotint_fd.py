@@ -152,3 +152,115 @@ def test_bad_input():
     tp = element_class("ancf-tp")
     with pytest.raises(InputError, match="for ancf-fp"):
         stiffness_correction(Model(paper_mesh(tp, 1), tp, SEC, "FFFF", "transverse"), 1e-9)
+
+
+# --- the cantilever, Tables 1 and 2 (docs/reproduction.md#ancffp-cantilever) ------------------
+#: the print's cantilever: director free at the clamp, moment on the director, phi the linearized
+#: rotation, w and phi averaged over the loaded edge's nodes and midpoints
+PRINT_CASE = dict(clamp_free=("x_z", "y_z"), moment_on="director", phi_from="rotation", edge_points="nodes+midpoints")
+CANTILEVER_MESHES = (1, 2, 4, 8, 16)
+
+
+def _printed_cantilever(n, nu):
+    t1, t2 = (load_tables()[k]["data"] for k in ("1", "2"))
+    m, col = f"{n}x{n}", f"ANCFfp_nu{nu:.1f}"
+    return np.array([t1["w"][m][col], t1["phi"][m][col], t2["w"][m][col], t2["phi"][m][col]])
+
+
+@lru_cache(maxsize=None)
+def _cantilever(n, nu, **kw):
+    from flexplate.paper.cases import cantilever
+
+    kw = {**PRINT_CASE, **kw}
+    a, b = (cantilever("ancf-fp", n, load, nu=nu, **kw) for load in ("moment", "force"))
+    return np.array([a.w, a.phi, b.w, b.phi])
+
+
+def test_mindlin_normalization_closed_form():
+    """Eq. (44) plus the shear deflection of a Mindlin strip: F l^3/(3D) (1 + h^2/(2 (1 - nu) kappa l^2))."""
+    from flexplate.reference.closed_form import cantilever_exact
+
+    for nu in (0.0, 0.3):
+        w_k, phi_k = cantilever_exact(0.0, 2.0, 1.5, 3.0, nu, 0.02)
+        w_m, phi_m = cantilever_exact(0.0, 2.0, 1.5, 3.0, nu, 0.02, shear_factor=5 / 6)
+        assert w_m / w_k - 1 == pytest.approx(0.02**2 / (2 * (1 - nu) * 5 / 6 * 1.5**2), rel=1e-12)
+        assert phi_m == phi_k  # the shear deflection does not rotate the section
+        assert cantilever_exact(1.0, 0.0, 1.5, 3.0, nu, 0.02, 5 / 6) == cantilever_exact(1.0, 0.0, 1.5, 3.0, nu, 0.02)
+    with pytest.raises(ValueError, match="shear_factor=0"):
+        cantilever_exact(0.0, 1.0, 1.0, 1.0, 0.3, 0.01, shear_factor=0)
+
+
+def test_cantilever_print_is_the_model_times_one_factor_per_mesh():
+    """The print's cantilever with Table 2's w normalized with the Mindlin shear deflection
+    (kappa 5/6): the four printed entries of a mesh are the model's times one factor, to the
+    print's rounding (1.2e-6), and the factor is the same at nu = 0 and 0.3 (to 1.2e-6: it is
+    the solver's round-off, not the model's). Without the shear term T2 w's factor is off by
+    h^2/(2 (1 - nu) kappa l^2) = 6.0e-5 (nu = 0) and 8.6e-5 (nu = 0.3); with the nodal mean
+    instead of nodes and midpoints, or y_z fixed at the clamp, nu = 0.3 has no common factor."""
+    for n in CANTILEVER_MESHES:
+        r = {nu: _printed_cantilever(n, nu) / _cantilever(n, nu, shear_factor=5 / 6) for nu in (0.0, 0.3)}
+        assert np.ptp(r[0.0]) < 1.2e-6 and np.ptp(r[0.3]) < 1.2e-6, (n, r)
+        assert abs(r[0.0].mean() - r[0.3].mean()) < 1.2e-6, n
+        for nu in (0.0, 0.3):
+            r_k = _printed_cantilever(n, nu) / _cantilever(n, nu)
+            assert r_k[2] / r_k[[0, 1, 3]].mean() - 1 == pytest.approx(-1e-4 / (2 * (1 - nu) * 5 / 6), abs=1.5e-6)
+        if n > 1:  # at 1x1 the solution does not vary along the edge
+            nodal = _printed_cantilever(n, 0.3) / _cantilever(n, 0.3, shear_factor=5 / 6, edge_points="nodes")
+            assert np.ptp(nodal) > 2e-5, n
+    one = _printed_cantilever(1, 0.3) / _cantilever(1, 0.3, shear_factor=5 / 6)
+    clamped = _printed_cantilever(1, 0.3) / _cantilever(1, 0.3, shear_factor=5 / 6, clamp_free=("x_z",))
+    assert abs(clamped.mean() - one.mean()) > 1e-5  # y_z fixed: 1.6e-5 stiffer at nu = 0.3
+
+
+def test_cantilever_hotint_static_reproduces_the_print():
+    """HOTINT's static solve emulated (finite-difference Jacobian 5x5x3, numdiffepsi 1e-9, last load
+    increment 0.3): 39 of the 40 printed ANCFfp entries of Tables 1 and 2 agree, the 40th (nu = 0.3,
+    1x1, T1 phi) lies 0.12 units of the last digit past the rounding boundary; the exact solve
+    agrees with none."""
+    misses = []
+    for nu in (0.0, 0.3):
+        for n in CANTILEVER_MESHES:
+            printed = _printed_cantilever(n, nu)
+            fd = _cantilever(n, nu, shear_factor=5 / 6, hotint_fd=True)
+            misses += [(nu, n, k, fd[k] - printed[k]) for k in range(4) if not close(fd[k], printed[k], 6)]
+            assert not any(close(v, p, 6) for v, p in zip(_cantilever(n, nu, shear_factor=5 / 6), printed)), n
+    assert [m[:3] for m in misses] == [(0.3, 1, 1)], misses
+    assert -0.63e-6 < misses[0][3] < -0.5e-6
+
+
+def test_cantilever_hotint_static_is_specific():
+    """The agreement needs the paper's step and a last increment of 0.3 (0.5 and a 5 % larger
+    step lose it); the emulated error is 0.3 of the single-solve round-off."""
+    from flexplate.analysis.static import linear_static
+    from flexplate.paper.hotint import static_solve
+    from flexplate.reference.closed_form import cantilever_exact
+
+    mesh = paper_mesh(FP, 2)
+    fixed = tuple((int(p), c) for p in mesh.node_set("x0") for c in FP.edge_conditions["C"]["y"]
+                  if c not in ("x_z", "y_z"))
+    model = Model(mesh, FP, Section(Material(1.0, 0.0, 1.0), PAPER_THICKNESS), "FMFM", "transverse", fixed)
+    model.kernel.moment_on = "director"
+    edge = mesh.node_set("x1")
+    f = model.kernel.edge_load(edge, moment=(0.0, -1.0, 0.0))
+    w = {}
+    for key, kw in {"exact": None, "paper": {}, "half": {"load_factors": (0.5, 1.0)},
+                    "one": {"load_factors": (1.0,)}, "step": {"numdiffepsi": 1.05e-9}}.items():
+        u = linear_static(model, f) if kw is None else static_solve(model, f, **kw)
+        w[key] = u.reshape(mesh.n_nodes, 4, 3)[edge, 0, 2].mean()  # nu = 0: uniform along the edge
+    w_ex, _ = cantilever_exact(1.0, 0.0, 1.0, 1.0, 0.0, PAPER_THICKNESS)
+    printed = _printed_cantilever(2, 0.0)[0]
+    assert close(w["paper"] / w_ex, printed, 6) and not close(w["exact"] / w_ex, printed, 6)
+    assert (w["paper"] / w["exact"] - 1) == pytest.approx(0.3 * (w["one"] / w["exact"] - 1), rel=1e-3)
+    for key in ("half", "step"):
+        assert not close(w[key] / w_ex, printed, 6), key
+    with pytest.raises(InputError, match="load_factors"):
+        static_solve(model, f, load_factors=(0.5, 0.4, 1.0))
+
+
+def test_cantilever_edge_points_checked():
+    from flexplate.paper.cases import cantilever
+
+    with pytest.raises(InputError, match="edge_points = 'gauss' is not allowed for 'ancf-fp'"):
+        cantilever("ancf-fp", 1, edge_points="gauss")
+    with pytest.raises(InputError, match="allowed: nodes$"):
+        cantilever("dkt-spacar", 1, edge_points="nodes+midpoints")

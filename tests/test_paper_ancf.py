@@ -264,15 +264,16 @@ def test_report_column_ancf_fp_rxz():
     assert all(v > b for v, b in zip(vals, base))  # stiffer than the paper's SSSS
 
 
-#: the director clamp (x_z free at x = 0, end moment on the director): largest |ours - printed|
-DIRECTOR_CLAMP_GAP = 1.1e-4
+#: the print's cantilever, exact tangent: largest |ours - printed| (the factor of HOTINT's round-off)
+DIRECTOR_CLAMP_GAP = 1.0e-4
 
 
 @pytest.mark.parametrize("table,load", [(1, "moment"), (2, "force")])
 @pytest.mark.parametrize("nu", [0.3, 0.0])
 def test_cantilever_ancf_fp_director_clamp(table, load, nu):
-    """The report's ANCFfp_director_clamp columns: all 40 entries within 1.1e-4 of the print
-    (the baseline clamp: up to 1e-2, test_cantilever_ancf_fp_poisson_locking_and_gap_to_print)."""
+    """The report's ANCFfp_director_clamp columns: all 40 entries within 1e-4 of the print
+    (the baseline clamp: up to 1e-2, test_cantilever_ancf_fp_poisson_locking_and_gap_to_print;
+    the rest is HOTINT's round-off, tests/test_hotint_fd.py)."""
     from flexplate.paper.reproduce import EXTRA_COLUMNS, cantilever_extra_meta
 
     name = f"ANCFfp_director_clamp_nu{nu:.1f}"
@@ -280,11 +281,12 @@ def test_cantilever_ancf_fp_director_clamp(table, load, nu):
     assert meta["nu"] == nu and meta["beside"] == meta["compare"] == f"ANCFfp_nu{nu:.1f}"
     assert table in EXTRA_COLUMNS["ANCFfp_director_clamp"]["tables"]
     case = {k: tuple(v) if isinstance(v, list) else v for k, v in meta["case"].items()}
-    assert case == {"clamp_free": ("x_z",), "moment_on": "director", "phi_from": "rotation"}
+    assert case == {"clamp_free": ("x_z", "y_z"), "moment_on": "director", "phi_from": "rotation",
+                    "edge_points": "nodes+midpoints", "shear_factor": 5 / 6}
     data = load_tables()[str(table)]["data"]
     for n in MESHES:
         r = cantilever("ancf-fp", n, load, nu=nu, **case)
-        assert r.dofs == cantilever("ancf-fp", n, load, nu=nu).dofs + n + 1
+        assert r.dofs == cantilever("ancf-fp", n, load, nu=nu).dofs + 2 * (n + 1)  # x_z, y_z at the clamp
         for q, v in (("w", r.w), ("phi", r.phi)):
             assert abs(v - data[q][f"{n}x{n}"][f"ANCFfp_nu{nu:.1f}"]) < DIRECTOR_CLAMP_GAP, (n, q, v)
     if (table, nu) == (1, 0.0):  # the independent re-implementation's values (docs/reproduction.md)

@@ -138,6 +138,24 @@ def test_extras(run):
     assert ex["tables"]["1"]["free_dofs"]["4x4"]["SPACAR_clean"] == ex["tables"]["1"]["free_dofs"]["4x4"]["SPACAR"] + 1
 
 
+def test_extras_ancf_fp_hotint_static(run):
+    """ANCFfp_hotint_static (Tables 1, 2) in the --quick run: 31 of the 32 computed entries agree to the
+    printed digits (the 32nd: nu = 0.3, 1x1, phi of Table 1, on a rounding boundary)."""
+    from flexplate.paper.report import agrees
+
+    ex, paper = run["extras"], load_tables()
+    ok, total = 0, 0
+    for t in (1, 2):
+        for q in ("w", "phi"):
+            for mesh, cells in ex["tables"][str(t)]["data"][q].items():
+                for nu in ("0.3", "0.0"):
+                    v = cells[f"ANCFfp_hotint_static_nu{nu}"]
+                    if v is not None:
+                        ok += agrees(v, paper[str(t)]["data"][q][mesh][f"ANCFfp_nu{nu}"], 6)
+                        total += 1
+    assert (ok, total) == (31, 32)
+
+
 def test_extras_ancf_fp_director_clamp(run):
     """ANCFfp_director_clamp_nu0.3/_nu0.0 (Tables 1, 2): within 1.5e-4 of the printed ANCFfp; 16x16 skipped by --quick."""
     ex, paper = run["extras"], load_tables()
@@ -154,7 +172,7 @@ def test_extras_ancf_fp_director_clamp(run):
                     n += 1
     assert n == 32
     dofs = ex["tables"]["1"]["free_dofs"]["4x4"]
-    assert dofs["ANCFfp_director_clamp_nu0.0"] == dofs["ANCFfp_nu0.0"] + 5  # x_z free at the 5 clamp nodes
+    assert dofs["ANCFfp_director_clamp_nu0.0"] == dofs["ANCFfp_nu0.0"] + 10  # x_z, y_z free at the 5 clamp nodes
     assert {(d["table"], d["column"]) for d in ex["not_computed"]} >= {(1, "ANCFfp_director_clamp_nu0.0")}
     cols = {c["name"]: c for c in extra_columns(1, ex)}
     assert cols["ANCFfp_director_clamp_nu0.0"]["beside"] == cols["ANCFfp_director_clamp_nu0.0"]["compare"] == "ANCFfp_nu0.0"

@@ -566,6 +566,38 @@ class ANCFPlate(Element):
         np.add.at(out, self.mesh.cells[cells], vec)
         return out.ravel()
 
+    def edge_trace(self, q, nodes, t):
+        """The interpolated fields at points along a straight edge.
+
+        Parameters
+        ----------
+        q : (n_dofs,) coordinates (or a displacement increment: the fields are linear in q)
+        nodes : the edge's nodes in order
+        t : (k,) parameters in [0, 1] along each segment between consecutive nodes
+
+        Returns
+        -------
+        r, r_x, r_y : (n_segments, k, 3) position and its derivatives along the plate axes
+            e1, e2 [m, -]; and r_z : (n_segments, k, 3) the director (the fully parametrized
+            element) or None.
+        """
+        nodes = np.asarray(nodes, dtype=int)
+        segs = self._edge_segments(nodes)
+        cells = np.array([s[0] for s in segs])
+        ci = np.array(CORNERS, dtype=float)
+        t = np.asarray(t, dtype=float)
+        a, b = ci[[s[1] for s in segs]], ci[[s[2] for s in segs]]
+        pts = a[:, None] * (1 - t[None, :, None]) + b[:, None] * t[None, :, None]  # (s, k, 2)
+        N, G, _ = mapped_cubic(self.maps, pts, cells, second=False)
+        X = np.asarray(q, dtype=float).reshape(self.mesh.n_nodes, self.slots, 3)[self.mesh.cells[cells]]
+        pos = X[:, :, :3].reshape(len(cells), 12, 3)
+        r, r_x, r_y = (np.einsum("ska,sai->ski", S, pos) for S in (N, G[..., 0], G[..., 1]))
+        r_z = None
+        if self.slots == 4:
+            L, _ = mapped_bilinear(self.maps, pts, cells)
+            r_z = np.einsum("ska,sai->ski", L, X[:, :, 3])
+        return r, r_x, r_y, r_z
+
     def node_slopes(self, q):
         """(dw/dx, dw/dy) at the nodes: plate-normal components of r_x and r_y."""
         x = np.asarray(q, dtype=float).reshape(self.mesh.n_nodes, self.slots, 3)

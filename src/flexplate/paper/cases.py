@@ -62,6 +62,9 @@ def cantilever(
     clamp_free: tuple = (),
     moment_on: str = "slope",
     phi_from: str = "slope",
+    shear_factor: float | None = None,
+    hotint_fd: bool | dict = False,
+    edge_points: str = "nodes",
 ) -> CantileverResult:
     """The static test of Sec. 4: square plate clamped at x = 0, loaded at x = l.
 
@@ -85,6 +88,17 @@ def cantilever(
         What the measured edge rotation phi is: the midplane slope dw/dx (default), the
         director's tilt -e1 . r_z (ancf-fp), or their mean (ancf-fp), the linearized
         rotation of the material line element (the skew part of the deformation gradient).
+    shear_factor : float or None
+        Normalize w by Eq. (44) plus the Mindlin shear deflection ``F l/(kappa G h)`` with this
+        kappa (the paper's ANCFfp entries of Table 2: 5/6); None: Eq. (44) as printed.
+    hotint_fd : bool or dict
+        Solve as HOTINT did (ancf-fp only): its finite-difference Jacobian and incremental
+        load factors, :func:`flexplate.paper.hotint.static_solve`, instead of the exact
+        tangent; a dict: that function's keyword arguments (default: the paper's settings).
+    edge_points : "nodes" or "nodes+midpoints"
+        Where w and phi are averaged along the loaded edge (equal weights): its nodes, or its
+        nodes and the midpoints between them, 2n + 1 equally spaced points (ANCF elements; the
+        paper's ANCFfp entries, docs/reproduction.md#ancffp-cantilever).
     """
     from ..elements.base import element_class
     from ..errors import InputError
@@ -123,16 +137,32 @@ def cantilever(
         f = el.edge_load(edge, force=(0.0, 0.0, 1.0))
         M, F = 0.0, 1.0
     else:
-        from ..errors import InputError
-
         raise InputError(f"load = {load!r} is not allowed; allowed: moment, force")
-    u = linear_static(model, f)
-    w = (el.node_translations(u) @ mesh.frame)[edge, 2].mean()
-    slope = el.linear_slopes(u)[edge, 0]
+    if hotint_fd:
+        from . import hotint
+
+        u = hotint.static_solve(model, f, **(hotint_fd if isinstance(hotint_fd, dict) else {}))
+    else:
+        u = linear_static(model, f)
+    e1, e3 = mesh.frame[:, 0], mesh.frame[:, 2]
+    if edge_points == "nodes":
+        w = (el.node_translations(u) @ mesh.frame)[edge, 2]
+        slope = el.linear_slopes(u)[edge, 0]
+        director = np.asarray(u).reshape(mesh.n_nodes, el.slots, 3)[edge, 3] if phi_from != "slope" else None
+    elif edge_points == "nodes+midpoints" and hasattr(el, "edge_trace"):
+        r, r_x, _, r_z = el.edge_trace(u, edge, (0.0, 0.5))
+        last = el.edge_trace(u, edge[-2:], (1.0,))
+        w = np.append((r @ e3).ravel(), last[0] @ e3)
+        slope = np.append((r_x @ e3).ravel(), last[1] @ e3)
+        director = None if r_z is None else np.concatenate([r_z.reshape(-1, 3), last[3].reshape(-1, 3)])
+    else:
+        raise InputError(f"edge_points = {edge_points!r} is not allowed for {cls.name!r}; allowed: nodes"
+                         + (", nodes+midpoints" if hasattr(el, "edge_trace") else ""))
+    w = w.mean()
     if phi_from == "slope":
         phi = slope.mean()
     else:
-        tilt = -(np.asarray(u).reshape(mesh.n_nodes, el.slots, 3)[edge, 3] @ mesh.frame[:, 0])
+        tilt = -(director @ e1)
         phi = (tilt if phi_from == "director" else (slope + tilt) / 2).mean()
-    w_ex, phi_ex = cantilever_exact(M, F, mesh.size[0], E, nu, thickness)
+    w_ex, phi_ex = cantilever_exact(M, F, mesh.size[0], E, nu, thickness, shear_factor)
     return CantileverResult(w / w_ex, phi / phi_ex, float(w), float(phi), model.n_free)

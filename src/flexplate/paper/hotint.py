@@ -26,6 +26,10 @@ the supported ones (:data:`NUMDIFFEPSI`) it reproduces 78 of the 80 printed ANCF
 eigenvalues of Tables 5-8; the other two lie on a rounding boundary. With a 5 x 5 rule
 and 2e-9 it reproduces the 10 in-plane ones of Table 10 (:data:`RUNS`).
 
+The static runs (Tables 1, 2) carry the same round-off through HOTINT's incremental
+Newton solve: :func:`static_solve` (5 x 5 x 3 points, 1e-9, last load increment 0.3)
+reproduces the 20 printed nu = 0 ANCFfp entries of the cantilever.
+
 This module is for the reproduction only: flexplate's own tangent is exact.
 """
 
@@ -46,6 +50,13 @@ NUMDIFFEPSI = {"FFFF": 1e-9, "SSSS": 2e-9, "CCCC": 2e-9}
 RUNS = {5: (1e-9, GAUSS), 6: (1e-9, GAUSS), 7: (2e-9, GAUSS), 8: (2e-9, GAUSS), 10: (2e-9, (5, 2))}
 #: cells per batch (memory: about 40 kB per cell)
 CHUNK = 256
+#: the cantilever (Tables 1, 2): HOTINT's static solve, emulated by :func:`static_solve`. Its
+#: element's own 5 x 5 x 3 Gauss points, ``numdiffepsi`` 1e-9, and load factors whose last
+#: increment is 0.3 of the load (an initial increment of 0.1, doubled after each step, the last
+#: one cut to the load); only that last increment matters to first order in the round-off
+STATIC_GAUSS = (5, 3)
+STATIC_NUMDIFFEPSI = 1e-9
+LOAD_FACTORS = (0.1, 0.3, 0.7, 1.0)
 
 
 def green_forces(Phi: np.ndarray, weights: np.ndarray, lam: float, mu: float, U: np.ndarray) -> np.ndarray:
@@ -137,3 +148,43 @@ def stiffness_correction(model, numdiffepsi: float, symmetric: bool = True, gaus
     if symmetric:
         D = 0.5 * (D + np.swapaxes(D, 1, 2))
     return model.assembler.matrix(D)
+
+
+def static_solve(model, load: np.ndarray, numdiffepsi: float = STATIC_NUMDIFFEPSI, gauss=STATIC_GAUSS,
+                 load_factors=LOAD_FACTORS) -> np.ndarray:
+    """A small-load static solution the way HOTINT's incremental Newton solver reaches it.
+
+    Each load factor ``lambda_k`` gets one Newton iteration with the finite-difference
+    Jacobian of the reference state (:func:`fd_stiffness`, kept for all increments),
+    ``u_k = u_{k-1} + K_fd^-1 (lambda_k f - K u_{k-1})``; the internal forces of the small load
+    are linear (``K u``, exact). The result carries ``1 - lambda_{N-1}`` times the error of a
+    single solve with ``K_fd``: with the defaults 0.3 of it, which reproduces the 20 printed
+    nu = 0 ANCFfp entries of Tables 1 and 2 (docs/reproduction.md#ancffp-cantilever).
+
+    Parameters
+    ----------
+    model : an ``ancf-fp`` Model
+    load : (n_dofs,) global load vector [N]
+    numdiffepsi : float — HOTINT's relative step
+    gauss : (in-plane points per direction, through the thickness) of the emulated Jacobian
+    load_factors : increasing factors ending at 1
+
+    Returns
+    -------
+    (n_dofs,) displacement increment on all coordinates (fixed ones zero) [m].
+    """
+    import scipy.sparse.linalg as sla
+
+    lam = np.asarray(load_factors, dtype=float)
+    if lam.ndim != 1 or lam.size == 0 or not np.all(np.diff(lam) > 0) or lam[0] <= 0 or lam[-1] != 1.0:
+        raise InputError(f"load_factors = {tuple(load_factors)!r} is not allowed; allowed: increasing positive "
+                         "factors ending at 1.0")
+    (K,) = model.reduced_matrices(None, ("tangent",))
+    K = K.tocsr()
+    K_fd = (K + model.reduce(stiffness_correction(model, numdiffepsi, symmetric=False, gauss=gauss))).tocsc()
+    solve = sla.splu(K_fd).solve  # unsymmetric: HOTINT's forward differences
+    f = model.reduce(load)
+    u = np.zeros_like(f)
+    for lk in lam:
+        u = u + solve(lk * f - K @ u)
+    return model.expand(u)

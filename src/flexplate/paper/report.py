@@ -46,8 +46,10 @@ REASONS = {
                  "the Ritz upper bound; for ANCFfp HOTINT's finite-difference tangent with 5x5 points and "
                  "numdiffepsi 2e-9 gives all 10 (column ANCFfp_hotint, suggestive only)", "ancf-table-10"),
     "ancffp-cantilever": ("ANCFfp cantilever: Poisson locking reproduced; the print's clamp leaves the director "
-                          "free (column ANCFfp_director_clamp: within 1.1e-4, the printed differences exact), the "
-                          "rest one common factor per mesh of alternating sign", "ancffp-cantilever"),
+                          "free, its mean includes the edge midpoints, Table 2's w is normalized with the Mindlin "
+                          "shear deflection (kappa 5/6), and HOTINT's static solve carries 0.3 of its "
+                          "finite-difference Jacobian's round-off: column ANCFfp_hotint_static agrees with 39 of "
+                          "40 (the 40th 0.12 units of the last digit past a rounding boundary)", "ancffp-cantilever"),
     "ancffp-t5": ("ANCFfp (mass 3x3 Gauss in-plane, as the paper): the print carries the round-off of HOTINT's "
                   "finite-difference tangent; the emulated column ANCFfp_hotint agrees with 49 of 50 (4x4 mode 2 "
                   "0.004 units short of the rounding boundary); 1x1 modes 6-10 are in-plane modes", "ancffp-table-5"),

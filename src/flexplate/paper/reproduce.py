@@ -60,6 +60,13 @@ EXACT_MASS_TABLES = (5, 6, 7, 8, 10)
 EXTRA_FIXED = {"tangential_director": tangential_director_fixed}
 #: Poisson's ratios of the per-nu cantilever extra columns (named '<key>_nu0.3', '<key>_nu0.0')
 CANTILEVER_NUS = (0.3, 0.0)
+#: shear factor of the Mindlin deflection in the normalization of the printed ANCFfp w of Table 2
+#: (docs/reproduction.md#ancffp-cantilever)
+CANTILEVER_SHEAR_FACTOR = 5.0 / 6.0
+#: the cantilever as the paper's ANCFfp runs had it (cases.cantilever options;
+#: docs/reproduction.md#ancffp-cantilever)
+CANTILEVER_CASE = {"clamp_free": ["x_z", "y_z"], "moment_on": "director", "phi_from": "rotation",
+                   "edge_points": "nodes+midpoints", "shear_factor": CANTILEVER_SHEAR_FACTOR}
 
 #: one line per table: how it is computed (docs/reproduction.md has the details)
 TABLE_SETUP = {
@@ -127,13 +134,25 @@ EXTRA_COLUMNS = {
     },
     "ANCFfp_director_clamp": {
         "tables": [1, 2], "element": "ancf-fp", "nu": list(CANTILEVER_NUS),
-        "case": {"clamp_free": ["x_z"], "moment_on": "director", "phi_from": "rotation"},
+        "case": dict(CANTILEVER_CASE),
         "beside": "ANCFfp", "compare": "ANCFfp",
-        "description": "ancf-fp cantilever with the normal director component x_z left free at the clamp x = 0, "
-                       "the end moment working on the director instead of the slope, and phi the mean of slope "
-                       "and director tilt (the linearized rotation); one column per nu "
-                       "('ANCFfp_director_clamp_nu0.3', '_nu0.0', beside ANCFfp_nu0.3, ANCFfp_nu0.0); deviation "
-                       "from the printed ANCFfp value: every entry within 1.1e-4",
+        "description": "ancf-fp cantilever as the print has it: the director's in-plane components x_z, y_z "
+                       "left free at the clamp x = 0, the end moment working on the director instead of the "
+                       "slope, phi the mean of slope and director tilt (the linearized rotation), w and phi "
+                       "averaged over the loaded edge's nodes and midpoints, and Table 2's w normalized by Eq. "
+                       "(44) plus the Mindlin shear deflection F l/(kappa G h), kappa = 5/6; exact tangent; one "
+                       "column per nu ('ANCFfp_director_clamp_nu0.3', '_nu0.0', beside ANCFfp_nu0.3, "
+                       "ANCFfp_nu0.0); deviation from the printed ANCFfp value: one factor per mesh, within 1e-4",
+    },
+    "ANCFfp_hotint_static": {
+        "tables": [1, 2], "element": "ancf-fp", "nu": list(CANTILEVER_NUS),
+        "case": {**CANTILEVER_CASE, "hotint_fd": True},
+        "beside": "ANCFfp", "compare": "ANCFfp",
+        "description": "ANCFfp_director_clamp solved as HOTINT solved it: its finite-difference Jacobian "
+                       "(5x5x3 Gauss points, numdiffepsi 1e-9) and one Newton iteration per load increment, the "
+                       "last increment 0.3 of the load (flexplate.paper.hotint.static_solve); one column per nu; "
+                       "deviation from the printed ANCFfp value: 39 of 40 entries agree, the 40th on a rounding "
+                       "boundary",
     },
 }
 
@@ -281,8 +300,9 @@ def _jobs(tables, quick: bool, paper: dict):
                     jobs.append((t, "cantilever", mesh, col, ELEMENT_OF_COLUMN[col.split("_")[0]], n))
                 jobs.append((t, "cantilever-extra", mesh, "SPACAR_clean", "dkt-spacar", n))
                 jobs.append((t, "cantilever-extra", mesh, "ANCFfp-nl_nu0.3", "ancf-fp-nl", n))
-                for nu in EXTRA_COLUMNS["ANCFfp_director_clamp"]["nu"]:
-                    jobs.append((t, "cantilever-extra", mesh, f"ANCFfp_director_clamp_nu{nu:.1f}", "ancf-fp", n))
+                for name in ("ANCFfp_director_clamp", "ANCFfp_hotint_static"):
+                    for nu in EXTRA_COLUMNS[name]["nu"]:
+                        jobs.append((t, "cantilever-extra", mesh, f"{name}_nu{nu:.1f}", "ancf-fp", n))
             continue
         bc, sub, table_el = MODAL_TABLES[t]
         for ci, col in enumerate(spec["columns"]):

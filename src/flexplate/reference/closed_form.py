@@ -55,12 +55,16 @@ def ssss_omega(n_modes: int = 10, aspect: float = 1.0) -> np.ndarray:
         mmax *= 2
 
 
-def cantilever_exact(M: float, F: float, l: float, E: float, nu: float, h: float):
+def cantilever_exact(M: float, F: float, l: float, E: float, nu: float, h: float, shear_factor: float | None = None):
     """Tip deflection and rotation of a cantilever strip, Eq. (44).
 
     Cylindrical bending of a plate strip of length ``l`` clamped at ``x = 0``
     (infinitely wide, i.e. plate bending stiffness per unit width), loaded at
     the free edge by a distributed moment ``M`` and a distributed force ``F``.
+    With ``shear_factor`` the deflection also holds the transverse shear
+    deflection of a Mindlin strip, ``F l / (kappa G h)``: the reference the
+    paper's ANCFfp entries of Table 2 are normalized by
+    (docs/reproduction.md#ancffp-cantilever).
 
     Parameters
     ----------
@@ -76,11 +80,14 @@ def cantilever_exact(M: float, F: float, l: float, E: float, nu: float, h: float
         Poisson ratio [-].
     h : float
         Thickness [m].
+    shear_factor : float or None
+        Shear correction factor kappa [-] of the Mindlin shear deflection (5/6 for
+        the paper's ANCFfp normalization); None: Kirchhoff, Eq. (44) as printed.
 
     Returns
     -------
     w : float
-        Tip deflection ``M l^2/(2D) + F l^3/(3D)`` [m].
+        Tip deflection ``M l^2/(2D) + F l^3/(3D)`` (``+ F l/(kappa G h)``) [m].
     phi : float
         Tip rotation ``M l/D + F l^2/(2D)`` [rad].
     """
@@ -88,8 +95,12 @@ def cantilever_exact(M: float, F: float, l: float, E: float, nu: float, h: float
         raise ValueError(f"nu={nu!r} out of range: need -1 < nu < 0.5")
     if min(l, E, h) <= 0:
         raise ValueError("l, E and h must be positive")
+    if shear_factor is not None and not shear_factor > 0:
+        raise ValueError(f"shear_factor={shear_factor!r} out of range: need a positive factor or None")
     D = E * h**3 / (12.0 * (1.0 - nu**2))
     w = M * l**2 / (2.0 * D) + F * l**3 / (3.0 * D)
+    if shear_factor is not None:
+        w += F * l / (shear_factor * E / (2.0 * (1.0 + nu)) * h)
     phi = M * l / D + F * l**2 / (2.0 * D)
     return w, phi
 
