@@ -125,6 +125,57 @@ def test_unsymmetric_matrices_never_reach_a_cholesky_backend(monkeypatch):
     assert calls == [(3, 3)]
 
 
+def test_a_nearly_symmetric_newton_tangent_reaches_a_named_cholesky_backend(monkeypatch):
+    """Newton's tangents (symmetrize_below): a named Cholesky backend factorizes the symmetric part
+    of a matrix whose asymmetry is at most the bound, and still refuses a larger one; auto keeps
+    SuperLU on the matrix itself."""
+    import scipy.sparse.linalg as spla
+
+    calls = []
+
+    def lower_triangle_only(A):
+        calls.append(solvers.asymmetry(A))
+        return spla.factorized(sp.csc_matrix(sp.tril(A) + sp.tril(A, -1).T))
+
+    monkeypatch.setitem(solvers._FACTORIZERS, "cholmod", lower_triangle_only)
+    monkeypatch.setattr(solvers, "available", lambda b: b in ("scipy", "cholmod"))
+    S = np.array([[4.0, 1.0, 0.0], [1.0, 3.0, 0.2], [0.0, 0.2, 2.0]])
+    E = np.zeros((3, 3))
+    E[0, 1], E[1, 0] = 1e-7, -1e-7  # relative asymmetry 5e-8: the rotation-vector DKT tangent's order
+    A = sp.csc_matrix(S + E)
+    b = np.array([1.0, 2.0, 3.0])
+    x = solvers.factorize(A, "cholmod", symmetrize_below=solvers.NEWTON_SYMMETRIZE_RTOL)(b)
+    np.testing.assert_allclose(S @ x, b, rtol=1e-14)  # the symmetric part's solution
+    assert calls == [0.0]
+    with pytest.raises(solvers.NotSymmetricError):
+        solvers.factorize(A, "cholmod")
+    with pytest.raises(solvers.NotSymmetricError):
+        solvers.factorize(sp.csc_matrix(S + 1e3 * E), "cholmod", symmetrize_below=solvers.NEWTON_SYMMETRIZE_RTOL)
+    np.testing.assert_allclose(A @ solvers.factorize(A, "auto", solvers.NEWTON_SYMMETRIZE_RTOL)(b), b, rtol=1e-14)
+    assert calls == [0.0]
+
+
+@pytest.mark.skipif(not any(solvers.available(b) for b in ("cholmod", "cholespy")),
+                    reason="no Cholesky backend installed (CHOLMOD or cholespy)")
+def test_nonlinear_dkt_rollup_with_a_named_cholesky_backend():
+    """The rotation-vector DKT tangent is unsymmetric away from equilibrium (1e-7): with a named
+    Cholesky backend the roll-up converges to the same path as with SuperLU."""
+    from flexplate.examples.statics import rollup
+
+    backend = next(b for b in ("cholmod", "cholespy") if solvers.available(b))
+    ref = rollup("dkt-spacar", 8, 4)
+    solvers.set_default(backend)
+    try:
+        ours = rollup("dkt-spacar", 8, 4)
+    finally:
+        solvers.set_default("auto")
+    for a, b in zip(ref["checks"], ours["checks"]):
+        if a["what"].startswith("observed Newton order"):
+            assert b["measured"] >= 2.0, b
+        else:
+            assert b["measured"] == pytest.approx(a["measured"], abs=1e-9), a["what"]
+
+
 # -- assembly ------------------------------------------------------------------------
 @pytest.mark.parametrize("element, mesh", [
     ("dkt-spacar", rectangle_triangles(7, 5, pattern="/")),

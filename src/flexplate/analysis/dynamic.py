@@ -34,7 +34,7 @@ import scipy.sparse as sp
 from ..errors import FlexplateError, InputError
 from ..loads import evaluate_loads
 from ..model import Model
-from ..solvers import factorize
+from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
 
 
 class DynamicsError(FlexplateError):
@@ -515,7 +515,7 @@ def _step(sysm, free, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
         S = S[free][:, free]
         try:
             if con is None:
-                da = -factorize(S, s.solver)(r)
+                da = -factorize(S, s.solver, NEWTON_SYMMETRIZE_RTOL)(r)
             else:
                 da, dl = _kkt_solve(S.tocsc(), G[:, free].tocsr() * bp, -r, -Phi)
                 lam = lam + dl * bp

@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import FlexplateError, InputError
 from ..loads import evaluate_loads
 from ..model import Model
-from ..solvers import factorize
+from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
 
 
 class ConvergenceError(FlexplateError):
@@ -127,7 +127,7 @@ class _Problem:
 
     @staticmethod
     def solve(K, r, solver):
-        return factorize(K, solver)(r)
+        return factorize(K, solver, NEWTON_SYMMETRIZE_RTOL)(r)
 
     def rebase(self, q):
         return self.model.kernel.rebase(q)
@@ -272,7 +272,7 @@ def _arc_length(prob: _Problem, q, s: NewtonSettings, ref, path):
     free = prob.free
     lam = 0.0
     r, K, fe = prob.residual_and_tangent(q, lam)
-    dq_t = factorize(K, s.solver)(fe)
+    dq_t = factorize(K, s.solver, NEWTON_SYMMETRIZE_RTOL)(fe)
     dl = s.arc_length_radius or np.linalg.norm(dq_t) * s.target / s.n_steps
     prev = dq_t / np.linalg.norm(dq_t)
     for _ in range(s.max_increments):
@@ -280,7 +280,7 @@ def _arc_length(prob: _Problem, q, s: NewtonSettings, ref, path):
             break
         for _cut in range(s.max_cuts + 1):
             r, K, fe = prob.residual_and_tangent(q, lam)
-            solve = factorize(K, s.solver)
+            solve = factorize(K, s.solver, NEWTON_SYMMETRIZE_RTOL)
             dq_t = solve(fe)
             sign = 1.0 if dq_t @ prev >= 0 else -1.0
             dlam = sign * dl / np.linalg.norm(dq_t)
@@ -296,7 +296,7 @@ def _arc_length(prob: _Problem, q, s: NewtonSettings, ref, path):
                 if hist[-1] <= s.tol:
                     ok = True
                     break
-                solve = factorize(K, s.solver)
+                solve = factorize(K, s.solver, NEWTON_SYMMETRIZE_RTOL)
                 dq_r, dq_t = -solve(r), solve(fe)
                 # |Dq + dq_r + x dq_t|^2 = dl^2
                 a = dq_t @ dq_t

@@ -28,7 +28,11 @@ Backends (``BACKENDS``):
     :class:`NotPositiveDefiniteError`. Likewise an unsymmetric matrix (relative
     asymmetry above ``SYMMETRY_RTOL``: follower loads, a gyroscopic dynamic step)
     goes to SuperLU under ``auto`` and raises :class:`NotSymmetricError` with a
-    named Cholesky backend, which would otherwise read one triangle only.
+    named Cholesky backend, which would otherwise read one triangle only. The
+    Newton solvers pass ``symmetrize_below``: a named Cholesky backend then
+    factorizes the symmetric part of a tangent whose asymmetry is at most that
+    (the rotation-vector DKT tangent away from equilibrium, relative 1e-7), which
+    Newton's iteration tolerates (it converges to the same state).
 
 ``resolve(backend)`` names the backend ``auto`` would use; ``installed()``
 lists the installed ones; ``set_default(backend)`` makes ``auto`` mean that
@@ -48,6 +52,8 @@ from ..errors import FlexplateError, InputError
 BACKENDS = ("auto", "scipy", "cholmod", "cholespy", "pardiso", "slepc")
 #: relative asymmetry above which a matrix goes to SuperLU (the Cholesky backends read one triangle)
 SYMMETRY_RTOL = 1e-10
+#: asymmetry of a Newton tangent below which a named Cholesky backend factorizes its symmetric part
+NEWTON_SYMMETRIZE_RTOL = 1e-6
 AUTO_ORDER = ("cholmod", "pardiso", "cholespy", "scipy")
 CHOLESKY = ("cholmod", "cholespy", "pardiso", "slepc")
 
@@ -137,7 +143,7 @@ def resolve(backend: str = "auto") -> str:
     return backend
 
 
-def factorize(A, backend: str = "auto"):
+def factorize(A, backend: str = "auto", symmetrize_below: float = 0.0):
     """Factorize a sparse symmetric matrix; return ``solve(b)``.
 
     Parameters
@@ -146,11 +152,17 @@ def factorize(A, backend: str = "auto"):
         Symmetric; positive definite for the Cholesky backends.
     backend : str
         One of ``BACKENDS``.
+    symmetrize_below : float
+        A named Cholesky backend factorizes ``(A + A^T)/2`` instead of refusing a matrix whose
+        relative asymmetry is at most this (a Newton tangent: :data:`NEWTON_SYMMETRIZE_RTOL`);
+        0: never. ``auto`` keeps SuperLU on the matrix itself.
     """
     name = resolve(backend)
     A = sp.csc_matrix(A)
     explicit = backend != "auto" or _DEFAULT["backend"] != "auto"
     skew = asymmetry(A) if name != "scipy" else 0.0
+    if explicit and name in CHOLESKY and SYMMETRY_RTOL < skew <= symmetrize_below:
+        A, skew = sp.csc_matrix(0.5 * (A + A.T)), 0.0
     if skew > SYMMETRY_RTOL:
         # a follower load's stiffness, or the Coriolis and convective terms of a dynamic step: the
         # Cholesky backends read one triangle and would solve another system without a word
