@@ -48,8 +48,8 @@ NUMDIFFEPSI = {"FFFF": 1e-9, "SSSS": 2e-9, "CCCC": 2e-9}
 #: (numdiffepsi, Gauss rule) per table: Table 10 (in-plane) is reproduced with a 5 x 5 in-plane
 #: rule and the supported runs' step (suggestive only: docs/reproduction.md#hotint-fd)
 RUNS = {5: (1e-9, GAUSS), 6: (1e-9, GAUSS), 7: (2e-9, GAUSS), 8: (2e-9, GAUSS), 10: (2e-9, (5, 2))}
-#: cells per batch (memory: about 40 kB per cell)
-CHUNK = 256
+#: cells per batch: the perturbed states of 64 cells (16 MB per array) stay in cache; 256 ran 4x slower
+CHUNK = 64
 #: the cantilever (Tables 1, 2): HOTINT's static solve, emulated by :func:`static_solve`. Its
 #: element's own 5 x 5 x 3 Gauss points, ``numdiffepsi`` 1e-9, and load factors whose last
 #: increment is 0.3 of the load (an initial increment of 0.1, doubled after each step, the last
@@ -73,19 +73,24 @@ def green_forces(Phi: np.ndarray, weights: np.ndarray, lam: float, mu: float, U:
     -------
     (c, L, 48) internal forces [N], the strain evaluated as ``F^T F / 2 - I / 2``.
     """
-    F = np.einsum("cpki,clij->clpjk", Phi, U)
+    c, P = Phi.shape[:2]
+    # batched products (BLAS); a one-hot U of a difference quotient gives F exactly as the sum would
+    F = np.swapaxes((Phi.reshape(c, 1, P * 3, -1) @ U).reshape(c, -1, P, 3, 3), 3, 4)
     F[..., 0, 0] += 1.0
     F[..., 1, 1] += 1.0
     F[..., 2, 2] += 1.0
-    E = 0.5 * np.einsum("clpki,clpkj->clpij", F, F)
+    # F^T F summed in the order k = 0, 1, 2 (as einsum sums it: the round-off is the point)
+    E = 0.5 * (F[..., 0, :, None] * F[..., 0, None, :] + F[..., 1, :, None] * F[..., 1, None, :]
+               + F[..., 2, :, None] * F[..., 2, None, :])
     for d in range(3):
         E[..., d, d] -= 0.5
     S = 2.0 * mu * E
     tr = lam * (E[..., 0, 0] + E[..., 1, 1] + E[..., 2, 2])
     for d in range(3):
         S[..., d, d] += tr
-    f = np.einsum("cp,cpki,clpjk->clij", weights, Phi, F @ S)
-    return f.reshape(f.shape[0], f.shape[1], -1)
+    A = np.swapaxes((weights[:, :, None, None] * Phi).reshape(c, 1, P * 3, -1), 2, 3)  # (c, 1, 16, 3P)
+    f = A @ np.swapaxes(F @ S, 3, 4).reshape(c, -1, P * 3, 3)  # sum over the points and k
+    return f.reshape(c, f.shape[1], -1)
 
 
 def fd_stiffness(element, q0: np.ndarray, numdiffepsi: float, scheme: str = "forward") -> np.ndarray:
@@ -173,18 +178,40 @@ def static_solve(model, load: np.ndarray, numdiffepsi: float = STATIC_NUMDIFFEPS
     -------
     (n_dofs,) displacement increment on all coordinates (fixed ones zero) [m].
     """
-    import scipy.sparse.linalg as sla
-
     lam = np.asarray(load_factors, dtype=float)
     if lam.ndim != 1 or lam.size == 0 or not np.all(np.diff(lam) > 0) or lam[0] <= 0 or lam[-1] != 1.0:
         raise InputError(f"load_factors = {tuple(load_factors)!r} is not allowed; allowed: increasing positive "
                          "factors ending at 1.0")
-    (K,) = model.reduced_matrices(None, ("tangent",))
-    K = K.tocsr()
-    K_fd = (K + model.reduce(stiffness_correction(model, numdiffepsi, symmetric=False, gauss=gauss))).tocsc()
-    solve = sla.splu(K_fd).solve  # unsymmetric: HOTINT's forward differences
+    K, solve = _fd_system(model, float(numdiffepsi), tuple(int(g) for g in gauss))
     f = model.reduce(load)
     u = np.zeros_like(f)
     for lk in lam:
         u = u + solve(lk * f - K @ u)
     return model.expand(u)
+
+
+#: the last few factorized finite-difference systems: Tables 1 and 2 solve two loads on each of
+#: 10 models (5 meshes x 2 nu), about 30 MB in all
+FD_CACHE = 12
+_FD_SYSTEMS: dict = {}
+
+
+def _fd_system(model, numdiffepsi: float, gauss: tuple):
+    """(K, solve with K_fd) on the free coordinates, cached by the model's geometry, law and constraints."""
+    import hashlib
+
+    import scipy.sparse.linalg as sla
+
+    m = model.section.material
+    h = hashlib.sha1()
+    for a in (model.mesh.nodes, model.mesh.cells, model.fixed_mask):
+        h.update(np.ascontiguousarray(a).tobytes())
+    key = (model.element.name, h.hexdigest(), m.E, m.nu, model.section.thickness, numdiffepsi, gauss)
+    if key not in _FD_SYSTEMS:
+        (K,) = model.reduced_matrices(None, ("tangent",))
+        K = K.tocsr()
+        K_fd = (K + model.reduce(stiffness_correction(model, numdiffepsi, symmetric=False, gauss=gauss))).tocsc()
+        if len(_FD_SYSTEMS) >= FD_CACHE:
+            _FD_SYSTEMS.pop(next(iter(_FD_SYSTEMS)))
+        _FD_SYSTEMS[key] = (K, sla.splu(K_fd).solve)  # unsymmetric: HOTINT's forward differences
+    return _FD_SYSTEMS[key]
