@@ -187,6 +187,49 @@ def test_hinged_strip_vibrates_like_the_strip_with_its_hinge_rotation_free():
     assert sysm.omega == pytest.approx(ref.omega, rel=1e-8)
 
 
+@pytest.mark.parametrize("element", ["ancf-tp", "ancf-fp"])
+def test_ancf_strip_hinged_along_an_edge_vibrates_like_its_eliminated_twin(element):
+    """An ANCF strip hinged along x = 0 about y to a held body: the gradient hinge rows (the fibre
+    r_y stays along the body's y) against elimination of x, y, z and the fibre's x, z components
+    x_y, z_y there (the gradient r_x, and for ancf-fp the director, stay free)."""
+    from flexplate.multibody import Hinge
+
+    mesh = _strip(element)
+    plate = Model(mesh, element, SEC, "FFFF", "full")
+    hub = RigidBody(1.0, (0.05, 0.05, 0.1), position=(-0.1, 0.05, 0.0))
+    mb = Multibody(plate, bodies=[hub], joints=[Hinge(int(p), 0, (0, 1, 0)) for p in mesh.node_set("x0")],
+                   prescribed_bodies={0})
+    twin = Model(mesh, element, SEC, "FFFF", "full",
+                 tuple((int(p), nm) for p in mesh.node_set("x0") for nm in ("x", "y", "z", "x_y", "z_y")))
+    ref = modal(twin, ModalSettings(n_modes=8))
+    sysm = system_modal(mb, mb.q0, settings=SystemModalSettings(n_modes=8))
+    assert sysm.omega == pytest.approx(ref.omega, rel=1e-8)
+
+
+def test_ancf_plate_hanging_from_one_hinged_node_swings_like_a_rigid_pendulum():
+    """A stiff ancf-tp plate hinged at the middle of its top edge about the in-plane x axis,
+    gravity -y in its plane: it swings out of its plane as the compound pendulum about x,
+    omega^2 = g d / (b^2/12 + d^2), d = b/2 (the element's mass has no rotary inertia), up to its
+    flexibility; a normal axis is refused (the thin plate has no normal gradient)."""
+    from flexplate.multibody import Hinge
+
+    a, b = 0.2, 0.3
+    mesh = rectangle_quads(4, 6, a, b)
+    plate = Model(mesh, "ancf-tp", Section(Material(1.0e9, 0.3, 1.0), 0.01), "FFFF", "full")
+    top = mesh.node_set("y1")
+    pivot = int(top[np.argmin(np.abs(mesh.nodes[top, 0] - a / 2))])
+    holder = RigidBody(1.0, (0.1, 0.1, 0.1), position=(a / 2, b, 0.0))
+    mb = Multibody(plate, bodies=[holder], joints=[Hinge(pivot, 0, (1, 0, 0))], prescribed_bodies={0},
+                   gravity=(0.0, -G, 0.0))
+    eq = equilibrium(mb, NewtonSettings(n_steps=1))
+    modes = system_modal(mb, eq.q, eq.mu, SystemModalSettings(n_modes=2))
+    d = b / 2
+    assert modes.omega[0] == pytest.approx(np.sqrt(G * d / (b * b / 12 + d * d)), rel=1e-5)
+    assert modes.rigid_modes == 0 and modes.unstable_modes == 0
+    with pytest.raises(InputError, match=r"hinge axis = \(0, 0, 1\) is not allowed for element 'ancf-tp'"):
+        Multibody(plate, bodies=[holder], joints=[Hinge(pivot, 0, (0, 0, 1))], prescribed_bodies={0})
+
+
 def test_plate_hanging_from_one_hinged_node_swings_like_a_rigid_pendulum():
     """A stiff DKT plate hinged at the middle of its top edge about its normal, gravity in its
     plane: the swing is the compound pendulum's, omega^2 = m g d / J_O (d = b/2, J_O =

@@ -655,7 +655,8 @@ def test_statics_and_modes_with_bodies_give_one_line_errors(tmp_path, capsys):
 def test_strip_hinged_to_a_held_hub_equals_the_strip_free_to_turn_about_the_hinge(tmp_path):
     """type = "hinge": a DKT strip hinged along x0 about y to a held hub has the modes of the same
     strip with x, y, z and the rotations about x and z of x0 eliminated (the one about y left free:
-    one rigid mode in both); a hinge on an ANCF node is refused."""
+    one rigid mode in both); on an ancf-tp strip the same with the fibre r_y's x and z components
+    eliminated instead of the rotations; an axis normal to an ancf-tp plate is refused."""
     pattern = 'pattern = "/"\n'
     modes = '\n[[analysis]]\ntype = "modal"\nname = "modes"\nn_modes = 8\n'
     hub = HUB.replace('type = "fixed"', 'type = "hinge"\naxis = [0.0, 1.0, 0.0]')
@@ -670,7 +671,16 @@ def test_strip_hinged_to_a_held_hub_equals_the_strip_free_to_turn_about_the_hing
     np.testing.assert_allclose([m["omega"] for m in h["modes"]], [m["omega"] for m in f["modes"]], rtol=1e-8)
     ancf = tmp_path / "ancf.toml"
     ancf.write_text(STRIP.format(how="hinged", element="ancf-tp", pattern="") + hub + modes)
-    assert _run(ancf, tmp_path / "a") != 0
+    twin = tmp_path / "twin.toml"
+    twin.write_text(STRIP.format(how="free to turn about y at x0", element="ancf-tp", pattern="")
+                    + '\n[boundary]\nx0 = ["x", "y", "z", "x_y", "z_y"]\n' + modes)
+    assert _run(ancf, tmp_path / "a") == 0 and _run(twin, tmp_path / "t") == 0
+    a, t = _json(tmp_path / "a" / "modes.json"), _json(tmp_path / "t" / "modes.json")
+    np.testing.assert_allclose([m["omega"] for m in a["modes"]], [m["omega"] for m in t["modes"]], rtol=1e-8)
+    normal = tmp_path / "normal.toml"
+    normal.write_text(STRIP.format(how="hinged", element="ancf-tp", pattern="")
+                      + hub.replace("axis = [0.0, 1.0, 0.0]", "axis = [0.0, 0.0, 1.0]") + modes)
+    assert _run(normal, tmp_path / "n") != 0
 
 
 TOP = 'title = "a symmetric top in its turning frame"\n' + CARRIER + """

@@ -14,6 +14,34 @@ from flexplate.rotations import expmap
 SEC = Section(Material(1.0e5, 0.3, 1.0), 0.01)
 
 
+@pytest.mark.parametrize("element", ["ancf-tp", "ancf-fp"])
+def test_ancf_hinge_rows_equal_finite_differences(element):
+    """The gradient hinge of an ANCF node to a moving body: G = dPhi/dq and H(lam) = d(G^T lam)/dq
+    by central differences at a random state; zero at the initial state; bilinear (constant H)."""
+    mesh = rectangle_quads(3, 1, 1.0, 0.1)
+    plate = Model(mesh, element, SEC, "FFFF", "full")
+    arm = RigidBody(0.5, (0.02, 0.03, 0.04), position=(1.2, 0.05, 0.0), orientation=expmap([0.1, -0.2, 0.3]))
+    axis = (0.3, 1.0, 0.0) if element == "ancf-tp" else (0.3, 1.0, 0.2)
+    mb = Multibody(plate, bodies=[arm], joints=[Hinge(int(n), 0, axis) for n in mesh.node_set("x1")])
+    Phi0, *_ = mb.constraints(mb.q0, 0.0)
+    assert np.abs(Phi0).max() < 1e-14
+    rng = np.random.default_rng(3)
+    q = mb.q0 + 0.05 * rng.standard_normal(mb.n)
+    Phi, G, H, _, _ = mb.constraints(q, 0.0)
+    lam = rng.standard_normal(len(Phi))
+    eps = 1e-6
+    Gd, Hd = G.toarray(), H(lam).toarray()
+    for j in range(mb.n):
+        dq = np.zeros(mb.n)
+        dq[j] = eps
+        Pp, Gp, *_ = mb.constraints(q + dq, 0.0)
+        Pm, Gm, *_ = mb.constraints(q - dq, 0.0)
+        assert np.abs((Pp - Pm) / (2 * eps) - Gd[:, j]).max() < 1e-7 * (1 + np.abs(Gd).max())
+        assert np.abs((Gp - Gm).T @ lam / (2 * eps) - Hd[:, j]).max() < 1e-6 * (1 + np.abs(Hd).max())
+    _, _, H2, _, _ = mb.constraints(q + 0.1 * rng.standard_normal(mb.n), 0.0)
+    assert np.abs(H2(lam).toarray() - Hd).max() == 0.0  # bilinear rows: the Hessian does not change
+
+
 @pytest.mark.parametrize("element", ["ancf-tp", "dkt-spacar"])
 def test_spherical_joint_to_ground_equals_elimination(element):
     mesh = rectangle_quads(2) if element == "ancf-tp" else rectangle_triangles(2, pattern="diamond")

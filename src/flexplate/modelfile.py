@@ -1020,10 +1020,13 @@ class DynamicRunner:
                 k = index[d["body"]]
                 nodes, where = plate_nodes(d)
                 what = "a fixed joint" if kind == "fixed" else "a hinge"
-                if rot is None and kind == "hinge":
-                    raise src.error(f"{jp}.type", f"a hinge needs nodal rotations; element {el.name!r} has none "
-                                    "(allowed: a triangle element; on ANCF weld the nodes to a small body with a "
-                                    "fixed joint and hinge that body with a revolute joint)")
+                if rot is None and kind == "hinge" and "x_z" not in el.dof_names:
+                    ax = np.asarray(d["axis"], float)
+                    normal = model.mesh.frame[:, 2]
+                    if abs(ax @ normal) > 1e-9 * np.linalg.norm(ax):
+                        raise src.error(f"{jp}.axis", f"axis = {d['axis']!r} is not allowed for element {el.name!r}: "
+                                        "its nodes carry the in-plane gradients only; allowed: an axis in the plate "
+                                        f"plane (normal to {normal.round(12).tolist()})")
                 if rot is not None and "rz" in model.element.fixed_names(model.subproblem, model.element_options):
                     raise src.error(f"{jp}.type", f"{what} turns its nodes about the plate normal, but element "
                                     f"{el.name!r} has its drilling rotation rz fixed (drilling = 0); allowed: "

@@ -123,8 +123,9 @@ class Fixed:
 class Hinge:
     """A plate node hinged to a body: the node moves with the body's point where it starts,
     and its triad may turn relative to the body only about ``axis`` (global components in
-    the initial configuration). Needs an element with nodal rotations (the DKT) and its
-    drilling rotation free (the full problem)."""
+    the initial configuration). The DKT needs its drilling rotation free (the full problem).
+    ANCF nodes carry gradients instead of a triad: their material fibre along the axis stays
+    along the body's image of it (ancf-tp: an axis in the plate plane)."""
 
     node: int
     body: int
@@ -387,6 +388,40 @@ class Multibody(PlateSystem):
                 rows[c].extend(m[c])
         return rows, const
 
+    def _gradient_hinge_rows(self, Q, J, b, R0, q0n, nd):
+        """A hinge at a node of an element without rotations (ANCF): the material fibre along the
+        axis, r_w = sum_g alpha_g r_g (r_g the nodal gradients), stays normal to the body images of
+        two directions normal to the axis, ``r_w . (R p_k) = 0``: bilinear rows, a constant Hessian
+        coupling the node's gradients and the body's axes. The fibre may stretch; the node turns
+        relative to the body about the axis only."""
+        el = self.model.kernel
+        w = np.asarray(J.axis, float)
+        if w.shape != (3,) or not np.all(np.isfinite(w)) or np.linalg.norm(w) == 0:
+            raise InputError(f"hinge axis = {J.axis!r} is not allowed; allowed: 3 numbers, not all zero")
+        w = w / np.linalg.norm(w)
+        slots = [g for g in "xyz" if f"x_{g}" in el.dof_names]
+        idx = {g: [J.node * nd + el.dof_index(f"{c}_{g}") for c in "xyz"] for g in slots}
+        g0 = np.array([q0n[[el.dof_index(f"{c}_{g}") for c in "xyz"]] for g in slots])  # (slots, 3)
+        alpha = np.linalg.lstsq(g0.T, w, rcond=None)[0]
+        if np.linalg.norm(g0.T @ alpha - w) > 1e-9:
+            raise InputError(f"hinge axis = {J.axis!r} is not allowed for element {el.name!r} at node {J.node}: "
+                             "its nodal gradients span the plate plane only; allowed: an axis in the plate plane")
+        p1 = np.cross(w, [1.0, 0, 0]) if abs(w[0]) < 0.9 else np.cross(w, [0, 1.0, 0])
+        p1 /= np.linalg.norm(p1)
+        sb = self.body_slice(b).start
+        n = self.n
+        for p in (p1, np.cross(w, p1)):
+            p_loc = R0.T @ p  # in the body's axes
+            rows, cols, vals = [], [], []
+            for gi, g in enumerate(slots):
+                for i in range(3):
+                    for c in range(3):
+                        a_, b_ = idx[g][c], sb + 3 + 3 * i + c
+                        rows += [a_, b_]
+                        cols += [b_, a_]
+                        vals += [alpha[gi] * p_loc[i]] * 2
+            Q.add({}, H=sp.csr_matrix((vals, (rows, cols)), shape=(n, n)))
+
     def _build_constraints(self):
         self._triad_rows = []  # (node, body start, weights of the node axes, body coefficients): nonlinear rows
         Q = _Quadratic(self.n)
@@ -479,8 +514,8 @@ class Multibody(PlateSystem):
                 sb = self.body_slice(b).start
                 what = "a fixed joint" if isinstance(J, Fixed) else "a hinge"
                 if getattr(el, "rotation_dofs", None) is None and isinstance(J, Hinge):
-                    raise InputError(f"a hinge needs nodal rotations; element {el.name!r} has none (weld the node "
-                                     "to a small body with Fixed and hinge that body with Revolute)")
+                    self._gradient_hinge_rows(Q, J, b, R0, q0n, nd)
+                    continue
                 if getattr(el, "rotation_dofs", None) is not None:
                     if "rz" in self.model.element.fixed_names(self.model.subproblem, self.model.element_options):
                         raise InputError(f"{what} turns node {J.node} about the plate normal, but element "
