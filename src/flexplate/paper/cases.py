@@ -126,6 +126,9 @@ def cantilever(
     if phi_from not in ("slope", "director", "rotation") or (phi_from != "slope" and "x_z" not in cls.dof_names):
         raise InputError(f"phi_from = {phi_from!r} is not allowed for {cls.name!r}; allowed: slope"
                          + (", director, rotation" if "x_z" in cls.dof_names else ""))
+    if edge_points not in ("nodes", "nodes+midpoints") or (edge_points != "nodes" and cls.cell_type != "quad"):
+        raise InputError(f"edge_points = {edge_points!r} is not allowed for {cls.name!r}; allowed: nodes"
+                         + (", nodes+midpoints" if cls.cell_type == "quad" else ""))
     model = Model(mesh, cls, sec, bc, "transverse", extra)
     el = model.kernel
     if moment_on != "slope":
@@ -149,15 +152,12 @@ def cantilever(
         w = (el.node_translations(u) @ mesh.frame)[edge, 2]
         slope = el.linear_slopes(u)[edge, 0]
         director = np.asarray(u).reshape(mesh.n_nodes, el.slots, 3)[edge, 3] if phi_from != "slope" else None
-    elif edge_points == "nodes+midpoints" and hasattr(el, "edge_trace"):
+    else:
         r, r_x, _, r_z = el.edge_trace(u, edge, (0.0, 0.5))
         last = el.edge_trace(u, edge[-2:], (1.0,))
         w = np.append((r @ e3).ravel(), last[0] @ e3)
         slope = np.append((r_x @ e3).ravel(), last[1] @ e3)
         director = None if r_z is None else np.concatenate([r_z.reshape(-1, 3), last[3].reshape(-1, 3)])
-    else:
-        raise InputError(f"edge_points = {edge_points!r} is not allowed for {cls.name!r}; allowed: nodes"
-                         + (", nodes+midpoints" if hasattr(el, "edge_trace") else ""))
     w = w.mean()
     if phi_from == "slope":
         phi = slope.mean()

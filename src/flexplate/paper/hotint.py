@@ -27,8 +27,9 @@ eigenvalues of Tables 5-8; the other two lie on a rounding boundary. With a 5 x 
 and 2e-9 it reproduces the 10 in-plane ones of Table 10 (:data:`RUNS`).
 
 The static runs (Tables 1, 2) carry the same round-off through HOTINT's incremental
-Newton solve: :func:`static_solve` (5 x 5 x 3 points, 1e-9, last load increment 0.3)
-reproduces the 20 printed nu = 0 ANCFfp entries of the cantilever.
+Newton solve: :func:`static_solve` (5 x 5 x 3 points, 1e-9, last load increment 0.3),
+with the cantilever the print has (:mod:`flexplate.paper.reproduce`'s ``CANTILEVER_CASE``),
+reproduces 39 of the 40 printed ANCFfp entries, the 40th on a rounding boundary.
 
 This module is for the reproduction only: flexplate's own tangent is exact.
 """
@@ -163,8 +164,8 @@ def static_solve(model, load: np.ndarray, numdiffepsi: float = STATIC_NUMDIFFEPS
     Jacobian of the reference state (:func:`fd_stiffness`, kept for all increments),
     ``u_k = u_{k-1} + K_fd^-1 (lambda_k f - K u_{k-1})``; the internal forces of the small load
     are linear (``K u``, exact). The result carries ``1 - lambda_{N-1}`` times the error of a
-    single solve with ``K_fd``: with the defaults 0.3 of it, which reproduces the 20 printed
-    nu = 0 ANCFfp entries of Tables 1 and 2 (docs/reproduction.md#ancffp-cantilever).
+    single solve with ``K_fd``: with the defaults 0.3 of it, which reproduces 39 of the 40
+    printed ANCFfp entries of Tables 1 and 2 (docs/reproduction.md#ancffp-cantilever).
 
     Parameters
     ----------
@@ -204,7 +205,7 @@ def _fd_system(model, numdiffepsi: float, gauss: tuple):
 
     m = model.section.material
     h = hashlib.sha1()
-    for a in (model.mesh.nodes, model.mesh.cells, model.fixed_mask):
+    for a in (model.mesh.nodes, model.mesh.cells, model.mesh.frame, model.fixed_mask):
         h.update(np.ascontiguousarray(a).tobytes())
     key = (model.element.name, h.hexdigest(), m.E, m.nu, model.section.thickness, numdiffepsi, gauss)
     if key not in _FD_SYSTEMS:
