@@ -206,6 +206,22 @@ def test_ancf_strip_hinged_along_an_edge_vibrates_like_its_eliminated_twin(eleme
     assert sysm.omega == pytest.approx(ref.omega, rel=1e-8)
 
 
+def _hanging_from_one_hinged_node(element, mesh, E, axis):
+    """A plate hinged at the middle of its top edge to a held body, gravity -y: its two lowest
+    modes about the hanging equilibrium."""
+    from flexplate.multibody import Hinge
+
+    a, b = mesh.size
+    plate = Model(mesh, element, Section(Material(E, 0.3, 1.0), 0.01), "FFFF", "full")
+    top = mesh.node_set("y1")
+    pivot = int(top[np.argmin(np.abs(mesh.nodes[top, 0] - a / 2))])
+    holder = RigidBody(1.0, (0.1, 0.1, 0.1), position=(a / 2, b, 0.0))
+    mb = Multibody(plate, bodies=[holder], joints=[Hinge(pivot, 0, axis)], prescribed_bodies={0},
+                   gravity=(0.0, -G, 0.0))
+    eq = equilibrium(mb, NewtonSettings(n_steps=1))
+    return mb, plate, holder, pivot, system_modal(mb, eq.q, eq.mu, SystemModalSettings(n_modes=2))
+
+
 def test_ancf_plate_hanging_from_one_hinged_node_swings_like_a_rigid_pendulum():
     """A stiff ancf-tp plate hinged at the middle of its top edge about the in-plane x axis,
     gravity -y in its plane: it swings out of its plane as the compound pendulum about x,
@@ -214,15 +230,8 @@ def test_ancf_plate_hanging_from_one_hinged_node_swings_like_a_rigid_pendulum():
     from flexplate.multibody import Hinge
 
     a, b = 0.2, 0.3
-    mesh = rectangle_quads(4, 6, a, b)
-    plate = Model(mesh, "ancf-tp", Section(Material(1.0e9, 0.3, 1.0), 0.01), "FFFF", "full")
-    top = mesh.node_set("y1")
-    pivot = int(top[np.argmin(np.abs(mesh.nodes[top, 0] - a / 2))])
-    holder = RigidBody(1.0, (0.1, 0.1, 0.1), position=(a / 2, b, 0.0))
-    mb = Multibody(plate, bodies=[holder], joints=[Hinge(pivot, 0, (1, 0, 0))], prescribed_bodies={0},
-                   gravity=(0.0, -G, 0.0))
-    eq = equilibrium(mb, NewtonSettings(n_steps=1))
-    modes = system_modal(mb, eq.q, eq.mu, SystemModalSettings(n_modes=2))
+    mb, plate, holder, pivot, modes = _hanging_from_one_hinged_node("ancf-tp", rectangle_quads(4, 6, a, b), 1.0e9,
+                                                                    (1, 0, 0))
     d = b / 2
     assert modes.omega[0] == pytest.approx(np.sqrt(G * d / (b * b / 12 + d * d)), rel=1e-5)
     assert modes.rigid_modes == 0 and modes.unstable_modes == 0
@@ -235,18 +244,9 @@ def test_plate_hanging_from_one_hinged_node_swings_like_a_rigid_pendulum():
     plane: the swing is the compound pendulum's, omega^2 = m g d / J_O (d = b/2, J_O =
     m (a^2 + b^2)/12 + m d^2), up to the plate's flexibility (its stretch under its own
     weight, rho g b / E = 3e-6)."""
-    from flexplate.multibody import Hinge
-
     a, b = 0.2, 0.3
-    mesh = rectangle_triangles(4, 6, a, b, pattern="diamond")
-    plate = Model(mesh, "dkt-spacar", Section(Material(1.0e6, 0.3, 1.0), 0.01), "FFFF", "full")
-    top = mesh.node_set("y1")
-    pivot = int(top[np.argmin(np.abs(mesh.nodes[top, 0] - a / 2))])
-    holder = RigidBody(1.0, (0.1, 0.1, 0.1), position=(a / 2, b, 0.0))
-    mb = Multibody(plate, bodies=[holder], joints=[Hinge(pivot, 0, (0, 0, 1))], prescribed_bodies={0},
-                   gravity=(0.0, -G, 0.0))
-    eq = equilibrium(mb, NewtonSettings(n_steps=1))
-    modes = system_modal(mb, eq.q, eq.mu, SystemModalSettings(n_modes=2))
+    *_, modes = _hanging_from_one_hinged_node("dkt-spacar", rectangle_triangles(4, 6, a, b, pattern="diamond"), 1.0e6,
+                                              (0, 0, 1))
     d = b / 2
     J = (a * a + b * b) / 12 + d * d  # per unit mass
     assert modes.omega[0] == pytest.approx(np.sqrt(G * d / J), rel=1e-5)

@@ -14,6 +14,19 @@ from flexplate.rotations import expmap
 SEC = Section(Material(1.0e5, 0.3, 1.0), 0.01)
 
 
+def _assert_constraint_derivatives(mb, q, lam, G, H, eps=1e-6):
+    """G = dPhi/dq and H(lam) = d(G^T lam)/dq against central differences, column by column; returns H(lam)."""
+    Gd, Hd = G.toarray(), H(lam).toarray()
+    for j in range(mb.n):
+        dq = np.zeros(mb.n)
+        dq[j] = eps
+        Pp, Gp, *_ = mb.constraints(q + dq, 0.0)
+        Pm, Gm, *_ = mb.constraints(q - dq, 0.0)
+        assert np.abs((Pp - Pm) / (2 * eps) - Gd[:, j]).max() < 1e-7 * (1 + np.abs(Gd).max())
+        assert np.abs((Gp - Gm).T @ lam / (2 * eps) - Hd[:, j]).max() < 1e-6 * (1 + np.abs(Hd).max())
+    return Hd
+
+
 @pytest.mark.parametrize("element", ["ancf-tp", "ancf-fp"])
 def test_ancf_hinge_rows_equal_finite_differences(element):
     """The gradient hinge of an ANCF node to a moving body: G = dPhi/dq and H(lam) = d(G^T lam)/dq
@@ -29,15 +42,7 @@ def test_ancf_hinge_rows_equal_finite_differences(element):
     q = mb.q0 + 0.05 * rng.standard_normal(mb.n)
     Phi, G, H, _, _ = mb.constraints(q, 0.0)
     lam = rng.standard_normal(len(Phi))
-    eps = 1e-6
-    Gd, Hd = G.toarray(), H(lam).toarray()
-    for j in range(mb.n):
-        dq = np.zeros(mb.n)
-        dq[j] = eps
-        Pp, Gp, *_ = mb.constraints(q + dq, 0.0)
-        Pm, Gm, *_ = mb.constraints(q - dq, 0.0)
-        assert np.abs((Pp - Pm) / (2 * eps) - Gd[:, j]).max() < 1e-7 * (1 + np.abs(Gd).max())
-        assert np.abs((Gp - Gm).T @ lam / (2 * eps) - Hd[:, j]).max() < 1e-6 * (1 + np.abs(Hd).max())
+    Hd = _assert_constraint_derivatives(mb, q, lam, G, H)
     _, _, H2, _, _ = mb.constraints(q + 0.1 * rng.standard_normal(mb.n), 0.0)
     assert np.abs(H2(lam).toarray() - Hd).max() == 0.0  # bilinear rows: the Hessian does not change
 
@@ -168,15 +173,7 @@ def test_constraint_jacobian_and_hessians_equal_finite_differences():
     Phi, G, H, _, _ = mb.constraints(q, 0.0)
     lam = rng.standard_normal(len(Phi))
     v = rng.standard_normal(mb.n)
-    eps = 1e-6
-    Gd, Hd = G.toarray(), H(lam).toarray()
-    for j in range(mb.n):
-        dq = np.zeros(mb.n)
-        dq[j] = eps
-        Pp, Gp, *_ = mb.constraints(q + dq, 0.0)
-        Pm, Gm, *_ = mb.constraints(q - dq, 0.0)
-        assert np.abs((Pp - Pm) / (2 * eps) - Gd[:, j]).max() < 1e-7 * (1 + np.abs(Gd).max())
-        assert np.abs((Gp - Gm).T @ lam / (2 * eps) - Hd[:, j]).max() < 1e-6 * (1 + np.abs(Hd).max())
+    _assert_constraint_derivatives(mb, q, lam, G, H)
     quad = H.quadratic(v)
     for k in range(len(Phi)):
         e = np.zeros(len(Phi))
