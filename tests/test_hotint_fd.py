@@ -172,6 +172,8 @@ def _cantilever(n, nu, **kw):
     from flexplate.paper.cases import cantilever
 
     kw = {**PRINT_CASE, **kw}
+    if isinstance(kw.get("hotint_fd"), tuple):  # static_solve's keywords, hashable for the cache
+        kw["hotint_fd"] = dict(kw["hotint_fd"])
     a, b = (cantilever("ancf-fp", n, load, nu=nu, **kw) for load in ("moment", "force"))
     return np.array([a.w, a.phi, b.w, b.phi])
 
@@ -231,30 +233,15 @@ def test_cantilever_hotint_static_reproduces_the_print():
 def test_cantilever_hotint_static_is_specific():
     """The agreement needs the paper's step and a last increment of 0.3 (0.5 and a 5 % larger
     step lose it); the emulated error is 0.3 of the single-solve round-off."""
-    from flexplate.analysis.static import linear_static
-    from flexplate.paper.hotint import static_solve
-    from flexplate.reference.closed_form import cantilever_exact
-
-    mesh = paper_mesh(FP, 2)
-    fixed = tuple((int(p), c) for p in mesh.node_set("x0") for c in FP.edge_conditions["C"]["y"]
-                  if c not in ("x_z", "y_z"))
-    model = Model(mesh, FP, Section(Material(1.0, 0.0, 1.0), PAPER_THICKNESS), "FMFM", "transverse", fixed)
-    model.kernel.moment_on = "director"
-    edge = mesh.node_set("x1")
-    f = model.kernel.edge_load(edge, moment=(0.0, -1.0, 0.0))
-    w = {}
-    for key, kw in {"exact": None, "paper": {}, "half": {"load_factors": (0.5, 1.0)},
-                    "one": {"load_factors": (1.0,)}, "step": {"numdiffepsi": 1.05e-9}}.items():
-        u = linear_static(model, f) if kw is None else static_solve(model, f, **kw)
-        w[key] = u.reshape(mesh.n_nodes, 4, 3)[edge, 0, 2].mean()  # nu = 0: uniform along the edge
-    w_ex, _ = cantilever_exact(1.0, 0.0, 1.0, 1.0, 0.0, PAPER_THICKNESS)
-    printed = _printed_cantilever(2, 0.0)[0]
-    assert close(w["paper"] / w_ex, printed, 6) and not close(w["exact"] / w_ex, printed, 6)
-    assert (w["paper"] / w["exact"] - 1) == pytest.approx(0.3 * (w["one"] / w["exact"] - 1), rel=1e-3)
-    for key in ("half", "step"):
-        assert not close(w[key] / w_ex, printed, 6), key
+    exact, printed = _cantilever(2, 0.0), _printed_cantilever(2, 0.0)
+    paper = _cantilever(2, 0.0, hotint_fd=True)
+    one = _cantilever(2, 0.0, hotint_fd=(("load_factors", (1.0,)),))
+    assert close(paper[0], printed[0], 6) and not close(exact[0], printed[0], 6)
+    assert paper / exact - 1 == pytest.approx(0.3 * (one / exact - 1), rel=1e-3)
+    for other in ((("load_factors", (0.5, 1.0)),), (("numdiffepsi", 1.05e-9),)):
+        assert not close(_cantilever(2, 0.0, hotint_fd=other)[0], printed[0], 6), other
     with pytest.raises(InputError, match="load_factors"):
-        static_solve(model, f, load_factors=(0.5, 0.4, 1.0))
+        _cantilever(2, 0.0, hotint_fd=(("load_factors", (0.5, 0.4, 1.0)),))
 
 
 def test_cantilever_edge_points_checked():

@@ -132,6 +132,21 @@ class Hinge:
     axis: tuple
 
 
+def _hinge_axis(axis) -> np.ndarray:
+    """The unit hinge axis, or a clear error."""
+    w = np.asarray(axis, float)
+    if w.shape != (3,) or not np.all(np.isfinite(w)) or np.linalg.norm(w) == 0:
+        raise InputError(f"hinge axis = {axis!r} is not allowed; allowed: 3 numbers, not all zero")
+    return w / np.linalg.norm(w)
+
+
+def _normal_pair(w: np.ndarray):
+    """Two unit directions normal to the unit vector ``w`` and to each other."""
+    p1 = np.cross(w, [1.0, 0, 0]) if abs(w[0]) < 0.9 else np.cross(w, [0, 1.0, 0])
+    p1 /= np.linalg.norm(p1)
+    return p1, np.cross(w, p1)
+
+
 class _Quadratic:
     """Rows ``Phi_k = 1/2 q^T H_k q + c_k . q + e_k`` collected sparsely."""
 
@@ -395,10 +410,7 @@ class Multibody(PlateSystem):
         coupling the node's gradients and the body's axes. The fibre may stretch; the node turns
         relative to the body about the axis only."""
         el = self.model.kernel
-        w = np.asarray(J.axis, float)
-        if w.shape != (3,) or not np.all(np.isfinite(w)) or np.linalg.norm(w) == 0:
-            raise InputError(f"hinge axis = {J.axis!r} is not allowed; allowed: 3 numbers, not all zero")
-        w = w / np.linalg.norm(w)
+        w = _hinge_axis(J.axis)
         slots = [g for g in "xyz" if f"x_{g}" in el.dof_names]
         idx = {g: [J.node * nd + el.dof_index(f"{c}_{g}") for c in "xyz"] for g in slots}
         g0 = np.array([q0n[[el.dof_index(f"{c}_{g}") for c in "xyz"]] for g in slots])  # (slots, 3)
@@ -406,11 +418,9 @@ class Multibody(PlateSystem):
         if np.linalg.norm(g0.T @ alpha - w) > 1e-9:
             raise InputError(f"hinge axis = {J.axis!r} is not allowed for element {el.name!r} at node {J.node}: "
                              "its nodal gradients span the plate plane only; allowed: an axis in the plate plane")
-        p1 = np.cross(w, [1.0, 0, 0]) if abs(w[0]) < 0.9 else np.cross(w, [0, 1.0, 0])
-        p1 /= np.linalg.norm(p1)
         sb = self.body_slice(b).start
         n = self.n
-        for p in (p1, np.cross(w, p1)):
+        for p in _normal_pair(w):
             p_loc = R0.T @ p  # in the body's axes
             rows, cols, vals = [], [], []
             for gi, g in enumerate(slots):
@@ -473,11 +483,8 @@ class Multibody(PlateSystem):
                 R0 = np.asarray(self.bodies[b].orientation, float)
                 u = np.asarray(J.axis, float) / np.linalg.norm(J.axis)
                 w = R0 @ u
-                p1 = np.cross(w, [1.0, 0, 0]) if abs(w[0]) < 0.9 else np.cross(w, [0, 1.0, 0])
-                p1 /= np.linalg.norm(p1)
-                p2 = np.cross(w, p1)
                 sb = self.body_slice(b).start
-                for p in (p1, p2):
+                for p in _normal_pair(w):
                     if J.other is None:
                         coef = {sb + 3 + 3 * i + c: u[i] * p[c] for i in range(3) for c in range(3)}
                         Q.add(coef)
@@ -530,13 +537,8 @@ class Multibody(PlateSystem):
                             self._triad_rows.append((J.node, sb, np.eye(3)[a], c[:, k]))
                         continue
                     # hinge: two node-fixed directions normal to the axis stay normal to its body image
-                    w = np.asarray(J.axis, float)
-                    if w.shape != (3,) or not np.all(np.isfinite(w)) or np.linalg.norm(w) == 0:
-                        raise InputError(f"hinge axis = {J.axis!r} is not allowed; allowed: 3 numbers, not all zero")
-                    w = w / np.linalg.norm(w)
-                    p1 = np.cross(w, [1.0, 0, 0]) if abs(w[0]) < 0.9 else np.cross(w, [0, 1.0, 0])
-                    p1 /= np.linalg.norm(p1)
-                    for pk in (p1, np.cross(w, p1)):
+                    w = _hinge_axis(J.axis)
+                    for pk in _normal_pair(w):
                         self._triad_rows.append((J.node, sb, T0.T @ pk, R0.T @ w))
                     continue
                 for grad in ("x", "y"):

@@ -518,6 +518,14 @@ class ANCFPlate(Element):
                 raise InputError(f"nodes {p} and {q} are not joined by a cell edge; give the edge's nodes in order") from None
         return out
 
+    def _edge_points(self, nodes, t):
+        """Cells (s,) and reference points (s, k, 2) at parameters ``t`` in [0, 1] along each segment."""
+        segs = self._edge_segments(nodes)
+        ci = np.array(CORNERS, dtype=float)
+        t = np.asarray(t, dtype=float)
+        a, b = ci[[s[1] for s in segs]], ci[[s[2] for s in segs]]
+        return np.array([s[0] for s in segs]), a[:, None] * (1 - t[None, :, None]) + b[:, None] * t[None, :, None]
+
     #: where a bending moment on an edge does its work: "slope" (the midplane slopes, theta_y = -dw/dx)
     #: or "director" (the transverse gradient r_z of the fully parametrized element)
     moment_on = "slope"
@@ -535,12 +543,8 @@ class ANCFPlate(Element):
         ``delta theta_y = e1 . delta r_z`` (a through-thickness linear traction).
         """
         nodes = np.asarray(nodes, dtype=int)
-        segs = self._edge_segments(nodes)
-        cells = np.array([s[0] for s in segs])
-        ci = np.array(CORNERS, dtype=float)
         t, w = gauss(4)
-        a, b = ci[[s[1] for s in segs]], ci[[s[2] for s in segs]]
-        pts = a[:, None] * (1 - t[None, :, None]) / 2 + b[:, None] * (1 + t[None, :, None]) / 2  # (s, P, 2)
+        cells, pts = self._edge_points(nodes, (1 + t) / 2)
         P = self.mesh.nodes
         length = np.linalg.norm(P[nodes[1:]] - P[nodes[:-1]], axis=1)
         wt = w[None, :] * length[:, None] / 2
@@ -549,7 +553,7 @@ class ANCFPlate(Element):
         e1, e2, e3 = fr[:, 0], fr[:, 1], fr[:, 2]
         f_glob = fr @ np.asarray(force, float)
         mx, my, mz = np.asarray(moment, float)
-        ns = len(segs)
+        ns = len(cells)
         vec = np.zeros((ns, 4, self.slots, 3))
         pos = np.einsum("sp,spa->sa", wt, N)[..., None] * f_glob
         gx = np.einsum("sp,spa->sa", wt, G[..., 0])[..., None]
@@ -581,13 +585,7 @@ class ANCFPlate(Element):
             e1, e2 [m, -]; and r_z : (n_segments, k, 3) the director (the fully parametrized
             element) or None.
         """
-        nodes = np.asarray(nodes, dtype=int)
-        segs = self._edge_segments(nodes)
-        cells = np.array([s[0] for s in segs])
-        ci = np.array(CORNERS, dtype=float)
-        t = np.asarray(t, dtype=float)
-        a, b = ci[[s[1] for s in segs]], ci[[s[2] for s in segs]]
-        pts = a[:, None] * (1 - t[None, :, None]) + b[:, None] * t[None, :, None]  # (s, k, 2)
+        cells, pts = self._edge_points(np.asarray(nodes, dtype=int), t)
         N, G, _ = mapped_cubic(self.maps, pts, cells, second=False)
         X = np.asarray(q, dtype=float).reshape(self.mesh.n_nodes, self.slots, 3)[self.mesh.cells[cells]]
         pos = X[:, :, :3].reshape(len(cells), 12, 3)

@@ -638,21 +638,6 @@ def _openblas_handles():
     return out
 
 
-def _load_solver_backend():
-    """Import the sparse backend ``auto`` resolves to, so that its BLAS is loaded (and limited) now."""
-    import importlib
-
-    from ..solvers import resolve
-
-    module = {"cholmod": "sksparse.cholmod", "cholespy": "cholespy", "pardiso": "pypardiso"}.get(resolve("auto"))
-    if module is None:
-        return
-    try:
-        importlib.import_module(module)
-    except Exception:  # an unusable optional backend: the solver reports it where it is used
-        pass
-
-
 @contextlib.contextmanager
 def limit_blas_threads(n: int | None):
     """Run with at most ``n`` BLAS threads, restored afterwards (``None``: unchanged).
@@ -669,7 +654,9 @@ def limit_blas_threads(n: int | None):
     import numpy  # noqa: F401  -- load the BLAS libraries first
     import scipy.linalg  # noqa: F401
 
-    _load_solver_backend()  # e.g. CHOLMOD brings the system's OpenBLAS, which a later import would leave unlimited
+    from ..solvers import preload
+
+    preload()  # e.g. CHOLMOD brings the system's OpenBLAS, which a later import would leave unlimited
 
     try:
         from threadpoolctl import threadpool_limits

@@ -180,6 +180,22 @@ def factorize(A, backend: str = "auto", symmetrize_below: float = 0.0):
     return _superlu(A)
 
 
+#: the extension module each backend's factorization imports (it loads the backend's BLAS)
+_EXTENSIONS = {"cholmod": "sksparse.cholmod", "cholespy": "cholespy", "pardiso": "pypardiso.pardiso_wrapper"}
+
+
+def preload(backend: str = "auto") -> None:
+    """Import ``backend``'s extension now rather than at its first factorization, so that the BLAS it
+    brings (CHOLMOD: the system's OpenBLAS) is loaded, e.g. before a BLAS thread limit; an unusable
+    optional backend is left for :func:`factorize` to report."""
+    module = _EXTENSIONS.get(resolve(backend))
+    if module is not None:
+        try:
+            importlib.import_module(module)
+        except Exception:
+            pass
+
+
 # -- the backends ------------------------------------------------------------
 def _superlu(A):
     lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
