@@ -151,9 +151,9 @@ class Pressure:
 class SlopeMoment:
     """A moment per node on gradient coordinates (ANCF), conservative in plane bending.
 
-    The moment M [N m] about the plate's -y axis rotates the fibre
-    ``r_x = (X, Z)`` in the x-z plane: work ``M theta`` with
-    ``theta = atan2(Z, X)``; forces ``M dtheta/d(X, Z)`` and their derivative.
+    The moment M [N m] about the plate's -y axis rotates the fibre ``r_x``, with
+    components ``(X, Z)`` along the plate's x axis and normal: work ``M theta`` with
+    ``theta = atan2(Z, X)``; forces ``M dtheta/dr_x`` and their derivative.
     """
 
     nodes: object
@@ -162,24 +162,27 @@ class SlopeMoment:
     def evaluate(self, model, q):
         el = model.kernel
         try:
-            ix, iz = el.dof_index("x_x"), el.dof_index("z_x")
+            ix = [el.dof_index(f"{c}_x") for c in "xyz"]
         except InputError:
             raise InputError(f"element {el.name!r} has no slope coordinates; use NodalMoment") from None
         nodes = _node_array(model, self.nodes)
         w = np.broadcast_to(np.asarray(self.moment, float), nodes.shape)
         nd = el.n_dofs_per_node
-        Q = np.asarray(q, dtype=float).reshape(-1, nd)
-        X, Z = Q[nodes, ix], Q[nodes, iz]
+        e1, e3 = model.mesh.frame[:, 0], model.mesh.frame[:, 2]
+        rx = np.asarray(q, dtype=float).reshape(-1, nd)[nodes][:, ix]  # (k, 3)
+        X, Z = rx @ e1, rx @ e3
         r2 = X * X + Z * Z
         f = np.zeros((model.mesh.n_nodes, nd))
-        f[nodes, ix] = -w * Z / r2
-        f[nodes, iz] = w * X / r2
-        hxx = w * 2 * X * Z / r2**2
-        hxz = w * (Z * Z - X * X) / r2**2
-        gx, gz = nodes * nd + ix, nodes * nd + iz
-        rows = np.concatenate([gx, gx, gz, gz])
-        cols = np.concatenate([gx, gz, gx, gz])
-        K = sp.csr_matrix((np.concatenate([hxx, hxz, hxz, -hxx]), (rows, cols)), shape=(el.n_dofs, el.n_dofs))
+        f[np.ix_(nodes, ix)] = (w / r2)[:, None] * (X[:, None] * e3 - Z[:, None] * e1)
+        # Hessian of theta in (X, Z), mapped to r_x through the plate axes (e1, e3)
+        hxx, hxz = w * 2 * X * Z / r2**2, w * (Z * Z - X * X) / r2**2
+        E = np.stack([e1, e3])  # (2, 3)
+        H = np.stack([np.stack([hxx, hxz], -1), np.stack([hxz, -hxx], -1)], -2)  # (k, 2, 2)
+        Kn = np.einsum("ai,kab,bj->kij", E, H, E)
+        idx = nodes[:, None] * nd + np.asarray(ix)[None, :]
+        rows = np.repeat(idx, 3, axis=1).ravel()
+        cols = np.tile(idx, (1, 3)).ravel()
+        K = sp.csr_matrix((Kn.ravel(), (rows, cols)), shape=(el.n_dofs, el.n_dofs))
         return f.ravel(), K
 
 

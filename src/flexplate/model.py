@@ -11,7 +11,10 @@ Boundary conditions are four letters for the edges ``x0``, ``y0``, ``x1``,
   cantilever test's side edges, ``"CMFM"``).
 
 Constraints are imposed by elimination: the analyses work on the free
-coordinates ``free``; ``expand`` puts a reduced vector back.
+coordinates ``free``; ``expand`` puts a reduced vector back. Every letter and
+sub-problem names components in the plate's own axes (``z`` is the normal),
+whatever the plate's placement in space: the free coordinates are the columns
+of the basis ``Model.reduction`` (``flexplate.reduction``).
 """
 
 from __future__ import annotations
@@ -23,10 +26,11 @@ import numpy as np
 import scipy.sparse as sp
 
 from .assembly import Assembler
-from .elements.base import Element, element_class
+from .elements.base import Element, StressStiffness, element_class
 from .errors import InputError
 from .material import Section
 from .mesh import Mesh
+from .reduction import Reduction
 
 EDGE_NAMES = ("x0", "y0", "x1", "y1")
 EDGE_DIRECTION = {"x0": "y", "x1": "y", "y0": "x", "y1": "x"}
@@ -178,6 +182,7 @@ class Model:
 
     @cached_property
     def fixed_mask(self) -> np.ndarray:
+        """Fixed coordinates, as components in the plate's axes (n_dofs,) bool."""
         el = self.layout
         nd = el.n_dofs_per_node
         mask = np.zeros((self.mesh.n_nodes, nd), bool)
@@ -199,8 +204,23 @@ class Model:
         return mask.ravel()
 
     @cached_property
+    def reduction(self) -> Reduction:
+        """The free coordinates as a basis in the plate's axes (``fixed_mask`` names
+        components there)."""
+        nd = len(self.element.dof_names)
+        tri = np.asarray(self.element.spatial_vectors, np.int64).reshape(-1, 3)
+        triples = (np.arange(self.mesh.n_nodes)[:, None, None] * nd + tri[None]).reshape(-1, 3)
+        return Reduction(self.fixed_mask, self.mesh.frame, triples)
+
+    @property
+    def rotated(self) -> bool:
+        """The plate is not in the global x-y plane: plate axes differ from global ones."""
+        return self.reduction.rotated
+
+    @cached_property
     def free(self) -> np.ndarray:
-        return np.nonzero(~self.fixed_mask)[0]
+        """Indices of the free coordinates among the components in plate axes."""
+        return self.reduction.free
 
     @property
     def n_free(self) -> int:
@@ -248,12 +268,13 @@ class Model:
         cache[(lo, hi)] = out
         return out
 
-    def _evaluate(self, q, what: tuple[str, ...], reduced: bool = False, cells: slice | None = None):
-        """Assemble kernel outputs ``what`` (``"tangent"``, ``"mass"``, ``"force"``)
-        at ``q``, chunk by chunk when the model is chunked; with ``cells`` (a slice)
-        only those cells' contributions (one rank's part of a distributed model)."""
+    def _evaluate(self, q, what: tuple[str, ...], reduced: bool = False, cells: slice | None = None, du=None):
+        """Assemble kernel outputs ``what`` (``"tangent"``, ``"mass"``, ``"force"``, and
+        ``"stress"``: the stress stiffness along the increment ``du``) at ``q``, chunk by
+        chunk when the model is chunked; with ``cells`` (a slice) only those cells'
+        contributions (one rank's part of a distributed model)."""
         asm = self.reduced_assembler if reduced else self.assembler
-        if q is None and self.congruent_cells and self._congruence is not None:
+        if q is None and du is None and self.congruent_cells and self._congruence is not None:
             done = self._evaluate_congruent(asm, what, cells)
             if done is not None:
                 return done
@@ -261,16 +282,18 @@ class Model:
         state = self.kernel.state() if "kernel" in self.__dict__ else None
         node_state = state is None or (isinstance(state, np.ndarray) and len(state) == self.mesh.n_nodes)
         if cells is None and (not self.chunked or not node_state):
-            return self._assemble_all(asm, self.kernel, q, what, slice(None), None)
+            return self._assemble_all(asm, self.kernel, q, what, slice(None), None, du)
         if not node_state:
             raise InputError(f"element {self.element.name!r} keeps a state that cannot be split by cells")
         nd = len(self.element.dof_names)
         qn = q.reshape(self.mesh.n_nodes, nd)
+        dun = None if du is None else np.asarray(du, dtype=float).reshape(self.mesh.n_nodes, nd)
         acc = self._assemble_all(asm, None, None, what, None, None) if cells is not None else None
         for sl, nodes, ck in self._chunks(slice(None) if cells is None else cells):
             if state is not None:
                 ck.set_state(state[nodes])
-            acc = self._assemble_all(asm, ck, qn[nodes].ravel(), what, sl, acc)
+            acc = self._assemble_all(asm, ck, qn[nodes].ravel(), what, sl, acc,
+                                     None if dun is None else dun[nodes].ravel())
         return acc
 
     @cached_property
@@ -305,6 +328,8 @@ class Model:
                     ref[:1], now.shape))):
                 return None
         parts = self._assemble_parts(el, el.initial_coordinates(), what)
+        if asm is not self.assembler and self.rotated:
+            parts = self._to_plate_axes(parts)
         acc = self._assemble_all(asm, None, None, what, None, None)
         lo, hi, _ = (slice(None) if cells is None else cells).indices(mesh.n_cells)
         for c0 in range(lo, hi, self.chunk_size):
@@ -314,7 +339,7 @@ class Model:
         return acc
 
     @staticmethod
-    def _assemble_parts(el, q, what):
+    def _assemble_parts(el, q, what, du=None):
         if "force" in what and "tangent" in what:
             f, K = el.force_and_tangent(q)
             parts = {"force": f, "tangent": K}
@@ -326,18 +351,39 @@ class Model:
                 parts["tangent"] = el.tangent(q)
         if "mass" in what:
             parts["mass"] = el.mass(q)
+        if "stress" in what:
+            if not isinstance(el, StressStiffness):
+                raise InputError(f"element {el.name!r} provides no stress stiffness (linear buckling)")
+            parts["stress"] = el.stress_stiffness(q, du)
         return parts
 
-    @staticmethod
-    def _assemble_all(asm, el, q, what, sl, acc):
+    def _assemble_all(self, asm, el, q, what, sl, acc, du=None):
         if acc is None:
             acc = [asm.new_data() if w != "force" else np.zeros(asm.n_dofs + 1) for w in what]
         if el is None:
             return acc
-        parts = Model._assemble_parts(el, q, what)
+        parts = Model._assemble_parts(el, q, what, du)
+        if asm is not self.assembler and self.rotated:
+            parts = self._to_plate_axes(parts)
         for a, w in zip(acc, what):
             (asm.add_vectors if w == "force" else asm.add_matrices)(a, parts[w], sl)
         return acc
+
+    def _to_plate_axes(self, parts):
+        """Cell vectors and matrices in plate-axes components: ``Te^T f``, ``Te^T K Te``."""
+        nd = len(self.element.dof_names)
+        Tn = np.eye(nd)
+        for tri in self.element.spatial_vectors:
+            Tn[np.ix_(tri, tri)] = self.mesh.frame
+        out = {}
+        for w, A in parts.items():
+            n, k = A.shape[0], A.shape[1] // nd
+            if w == "force":
+                out[w] = (A.reshape(n, k, nd) @ Tn).reshape(A.shape)
+            else:
+                B = A.reshape(n, k, nd, k, nd)
+                out[w] = np.einsum("pi,capbq,qj->caibj", Tn, B, Tn, optimize=True).reshape(A.shape)
+        return out
 
     def _finish(self, acc, what, reduced):
         asm = self.reduced_assembler if reduced else self.assembler
@@ -369,6 +415,13 @@ class Model:
             asm.add_matrices(data, ck.gyroscopic(qn[nodes].ravel(), omega), sl)
         return asm.csr(data)
 
+    def stress_stiffness(self, du, q=None) -> sp.csr_matrix:
+        """The stress (geometric) stiffness ``K_sigma`` on the free coordinates (plate axes) of
+        the stresses of the strains linearized at ``q`` (default: the reference) along the
+        increment ``du`` (all coordinates, global components): linear in ``du``."""
+        q = self.q0 if q is None else np.asarray(q, float)
+        return self._finish(self._evaluate(q, ("stress",), reduced=True, du=du), ("stress",), True)[0]
+
     def force_and_tangent(self, q):
         """Internal force vector and tangent stiffness at ``q`` in one (chunked) pass."""
         return tuple(self._finish(self._evaluate(q, ("force", "tangent")), ("force", "tangent"), False))
@@ -379,17 +432,14 @@ class Model:
         return self._finish(self._evaluate(q, tuple(what), reduced=True), tuple(what), True)
 
     def reduce(self, A):
-        """Restrict a global matrix or vector to the free coordinates."""
+        """Restrict a global matrix (``B^T A B``) or vector (``B^T v``) to the free coordinates."""
         if sp.issparse(A):
-            return A[self.free][:, self.free].tocsc()
-        return np.asarray(A)[self.free]
+            return self.reduction.matrix(A).tocsc()
+        return self.reduction.vector(A)
 
-    def expand(self, v_free, fill=0.0) -> np.ndarray:
-        """A global vector from free values (fixed coordinates get ``fill``)."""
-        v_free = np.asarray(v_free)
-        out = np.full((self.n_dofs,) + v_free.shape[1:], fill, dtype=v_free.dtype)
-        out[self.free] = v_free
-        return out
+    def expand(self, v_free) -> np.ndarray:
+        """A global vector (or block of columns) ``B u`` from free values (fixed ones zero)."""
+        return self.reduction.expand(v_free)
 
     # -- scales ------------------------------------------------------------
     @property

@@ -917,7 +917,7 @@ class DynamicRunner:
             iv = s["initial_velocity"]
             v0 = rigid_velocity(model, model.q0, iv["omega"], iv["v"], iv["origin"])
             scale = max(float(np.abs(v0).max()), 1e-300)
-            bad = np.nonzero(fixed & (np.abs(v0) > 1e-9 * scale))[0]
+            bad = np.nonzero(fixed & (np.abs(model.reduction.to_plate(v0)) > 1e-9 * scale))[0]
             if bad.size:
                 nd = model.kernel.n_dofs_per_node
                 names = sorted({model.kernel.dof_names[k % nd] for k in bad})
@@ -1995,7 +1995,7 @@ class _EdgeLoadOnNodes:
 
 def build(spec: ModelSpec) -> ModelSpec:
     """Mesh, section, models and loads, with every check that needs them."""
-    from .analysis.static import free_rigid_motions
+    from .analysis.static import unrestrained_parts
     from .elements.base import default_triangle
     from .loads import evaluate_loads
     from .material import Material, Section
@@ -2054,9 +2054,10 @@ def build(spec: ModelSpec) -> ModelSpec:
         if a.type in ("static", "nonlinear_static", "buckling"):
             if not spec.load_terms:
                 raise src.error(f"{a.path}.type", f"a {a.type} analysis needs loads; add [[load]] tables")
-            free = free_rigid_motions(model)
-            if free:
-                raise src.error(f"{a.path}.type", f"the {a.type} problem is not restrained: {', '.join(free)} free "
+            bad = unrestrained_parts(model)
+            if bad:
+                parts = "; ".join(f"{label}: {', '.join(names)} free" for label, names in bad)
+                raise src.error(f"{a.path}.type", f"the {a.type} problem is not restrained: {parts} "
                                 f"(boundary conditions {model.bc!r}, sub-problem {model.subproblem!r}); "
                                 "fix more edges in [boundary]")
             _check_loads(src, model, spec.load_terms)
@@ -2238,18 +2239,19 @@ def _run_nonlinear(spec, a, model, out, prog):
 
 
 def _run_buckling(spec, a, model, out, prog):
-    from .analysis.nonlinear import linear_buckling
+    from .analysis.buckling import linear_buckling
     from .post import vtk
 
-    lam, shapes = linear_buckling(model, [t for _, t in spec.load_terms], a.settings["n_modes"], a.settings["solver"])
+    res = linear_buckling(model, [t for _, t in spec.load_terms], a.settings["n_modes"], a.settings["solver"])
     prog.step("buckling eigenproblem")
-    modes = [{"load_factor": float(v)} for v in lam]
-    doc = {**_header(spec, a, model), "modes": modes}
+    modes = [{"load_factor": float(v)} for v in res.load_factors]
+    doc = {**_header(spec, a, model), "modes": modes, "buckles": res.buckles, "verdict": res.message,
+           "reversed_load_factors": [float(v) for v in res.reversed_factors]}
     files = _write(out, a, doc, lambda: _csv([(i + 1, m["load_factor"]) for i, m in enumerate(modes)],
                                              ["mode", "load_factor"]),
-                   lambda p, fmt: [vtk.write_modes(p, model, shapes, fmt)])
-    lines = [f"{a.name}: linear buckling"] + [f"  {i + 1:3d}  load factor {m['load_factor']:.6g}"
-                                             for i, m in enumerate(modes)]
+                   (lambda p, fmt: [vtk.write_modes(p, model, res.shapes, fmt)]) if res.buckles else None)
+    lines = [f"{a.name}: linear buckling, {res.message}"] + [f"  {i + 1:3d}  load factor {m['load_factor']:.6g}"
+                                                           for i, m in enumerate(modes)]
     return {"name": a.name, "type": a.type, "files": files, "load_factors": [m["load_factor"] for m in modes]}, lines
 
 
@@ -2263,7 +2265,7 @@ def _write(out: Path, a, doc, csv_text, mesh_writer) -> list[str]:
             files.append(write_json(p, doc))
         elif fmt == "csv":
             files.append(write_text(p, csv_text()))
-        else:
+        elif mesh_writer is not None:  # None: nothing to show on the mesh (no buckling mode)
             files += mesh_writer(p, fmt)
     return [str(Path(f).relative_to(out)) for f in files]
 

@@ -272,6 +272,15 @@ class Multibody(PlateSystem):
         return f
 
     @property
+    def reduction(self):
+        """The plate's free coordinates (plate axes) followed by the bodies' (global)."""
+        from .reduction import Reduction
+
+        if getattr(self, "_reduction", None) is None:
+            self._reduction = self.model.reduction.stacked(Reduction(self.fixed[self.n_plate:]))
+        return self._reduction
+
+    @property
     def q0(self) -> np.ndarray:
         return np.concatenate([self.model.q0] + [b.coordinates() for b in self.bodies])
 

@@ -49,8 +49,8 @@ class _ConstrainedProblem:
         self.n = system.n
         con = system.constraints(system.q0, t)
         self.m = 0 if con is None else len(con[0])
-        self.qfree = np.flatnonzero(~np.asarray(system.fixed, bool))
-        self.free = np.concatenate([self.qfree, self.n + np.arange(self.m)])
+        self.red = system.reduction
+        self.nq = self.red.n_free
         X = system.model.mesh.nodes if hasattr(system, "model") else np.zeros((1, 3))
         # largest step of a regularized iteration: a quarter of the size, and of a radian
         self._cap = 0.25 * max(1.0, float(np.ptp(X, axis=0).max()))
@@ -62,20 +62,25 @@ class _ConstrainedProblem:
         return f, K, sysm.constraints(q, self.t)
 
     def residual_and_tangent(self, x, lam, tangent=True):
-        n, qf = self.n, self.qfree
+        n, red = self.n, self.red
         q, mu = x[:n], x[n:]
         self._q = q
         f, K, con = self.parts(q, lam, tangent)
         if con is None:
-            return f[qf], (K.tocsr()[qf][:, qf] if tangent else None), None
+            return red.vector(f), (red.matrix(K) if tangent else None), None
         Phi, G, H = con[:3]
-        r = np.concatenate([(f + G.T @ mu)[qf], Phi])
+        r = np.concatenate([red.vector(f + G.T @ mu), Phi])
         A = None
         if tangent:
-            Kt = (K + H(mu)).tocsr()[qf][:, qf]
-            Gf = G.tocsr()[:, qf]
+            Kt = red.matrix(K + H(mu))
+            Gf = red.columns(G)
             A = sp.bmat([[Kt, Gf.T], [Gf, None]], format="csc")
         return r, A, None
+
+    def update(self, x, dx):
+        """``[q + B dq; mu + dmu]``."""
+        n, nq = self.n, self.nq
+        return np.concatenate([x[:n] + self.red.expand(dx[:nq]), x[n:] + dx[nq:]])
 
     def multipliers(self, q, lam):
         """Least-squares multipliers of the load ``lam`` at ``q``: the joints carry the load
@@ -84,17 +89,17 @@ class _ConstrainedProblem:
         if not self.m:
             return np.zeros(0)
         f, _, con = self.parts(q, lam, False)
-        Gf = con[1].tocsr()[:, self.qfree]
-        return spla.lsqr(Gf.T, -f[self.qfree], atol=1e-14, btol=1e-14, iter_lim=10 * (self.m + 10))[0]
+        Gf = self.red.columns(con[1])
+        return spla.lsqr(Gf.T, -self.red.vector(f), atol=1e-14, btol=1e-14, iter_lim=10 * (self.m + 10))[0]
 
     def external(self, q):
         """The loads at unit load factor on the free coordinates."""
-        return (self.parts(q, 0.0, False)[0] - self.parts(q, 1.0, False)[0])[self.qfree]
+        return self.red.vector(self.parts(q, 0.0, False)[0] - self.parts(q, 1.0, False)[0])
 
     def solve(self, A, r, solver):
         # saddle point: indefinite, zero diagonal block; LU with partial pivoting
         A = sp.csc_matrix(A)
-        nq = len(self.qfree)
+        nq = self.nq
         try:
             du = spla.splu(A).solve(r)
             # a zero pivot hidden by round-off solves "exactly" with garbage along the neutral
@@ -107,7 +112,7 @@ class _ConstrainedProblem:
         # neutral directions (a hanging pendulum's spin about the vertical, a body not yet
         # loaded): a step regularized by a small mass-proportional stiffness, which leaves
         # the unloaded neutral directions alone and converges on the others
-        Mq = sp.csr_matrix(self.system.mass(self._q))[self.qfree][:, self.qfree]
+        Mq = self.red.matrix(self.system.mass(self._q))
         d = np.abs(A.diagonal()[:nq])
         scale = max(float(d.max(initial=0.0)), 1e-300) / max(float(Mq.diagonal().max(initial=0.0)), 1e-300)
         for rel in (1e-10, 1e-7, 1e-4):
@@ -162,6 +167,67 @@ class Equilibrium:
         return self.multipliers[-1]
 
 
+def _part_translations(system):
+    """Unit translations of every connected part of the plate and of every rigid body:
+    ``(labels, Z)`` with Z (n, 3 k) global coordinate rates, three columns per part."""
+    from .static import connected_parts, part_label
+
+    model = system.model
+    el = model.layout
+    n_plate = model.n_dofs
+    parts = connected_parts(model.mesh)
+    q0 = model.q0
+    labels, cols = [], []
+    nd = el.n_dofs_per_node
+    for i, nodes in enumerate(parts):
+        mask = np.zeros((model.mesh.n_nodes, nd), bool)
+        mask[nodes] = True
+        for e in np.eye(3):
+            z = np.zeros(system.n)
+            z[:n_plate] = np.where(mask.ravel(), el.rigid_rates(q0, np.zeros(3), e), 0.0)
+            cols.append(z)
+        labels.append(part_label(model.mesh, nodes, i, len(parts)))
+    for k in range(len(getattr(system, "bodies", ()))):
+        s0 = system.body_slice(k).start
+        for c in range(3):
+            z = np.zeros(system.n)
+            z[s0 + c] = 1.0
+            cols.append(z)
+        labels.append(f"rigid body {k}")
+    return labels, np.array(cols).T
+
+
+def check_loaded_translations(system, t: float = 0.0, tol: float = 1e-8) -> None:
+    """Refuse a system in which some parts (of the plate, or bodies) may translate together,
+    as the supports and joints allow, along a direction their loads push: no equilibrium
+    exists. (A free rotation under load may still find one, a pendulum's; a free translation
+    under a load along it never does.)"""
+    labels, Z = _part_translations(system)
+    red = system.reduction
+    con = system.constraints(system.q0, t)
+    rows = [red.to_plate(Z)[red.fixed]]
+    if con is not None:
+        rows.append(con[1] @ Z)
+    A = np.vstack(rows) if rows else np.zeros((0, Z.shape[1]))
+    scale = max(float(np.abs(A).max(initial=0.0)), 1.0)
+    null = sl.null_space(A / scale, rcond=tol) if A.size else np.eye(Z.shape[1])
+    if null.size == 0:
+        return
+    f = external_load(system, t=t)
+    T = red.vector(Z @ null)  # admissible translations on the free coordinates
+    work = f @ T
+    fn = max(float(np.linalg.norm(f)), 1e-300)
+    for j in np.flatnonzero(np.abs(work) > tol * fn * np.linalg.norm(T, axis=0)):
+        c = null[:, j]
+        weights = np.linalg.norm(c.reshape(-1, 3), axis=1)
+        moving = [labels[i] for i in np.flatnonzero(weights > 1e-6 * weights.max())]
+        d = c.reshape(-1, 3)[int(np.argmax(weights))]
+        d = d / np.linalg.norm(d)
+        raise SingularSystemError(
+            f"no equilibrium: {', '.join(moving)} may translate freely along ({d[0]:.3g}, {d[1]:.3g}, "
+            f"{d[2]:.3g}) (global axes), and the loads push that way; support or join them")
+
+
 def external_load(system, q=None, t: float = 0.0) -> np.ndarray:
     """The system's loads and weights at unit load factor on its free coordinates, at ``q``
     (default: the reference); all zero when nothing loads what may move."""
@@ -182,15 +248,16 @@ def linear_equilibrium(system, t: float = 0.0):
         whose stiffness is the weight it carries: use :func:`equilibrium`), or
         redundant joints.
     """
+    check_loaded_translations(system, t)
     prob = _ConstrainedProblem(system, t)
-    q0, qf = system.q0, prob.qfree
+    q0, red = system.q0, prob.red
     f, _, con = prob.parts(q0, 1.0, tangent=False)  # f_int(q0) - f_ext
-    K0 = prob.parts(q0, 0.0, tangent=True)[1].tocsr()[qf][:, qf]
+    K0 = red.matrix(prob.parts(q0, 0.0, tangent=True)[1])
     if con is None:
-        A, r = K0.tocsc(), f[qf]
+        A, r = K0.tocsc(), red.vector(f)
     else:
-        Gf = con[1].tocsr()[:, qf]
-        A, r = sp.bmat([[K0, Gf.T], [Gf, None]], format="csc"), np.concatenate([f[qf], con[0]])
+        Gf = red.columns(con[1])
+        A, r = sp.bmat([[K0, Gf.T], [Gf, None]], format="csc"), np.concatenate([red.vector(f), con[0]])
     try:
         lu = spla.splu(A)
         x = lu.solve(-r)
@@ -204,9 +271,7 @@ def linear_equilibrium(system, t: float = 0.0):
     if not ok:
         raise SingularSystemError("the constrained linear static problem is singular: a mechanism without stiffness "
                                   "in the unloaded reference state, or redundant joints")
-    u = np.zeros(system.n)
-    u[qf] = x[: len(qf)]
-    return u, x[len(qf):]
+    return red.expand(x[: red.n_free]), x[red.n_free:]
 
 
 def equilibrium(system, settings: NewtonSettings = NewtonSettings(), q0=None, t: float = 0.0) -> Equilibrium:
@@ -231,6 +296,7 @@ def equilibrium(system, settings: NewtonSettings = NewtonSettings(), q0=None, t:
     if con is not None and np.abs(con[0]).max(initial=0.0) > 1e-8 * max(1.0, np.abs(q).max()):
         raise InputError(f"q0 violates the constraints by {np.abs(con[0]).max():.3g}; start from a consistent "
                          "configuration")
+    check_loaded_translations(system, t)
     x = np.concatenate([q, prob.multipliers(q, settings.target / settings.n_steps)])
     ref = max(np.linalg.norm(prob.external(q)) * abs(settings.target), 1e-300)
     path = StaticPath([0.0], [x.copy()], [[]], [prob.state()], [[]], [[]])
@@ -319,25 +385,25 @@ def system_modal(system, q, mu=None, settings: SystemModalSettings = SystemModal
     q = np.asarray(q, float)
     f, K, con = prob.parts(q, settings.load_factor)
     M = sp.csr_matrix(system.mass(q))
-    qf = prob.qfree
+    red = prob.red
     if con is not None:
         G, H = con[1], con[2]
         mu = np.zeros(prob.m) if mu is None else np.asarray(mu, float)
         if mu.shape != (prob.m,):
             raise InputError(f"mu has shape {mu.shape}; the system has {prob.m} constraint rows")
         K = K + H(mu)
-        Gf = G.tocsr()[:, qf]
+        Gf = red.columns(G)
     else:
-        Gf = sp.csr_matrix((0, len(qf)))
-    Kf, Mf = sp.csr_matrix(K)[qf][:, qf], M[qf][:, qf]
+        Gf = sp.csr_matrix((0, red.n_free))
+    Kf, Mf = red.matrix(K), red.matrix(M)
     Kf = ((Kf + Kf.T) / 2).tocsr()
     dM = Mf.diagonal()
     scale = float(np.max(np.abs(Kf.diagonal()) / np.where(dM > 0, dM, np.inf)))
     tol = settings.rigid_tol * scale
     if getattr(system, "spin", None) is not None and settings.coriolis:
-        return _gyroscopic_modes(system, q, qf, Kf, Mf, Gf, settings, tol)
-    if len(qf) <= settings.dense_limit:
-        Z = sl.null_space(Gf.toarray()) if Gf.shape[0] else np.eye(len(qf))
+        return _gyroscopic_modes(system, q, red, Kf, Mf, Gf, settings, tol)
+    if red.n_free <= settings.dense_limit:
+        Z = sl.null_space(Gf.toarray()) if Gf.shape[0] else np.eye(red.n_free)
         A, B = Z.T @ (Kf @ Z), Z.T @ (Mf @ Z)
         lam, V = sl.eigh((A + A.T) / 2, (B + B.T) / 2)
         vecs = Z @ V
@@ -346,31 +412,29 @@ def system_modal(system, q, mu=None, settings: SystemModalSettings = SystemModal
         lam, vecs, dofs = _sparse_modes(Kf, Mf, Gf, settings, scale, tol)
     rigid = np.abs(lam) <= tol
     keep = np.flatnonzero(~rigid)[: settings.n_modes]
-    shapes = np.zeros((system.n, len(keep)))
-    shapes[qf] = vecs[:, keep]
+    shapes = red.expand(vecs[:, keep])
     w2 = lam[keep]
     with np.errstate(invalid="ignore"):
         omega = np.where(w2 >= 0, np.sqrt(np.abs(w2)), np.nan)
     return SystemModes(w2, omega, shapes, int(rigid.sum()), int((w2 < 0).sum()), dofs)
 
 
-def _gyroscopic_modes(system, q, qf, Kf, Mf, Gf, settings, tol):
+def _gyroscopic_modes(system, q, red, Kf, Mf, Gf, settings, tol):
     """``(K + lam C + lam^2 M) phi = 0`` on the constraint null space (dense), ``lam = i omega``:
     ``omega2`` are ``-lam^2`` of the upper half plane (complex shapes)."""
-    if len(qf) > settings.dense_limit:
-        raise InputError(f"modes with the Coriolis coupling are solved densely: {len(qf)} free coordinates exceed "
-                         f"dense_limit = {settings.dense_limit}; allowed: raise dense_limit, or coriolis = False")
+    if red.n_free > settings.dense_limit:
+        raise InputError(f"modes with the Coriolis coupling are solved densely: {red.n_free} free coordinates "
+                         f"exceed dense_limit = {settings.dense_limit}; allowed: raise dense_limit, or coriolis = False")
     from .modal import quadratic_eig_dense, upper_half_modes
 
-    C = sp.csr_matrix(system.gyroscopic(q))[qf][:, qf]
-    Z = sl.null_space(Gf.toarray()) if Gf.shape[0] else np.eye(len(qf))
+    C = red.matrix(system.gyroscopic(q))
+    Z = sl.null_space(Gf.toarray()) if Gf.shape[0] else np.eye(red.n_free)
     A, B, Cz = Z.T @ (Kf @ Z), Z.T @ (Mf @ Z), Z.T @ (C @ Z)
     B = (B + B.T) / 2
     lam, V = quadratic_eig_dense((A + A.T) / 2, Cz, B)
     wtol = np.sqrt(max(tol, 0.0)) + 1e3 * np.sqrt(np.finfo(float).eps) * np.sqrt(max(np.abs(lam).max(initial=0.0), 1.0))
     lam, V, n_rigid = upper_half_modes(lam, V, B, wtol, settings.n_modes)  # B-normal: Z V is M-normal
-    shapes = np.zeros((system.n, len(lam)), complex)
-    shapes[qf] = Z @ V
+    shapes = red.expand(Z @ V)
     omega = np.abs(lam.imag)
     unstable = int(np.sum(lam.real > wtol))
     return SystemModes(omega**2, np.where(lam.real > wtol, np.nan, omega), shapes, n_rigid, unstable, Z.shape[1])

@@ -164,7 +164,14 @@ class PlateSystem:
 
     @property
     def fixed(self) -> np.ndarray:
+        """Fixed coordinates, as components in the plate's axes (``reduction``)."""
         return self.model.fixed_mask
+
+    @property
+    def reduction(self):
+        """The free coordinates (``flexplate.reduction.Reduction``): every reduction and
+        expansion of the integrator goes through it."""
+        return self.model.reduction
 
     @property
     def q0(self) -> np.ndarray:
@@ -264,8 +271,7 @@ def integrate(
     if getattr(sysm, "spin", None) is not None:
         raise InputError("a system seen in a turning frame (Multibody(spin=...)) is for statics and modes; the "
                          "time integration runs in the inertial frame: prescribe the spin of a body instead")
-    fixed = sysm.fixed
-    free = np.nonzero(~fixed)[0]
+    red = sysm.reduction
     q = (sysm.q0 if q0 is None else np.asarray(q0, float)).copy()
     v = np.zeros_like(q) if v0 is None else np.asarray(v0, float).copy()
     am, af, gamma, beta = settings.coefficients()
@@ -274,7 +280,9 @@ def integrate(
         if prescribed is None:
             return
         qp, vp, ap = prescribed(t)
-        qq[fixed], vv[fixed], aa[fixed] = qp[fixed], vp[fixed], ap[fixed]
+        red.impose(qq, qp)
+        red.impose(vv, vp)
+        red.impose(aa, ap)
 
     t = 0.0
     a = np.zeros_like(q)
@@ -286,15 +294,15 @@ def integrate(
         raise DynamicsError(f"initial state: {_non_finite_report(sysm, q, 0.0)}")
     if con is None:
         try:
-            a[free] = factorize(M[free][:, free], settings.solver)(-(f + M @ a)[free])
+            a += red.expand(factorize(red.matrix(M), settings.solver)(-red.vector(f + M @ a)))
         except RuntimeError:
             raise DynamicsError("the mass matrix of the free coordinates is singular: some coordinates carry "
                                 "no inertia (fix them, or check the density and the rigid bodies)") from None
         if not np.all(np.isfinite(a)):
             raise DynamicsError("the mass matrix of the free coordinates is singular (non-finite accelerations)")
     else:
-        v[free] = _project_velocity(M, con, v, free)
-        a[free] = _initial_acceleration(M, f, con, v, a, free)
+        v += red.expand(_project_velocity(M, con, v, red) - red.vector(v))
+        a += red.expand(_initial_acceleration(M, f, con, v, a, red) - red.vector(a))
     abar = a.copy()
     res = DynamicResult()
 
@@ -324,7 +332,7 @@ def integrate(
     while step < n_steps:
         h = dt
         for _cut in range(settings.max_cuts + 1):
-            out = _step(sysm, free, prescribe, q, v, a, abar, t, h, coef, settings)
+            out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings)
             if out is not None:
                 break
             h /= 2
@@ -341,7 +349,7 @@ def integrate(
             q, v, a, abar = sysm.rebase(qn, vn, an, abn)
             if t >= t_target - 1e-12 * dt:
                 break
-            out = _step(sysm, free, prescribe, q, v, a, abar, t, h, coef, settings)
+            out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings)
             if out is None:
                 why = getattr(sysm, "last_failure", None) or "Newton did not converge"
                 raise DynamicsError(f"time step at t = {t:.6g} s failed with the cut step {h:g} s: {why}")
@@ -369,23 +377,26 @@ def _kkt_solve(S, G, rhs_dyn, rhs_con):
     return sol[:n], sol[n:]
 
 
-def _project_velocity(M, con, v, free):
-    """The M-closest velocity to ``v`` with ``G v + Phi_t = 0`` (consistent initial rates)."""
+def _project_velocity(M, con, v, red):
+    """The free part of the M-closest velocity to ``v`` with ``G v + Phi_t = 0`` (consistent
+    initial rates)."""
     Phi, G, _, Phi_t, _ = con
-    Gf = G[:, free]
-    Mf = M[free][:, free]
-    rhs_c = -(Phi_t + G @ v) + Gf @ v[free]
-    dv, _ = _kkt_solve(Mf, Gf, Mf @ v[free], rhs_c)
+    Gf = red.columns(G)
+    Mf = red.matrix(M)
+    vf = red.vector(v)
+    rhs_c = -(Phi_t + G @ v) + Gf @ vf
+    dv, _ = _kkt_solve(Mf, Gf, Mf @ vf, rhs_c)
     return dv
 
 
-def _initial_acceleration(M, f, con, v, a, free):
+def _initial_acceleration(M, f, con, v, a, red):
+    """The free part of the initial acceleration that satisfies the constraints."""
     Phi, G, H, _, Phi_tt = con
-    Gf = G[:, free]
+    Gf = red.columns(G)
     # acceleration-level constraint: G a + v^T H_k v + Phi_tt = 0
     quad = H.quadratic(v) if H is not None else 0.0
-    rhs_c = -(quad + Phi_tt) - (G @ a - Gf @ a[free])
-    af_, _ = _kkt_solve(M[free][:, free], Gf, -(f + M @ a)[free], rhs_c)
+    rhs_c = -(quad + Phi_tt) - (G @ a - Gf @ red.vector(a))
+    af_, _ = _kkt_solve(red.matrix(M), Gf, -red.vector(f + M @ a), rhs_c)
     return af_
 
 
@@ -460,7 +471,7 @@ def _stagnated(hist) -> bool:
     return max(hist[-3:]) <= 2.0 * min(hist[-3:])
 
 
-def _step(sysm, free, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
+def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
     am, af, gamma, beta = coef
     t1 = t + h
     bp = h * h * beta * (1 - af) / (1 - am)
@@ -493,12 +504,12 @@ def _step(sysm, free, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
                 if lam is None:
                     lam = np.zeros(G.shape[0])
                 r = r + G.T @ lam
-            r = r[free]
+            r = red.vector(r)
             if scale is None:
                 # |M v| / h: the force that would stop the motion within the step, a floor for
                 # a (near-)rigid motion whose inertia and elastic forces both vanish
-                scale = max(np.linalg.norm((M @ a1)[free]), np.linalg.norm(f[free]),
-                            np.linalg.norm((M @ v1)[free]) / h, 1e-300)
+                scale = max(np.linalg.norm(red.vector(M @ a1)), np.linalg.norm(red.vector(f)),
+                            np.linalg.norm(red.vector(M @ v1)) / h, 1e-300)
             nr = np.linalg.norm(r)
             nc = 0.0 if con is None else np.linalg.norm(Phi) / max(1.0, np.abs(q1).max())
         if not np.isfinite(nr + nc):
@@ -512,18 +523,18 @@ def _step(sysm, free, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
             S = S + gp * Ct
         if con is not None and H is not None:
             S = S + bp * H(lam)
-        S = S[free][:, free]
+        S = red.matrix(S)
         try:
             if con is None:
                 da = -factorize(S, s.solver, NEWTON_SYMMETRIZE_RTOL)(r)
             else:
-                da, dl = _kkt_solve(S.tocsc(), G[:, free].tocsr() * bp, -r, -Phi)
+                da, dl = _kkt_solve(S.tocsc(), red.columns(G) * bp, -r, -Phi)
                 lam = lam + dl * bp
         except (RuntimeError, DynamicsError):
             return None
         if not np.all(np.isfinite(da)):
             return None
-        a1[free] += da
+        a1 += red.expand(da)
         ab1 = update(a1)
         prescribe(t1, q1, v1, a1)
     return None

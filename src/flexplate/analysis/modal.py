@@ -19,7 +19,7 @@ import scipy.sparse.linalg as spla
 
 from ..errors import InputError
 from ..model import Model
-from .static import rigid_null_combinations
+from .static import plate_axes_rigid_motions, rigid_null_combinations
 from ..solvers import as_operator, eig_dense, factorize, resolve
 
 KINDS = ("transverse", "inplane")
@@ -118,12 +118,11 @@ def classify(model: Model, shapes: np.ndarray) -> list[str]:
 def _rigid_basis(model: Model, M):
     """An orthonormal basis, in the metric P = Z^T M-weighted sense, of the rigid motions
     that the constraints admit, on the free coordinates (None when there are none)."""
-    R = model.layout.rigid_motions()
-    R = R / np.linalg.norm(R, axis=1, keepdims=True)
+    R = plate_axes_rigid_motions(model)
     C = rigid_null_combinations(R, model.fixed_mask)
     if len(C) == 0:
         return None
-    Zf = (C @ R)[:, model.free].T  # (n_free, k)
+    Zf = (C @ R)[:, model.free].T  # (n_free, k), components in plate axes like the reduced M
     G = Zf.T @ (M @ Zf)
     w, U = np.linalg.eigh(G)
     keep = w > 1e-12 * max(w.max(), 1e-300)
@@ -385,8 +384,7 @@ def gyroscopic_modal(model: Model, omega_frame, n_modes: int = 10, q=None, extra
     w_max = float(np.sqrt(np.max(np.abs(K.diagonal()) / np.where(dm > 0, dm, np.inf))))
     tol = max(rigid_tol * w_ref, 100.0 * np.sqrt(np.finfo(float).eps) * w_max)
     lam, vec, n_rigid = upper_half_modes(lam, vec, M, tol, n_modes)
-    shapes = np.zeros((len(model.fixed_mask), len(lam)), complex)
-    shapes[model.free] = vec
+    shapes = model.expand(vec)
     el, frame = model.layout, model.mesh.frame
     kinds = []
     for s_ in shapes.T:

@@ -106,24 +106,27 @@ class StaticPath:
 
 
 class _Problem:
+    """A plate under loads: residual and tangent on the free coordinates (plate axes),
+    assembled by ``Model`` in one chunked, reduced pass."""
+
     def __init__(self, model: Model, loads, solver):
         self.model, self.loads, self.solver = model, list(loads), solver
-        self.free = model.free
 
     def residual_and_tangent(self, q, lam, tangent=True):
         m = self.model
         fe, Ke = evaluate_loads(m, self.loads, q)
         if tangent:
-            fi_e, K_e = m.kernel.force_and_tangent(q)
-            K = m.assembler.matrix(K_e)
+            fi, K = m.reduced_matrices(q, ("force", "tangent"))
             if Ke is not None:
-                K = K - lam * Ke
-            K = K[self.free][:, self.free]
+                K = (K - lam * m.reduce(Ke)).tocsr()
         else:
-            fi_e, K = m.kernel.internal_force(q), None
-        fi = m.assembler.vector(fi_e)
-        r = (fi - lam * fe)[self.free]
-        return r, K, fe[self.free]
+            (fi,), K = m.reduced_matrices(q, ("force",)), None
+        fe = m.reduce(fe)
+        return fi - lam * fe, K, fe
+
+    def update(self, q, du):
+        """``q + B du``: a correction of the free coordinates added to the configuration."""
+        return q + self.model.expand(du)
 
     @staticmethod
     def solve(K, r, solver):
@@ -161,7 +164,6 @@ def _newton(prob: _Problem, q, lam, s: NewtonSettings, ref):
     hist = []
     energy = []
     steps = []
-    free = prob.free
     for _ in range(s.max_iter):
         r, K, _ = prob.residual_and_tangent(q, lam)
         nr = np.linalg.norm(r)
@@ -181,22 +183,18 @@ def _newton(prob: _Problem, q, lam, s: NewtonSettings, ref):
         if len(energy) > 1 and energy[-1] <= s.energy_tol * energy[0] and nr <= 1e-4 * ref:
             # at the round-off floor of the residual: positions carry ~1e-16 |X|,
             # so tiny loads cannot reach a relative residual of tol
-            q = q.copy()
-            q[free] += du
-            return q, (hist, energy, steps)
+            return prob.update(q, du), (hist, energy, steps)
         alpha = 1.0
         if s.line_search:
             for _ in range(6):
-                qt = q.copy()
-                qt[free] += alpha * du
+                qt = prob.update(q, alpha * du)
                 rt, _, _ = prob.residual_and_tangent(qt, lam, tangent=False)
                 if np.isfinite(np.linalg.norm(rt)) and np.linalg.norm(rt) < nr:
                     break
                 alpha *= 0.5
             else:
                 alpha = 1.0
-        q = q.copy()
-        q[free] += alpha * du
+        q = prob.update(q, alpha * du)
     r, _, _ = prob.residual_and_tangent(q, lam, tangent=False)
     hist.append(np.linalg.norm(r) / ref)
     return (q, (hist, energy, steps)) if hist[-1] <= s.tol else (None, hist)
@@ -212,9 +210,15 @@ def solve_static(model: Model, loads, settings: NewtonSettings = NewtonSettings(
     ------
     ConvergenceError
         With the load factor reached, when an increment cannot be cut further.
+    SingularModelError
+        When a part of the mesh may move rigidly along a direction the loads push (no
+        support restrains it).
     """
+    from .static import check_restrained
+
     prob = _Problem(model, loads, settings.solver)
     q = (model.q0 if q0 is None else np.asarray(q0, float)).copy()
+    check_restrained(model, "nonlinear static", load=evaluate_loads(model, prob.loads, q)[0])
     _, _, fe = prob.residual_and_tangent(q, 0.0, tangent=False)
     ref = max(np.linalg.norm(fe) * abs(settings.target), 1e-300)
     path = StaticPath([lam0], [q.copy()], [[]], [prob.state()], [[]], [[]])
@@ -226,7 +230,7 @@ def solve_static(model: Model, loads, settings: NewtonSettings = NewtonSettings(
 def _load_control(prob, q, settings: NewtonSettings, ref, path: StaticPath, lam0: float) -> StaticPath:
     """Load-controlled increments with step cutting, from ``q`` at ``lam0`` to the target.
 
-    ``prob`` is any problem with ``residual_and_tangent``, ``free``, ``solve``,
+    ``prob`` is any problem with ``residual_and_tangent``, ``update``, ``solve``,
     ``rebase`` and ``state`` (the plate's, or a constrained system's).
     """
     lam = lam0
@@ -269,7 +273,6 @@ def _load_control(prob, q, settings: NewtonSettings, ref, path: StaticPath, lam0
 
 def _arc_length(prob: _Problem, q, s: NewtonSettings, ref, path):
     """Crisfield's cylindrical arc length: ``|dq|^2 = dl^2`` on the free coordinates."""
-    free = prob.free
     lam = 0.0
     r, K, fe = prob.residual_and_tangent(q, lam)
     dq_t = factorize(K, s.solver, NEWTON_SYMMETRIZE_RTOL)(fe)
@@ -289,8 +292,7 @@ def _arc_length(prob: _Problem, q, s: NewtonSettings, ref, path):
             hist = []
             ok = False
             for _it in range(s.max_iter):
-                qt = q.copy()
-                qt[free] += Dq
+                qt = prob.update(q, Dq)
                 r, K, fe = prob.residual_and_tangent(qt, lam + Dlam)
                 hist.append(np.linalg.norm(r) / ref)
                 if hist[-1] <= s.tol:
@@ -324,39 +326,4 @@ def _arc_length(prob: _Problem, q, s: NewtonSettings, ref, path):
     return path
 
 
-def linear_buckling(model: Model, loads, n_modes: int = 4, solver: str = "auto"):
-    """Critical load factors of ``(K + lam K_sigma) phi = 0`` about the reference state.
-
-    ``K_sigma`` is the derivative of the tangent along the linear response
-    ``u`` to the reference load, ``(K_t(q0 + u) - K_t(q0 - u)) / 2``: exact
-    where the tangent is quadratic along ``u`` (ANCF Green strains; DKT
-    membrane prestress, whose ``u`` carries no rotations).
-
-    Returns
-    -------
-    lam : (n_modes,) ascending positive critical load factors
-    shapes : (n_dofs, n_modes)
-    """
-    import scipy.linalg as sla
-    import scipy.sparse.linalg as spla
-
-    from .static import linear_static
-
-    q0 = model.q0
-    f, _ = evaluate_loads(model, loads, q0)
-    u = linear_static(model, f, solver)
-    K0 = model.reduce(model.stiffness(q0))
-    Ks = model.reduce((model.stiffness(q0 + u) - model.stiffness(q0 - u)) * 0.5)
-    n = K0.shape[0]
-    # K phi = -lam Ks phi  <=>  Ks phi = mu K phi with mu = -1/lam; largest |mu| first
-    if n <= 400:
-        mu, vec = sla.eigh(-Ks.toarray(), K0.toarray())
-    else:
-        solve = factorize(K0, solver)
-        op = spla.LinearOperator((n, n), matvec=lambda x: solve(-(Ks @ x)), dtype=float)
-        mu, vec = spla.eigs(op, k=min(n - 2, 3 * n_modes + 4), which="LR")
-        mu, vec = mu.real, vec.real
-    pos = mu > 1e-12 * np.abs(mu).max()
-    lam = 1.0 / mu[pos]
-    order = np.argsort(lam)[:n_modes]
-    return lam[order], model.expand(vec[:, pos][:, order])
+from .buckling import BucklingResult, linear_buckling  # noqa: E402,F401  (its former home)

@@ -47,8 +47,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ancf_shape import (ANCFPlate, field_kernel, gauss as gauss_rule, gauss_square, green_kernel, green_strains,
-                         isotropic_voigt, mapped_bilinear, mapped_cubic)
+from .ancf_shape import (ANCFPlate, add_geometric, field_kernel, gauss as gauss_rule, gauss_square, green_kernel,
+                         green_strains, isotropic_voigt, linear_green_stress, mapped_bilinear, mapped_cubic)
 from .base import register
 
 _ALL = ("x", "y", "z", "x_x", "y_x", "z_x", "x_y", "y_y", "z_y", "x_z", "y_z", "z_z")
@@ -63,6 +63,7 @@ class ANCFFullPlate(ANCFPlate):
     paper_column = "ANCFfp"
     slots = 4
     dof_names = _ALL
+    spatial_vectors = ((0, 1, 2), (3, 4, 5), (6, 7, 8), (9, 10, 11))
     subproblems = {
         "transverse": (),
         # Sec. 3.1 last paragraph, with the subscripts of Eq. (43): z, z_x, z_y and x_z, y_z
@@ -125,6 +126,12 @@ class ANCFFullPlate(ANCFPlate):
     def _point_kernel(self, cells, X, want_tangent):
         """Eq. (37) at the points: X = (r_x, r_y, r_z) rows."""
         return green_kernel(X, self.weights[cells], self.D, want_tangent)
+
+    def _stress_point_kernel(self, cells, X, dX):
+        """The geometric part ``S_ij I3`` of the Hessian for the stresses of the strains linearized along dX."""
+        hess = np.zeros(X.shape[:2] + (9, 9))
+        add_geometric(hess, linear_green_stress(X, dX, self.weights[cells], self.D))
+        return np.zeros(X.shape[:2]), np.zeros(X.shape), hess
 
 
 

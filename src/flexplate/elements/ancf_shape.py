@@ -314,6 +314,19 @@ def green_parts(X, wt, D, want_tangent=True):
     return w, dw, wS, Y, wt[..., None] * sgn
 
 
+def linear_green_stress(X, dX, wt, D):
+    """``wt S`` (n, P, dim, dim) of the stresses ``D eps_lin`` of the Green strains linearized at
+    ``X`` along ``dX`` (rows r_,i as in ``green_parts``): ``d(r_i . r_j) = r_i . dr_j + dr_i . r_j``,
+    exact (the strains are quadratic in X)."""
+    dim = X.shape[-2]
+    Cs = voigt_selectors(dim)
+    Cl = X @ np.swapaxes(dX, -1, -2)
+    Cl = Cl + np.swapaxes(Cl, -1, -2)
+    eps = np.stack([0.5 * Cl[..., i, i] if i == j else Cl[..., i, j] for i, j in VOIGT[dim]], -1)
+    wS = (wt[..., None] * (eps @ D.T)) @ Cs.reshape(len(Cs), dim * dim)
+    return wS.reshape(wS.shape[:-1] + (dim, dim))
+
+
 def add_geometric(hess, wS):
     """``hess[(c, i), (d, j)] += wS_ij delta_cd`` on the leading (3 dim) x (3 dim) block of a
     component-major Hessian (n, P, 3 M, 3 M), dim = wS.shape[-1] <= M: the geometric part of the
@@ -455,6 +468,17 @@ class ANCFPlate(Element):
     def _vectors(self, q) -> np.ndarray:
         """Nodal vectors per cell, (n_cells, 4 * slots, 3)."""
         return self.gather(q).reshape(self.mesh.n_cells, self.n_vectors, 3)
+
+    def stress_stiffness(self, q, du):
+        """The geometric stiffness at ``q`` of the stresses of the strains linearized along ``du``
+        (stresses and moments of the increment held fixed, the material part left out), per cell:
+        about the stress-free reference the ``K_sigma`` of linear buckling, linear in ``du``."""
+        de = self._vectors(du)
+
+        def point_kernel(cells, X, want_tangent):
+            return self._stress_point_kernel(cells, X, self.Phi[cells] @ de[cells, None])
+
+        return field_kernel(self.Phi, self._vectors(q), point_kernel, True)[2]
 
     def initial_coordinates(self):
         fr = self.mesh.frame

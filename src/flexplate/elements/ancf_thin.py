@@ -41,7 +41,7 @@ from __future__ import annotations
 import numpy as np
 
 from .ancf_shape import (ANCFPlate, add_geometric, field_kernel, gauss_square, green_parts, green_strains, isotropic_voigt,
-                         mapped_cubic)
+                         linear_green_stress, mapped_cubic)
 from ..errors import InputError
 from .base import register
 
@@ -64,6 +64,7 @@ class ANCFThinPlate(ANCFPlate):
     paper_column = "ANCFtp"
     slots = 3
     dof_names = ("x", "y", "z", "x_x", "y_x", "z_x", "x_y", "y_y", "z_y")
+    spatial_vectors = ((0, 1, 2), (3, 4, 5), (6, 7, 8))
     subproblems = {
         "transverse": (),
         "inplane": ("z", "z_x", "z_y"),
@@ -160,31 +161,50 @@ class ANCFThinPlate(ANCFPlate):
         nvec, s, g, kappa = self._curvature(rx, ry, m)
         Mb = kappa @ self.D_bending.T  # bending moments
         w = w + 0.5 * wt * np.einsum("...s,...s->...", kappa, Mb)
+        pk, Z = self._curvature_rows(rx, ry, nvec, s, g, m)
+        dw = np.swapaxes(((wt[..., None] * Mb)[..., None, :] @ Z[..., :3, :]).reshape(s.shape + (3, 5)), -1, -2)
+        dw[:, :, :2] += dw_m
+        if not want_tangent:
+            return w, dw, None
+        return w, dw, self._hessian(Z, wt, Mb, m, pk, nvec, s, wS, (Ym, wsgn))
+
+    def _stress_point_kernel(self, cells, X, dX):
+        """The geometric part of the Hessian (stresses and moments held fixed) for the membrane
+        stresses and bending moments of the strains linearized along dX: ``K_sigma``."""
+        wt = self.weights[cells]
+        wS = linear_green_stress(X[:, :, :2], dX[:, :, :2], wt, self.D_membrane)
+        rx, ry, m = X[:, :, 0], X[:, :, 1], X[:, :, 2:]
+        nvec, s, g, _ = self._curvature(rx, ry, m)
+        pk, Z = self._curvature_rows(rx, ry, nvec, s, g, m)
+        dkappa = Z[..., :3, :] @ np.swapaxes(dX, -1, -2).reshape(s.shape + (15, 1))  # columns (c, field)
+        Mb = dkappa[..., 0] @ self.D_bending.T
+        return np.zeros(s.shape), np.zeros(X.shape), self._hessian(Z, wt, Mb, m, pk, nvec, s, wS, None)
+
+    def _curvature_rows(self, rx, ry, nvec, s, g, m):
+        """``d phi/dn`` of each curvature (``p_k``) and the rows ``Z = (d kappa/dX, dn/dX, d mbar/dX, Y)``
+        (..., 12, 15) with the kappa and n rows filled; columns ``5 c + field``."""
         p = self.power
         sp, sp2 = s**p, s ** (p + 2)  # |n|^p, |n|^(p+2)
-
-        def dphi_dn(mv):
-            # d phi/dn for phi = n . mv / |n|^p; mv (..., k, 3)
-            nm = (mv @ nvec[..., None])[..., 0]
-            return mv / sp[..., None, None] - p * (nm / sp2[..., None])[..., None] * nvec[..., None, :]
-
-        pk = dphi_dn(m)  # (nb, P, 3, 3): d kappa_k / dn
-        I3 = np.eye(3)
+        nm = (m @ nvec[..., None])[..., 0]
+        pk = m / sp[..., None, None] - p * (nm / sp2[..., None])[..., None] * nvec[..., None, :]  # d kappa_k / dn
         Z = np.zeros(s.shape + (12, 3, 5))  # rows kappa_k, n, mbar, Y; columns (component, field)
         _skew(-ry, out=Z[..., 3:6, :, 0])  # dn/dr_x
         _skew(rx, out=Z[..., 3:6, :, 1])  # dn/dr_y
         Z[..., :3, :, :2] = (pk @ Z[..., 3:6, :, :2].reshape(s.shape + (3, 6))).reshape(s.shape + (3, 3, 2))
         for k in range(3):
             Z[..., k, :, 2 + k] = g
-        Z = Z.reshape(s.shape + (12, 15))
-        dw = np.swapaxes(((wt[..., None] * Mb)[..., None, :] @ Z[..., :3, :]).reshape(s.shape + (3, 5)), -1, -2)
-        dw[:, :, :2] += dw_m
-        if not want_tangent:
-            return w, dw, None
+        return pk, Z.reshape(s.shape + (12, 15))
+
+    def _hessian(self, Z, wt, Mb, m, pk, nvec, s, wS, material):
+        """``Z^T mid Z`` plus the geometric terms, for moments ``Mb`` and membrane stresses ``wS``;
+        ``material = (Ym, wsgn)`` adds the material part (the bending law on the kappa rows, the
+        membrane factor rows Y), None leaves it out (``K_sigma``)."""
+        p = self.power
+        sp, sp2 = s**p, s ** (p + 2)
+        I3 = np.eye(3)
         Z4 = Z.reshape(s.shape + (12, 3, 5))
         for c in range(3):
             Z4[..., 6 + c, c, 2:] = Mb  # d mbar_c / d m_k,c = M_k
-        Z4[..., 9:, :, :2] = Ym.reshape(s.shape + (3, 3, 2))
         mbar = (Mb[..., None, :] @ m)[..., 0, :]
         pbar = (Mb[..., None, :] @ pk)[..., 0, :]  # d phi/dn at mbar
         nmbar = np.einsum("...i,...i->...", nvec, mbar)
@@ -192,7 +212,6 @@ class ANCFThinPlate(ANCFPlate):
         mn = mbar[..., :, None] * nvec[..., None, :]
         wpp = wt[..., None, None]
         mid = np.zeros(s.shape + (12, 12))
-        mid[..., :3, :3] = wpp * self.D_bending
         mid[..., 3:6, 3:6] = wpp * (  # d2 phi / dn2
             -p / sp2[..., None, None] * (mn + np.swapaxes(mn, -1, -2))
             - p * (nmbar / sp2)[..., None, None] * I3
@@ -200,11 +219,15 @@ class ANCFThinPlate(ANCFPlate):
         )
         mid[..., 3:6, 6:9] = wpp * (I3 / sp[..., None, None] - p * nn / sp2[..., None, None])  # d2 phi / dn dmbar
         mid[..., 6:9, 3:6] = mid[..., 3:6, 6:9]
-        mid[..., range(9, 12), range(9, 12)] = wsgn
+        if material is not None:
+            Ym, wsgn = material
+            Z4[..., 9:, :, :2] = Ym.reshape(s.shape + (3, 3, 2))
+            mid[..., :3, :3] = wpp * self.D_bending
+            mid[..., range(9, 12), range(9, 12)] = wsgn
         hess = np.swapaxes(Z, -1, -2) @ (mid @ Z)  # (nb, P, 15, 15), index 5 c + field
         add_geometric(hess, wS)
         h4 = hess.reshape(s.shape + (3, 5, 3, 5))
         Pb = wpp * _skew(pbar)
         h4[..., 0, :, 1] -= Pb
         h4[..., 1, :, 0] += Pb
-        return w, dw, hess
+        return hess

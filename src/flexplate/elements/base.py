@@ -17,7 +17,7 @@ node-major: ``q[node * n + k]`` is coordinate ``dof_names[k]`` of ``node``.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import ClassVar
+from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -39,6 +39,13 @@ class Element(ABC):
         Names of the coordinates of one node.
     position_dofs : tuple of int
         Indices of the three position (translation) coordinates in a node.
+    spatial_vectors : tuple of index triples
+        The triples of a node's coordinates that are vectors in space, in global
+        components (positions, ANCF gradients); a plate placed in space rotates
+        them into its own axes, where the boundary conditions and sub-problems
+        name their components (``flexplate.reduction``). Coordinates outside
+        them (the DKT's rotation vector, in the node's own triad) are in plate
+        axes already.
     subproblems : dict
         For ``"transverse"``, ``"inplane"`` and ``"full"``: the coordinates
         fixed at every node in that sub-problem.
@@ -54,6 +61,7 @@ class Element(ABC):
     cell_type: ClassVar[str]
     dof_names: ClassVar[tuple[str, ...]]
     position_dofs: ClassVar[tuple[int, int, int]] = (0, 1, 2)
+    spatial_vectors: ClassVar[tuple[tuple[int, int, int], ...]] = ((0, 1, 2),)
     subproblems: ClassVar[dict[str, tuple[str, ...]]]
     edge_conditions: ClassVar[dict[str, dict[str, tuple[str, ...]]]]
     paper_column: ClassVar[str] = ""
@@ -284,6 +292,15 @@ class Element(ABC):
         """Node positions (n_nodes, 3) contained in the coordinates ``q``."""
         q = np.asarray(q, dtype=float).reshape(self.mesh.n_nodes, self.n_dofs_per_node)
         return q[:, list(self.position_dofs)]
+
+
+@runtime_checkable
+class StressStiffness(Protocol):
+    """Elements that give the stress (geometric) stiffness of linear buckling."""
+
+    def stress_stiffness(self, q: np.ndarray, du: np.ndarray) -> np.ndarray:
+        """Per cell (n_cells, k, k): the geometric part of the tangent at ``q`` for the stresses of
+        the strains linearized along ``du`` (the material part left out)."""
 
 
 ELEMENTS: dict[str, type[Element]] = {}

@@ -305,11 +305,13 @@ class DKTSpacar(Element):
             Dm[:, 3 + k, nd, 3:] += s * np.einsum("nc,nci->ni", l[:, e], G[:, nd])
         return Dm
 
-    def _drilling(self, q, r, l, want_tangent):
+    def _drilling(self, q, r, l, want_tangent, du=None):
         """Force (n, 18) and tangent (n, 18, 18) of ``W = k/2 sum_i phi_i^2``.
 
         ``z_i`` is bilinear in the triad (ex_i, ey_i) and the edges, so with
         ``phi = Im log z``: ``dphi = Im(dz / z)``, ``d2phi = Im(d2z / z - dz dz^T / z^2)``.
+        With ``du`` (cell coordinates, n x 18): only the terms of ``k phi`` (the geometric part),
+        ``phi`` replaced by its linearization ``dphi . du``.
         """
         order = 2 if want_tangent else 1
         (ex, dex, ddex), (ey, dey, ddey) = self._triad(q, axes=(0, 1), order=order)
@@ -329,11 +331,11 @@ class DKTSpacar(Element):
         Dz = Dz.reshape(n, 3, 18) / z[..., None]  # dz / z
         Dphi = Dz.imag
         k = self.drill_stiffness[:, None]
-        kphi = k * phi
+        kphi = k * (phi if du is None else np.einsum("nix,nx->ni", Dphi, du))
         f = np.einsum("ni,nix->nx", kphi, Dphi)
         if not want_tangent:
             return f, None
-        K = np.swapaxes(Dphi * k[..., None], 1, 2) @ Dphi
+        K = np.zeros((n, 18, 18)) if du is not None else np.swapaxes(Dphi * k[..., None], 1, 2) @ Dphi
         K -= (np.swapaxes(Dz * kphi[..., None], 1, 2) @ Dz).imag
         # sum_i (k phi_i / z_i) d2z_i: position-rotation and rotation-rotation blocks
         c = kphi / z  # (n, i)
@@ -367,6 +369,12 @@ class DKTSpacar(Element):
         Dm, Db = D[:, :3], D[:, 3:]
         K = np.swapaxes(Dm, 1, 2) @ (self.S_membrane @ Dm)
         K += np.swapaxes(Db, 1, 2) @ (self.S_bending @ Db)
+        K = K + self._geometric(sig, l, G, H)
+        return f, (K + Kd if self.drilling else K)
+
+    def _geometric(self, sig, l, G, H):
+        """``sum_i s_i d2e_i/dx2`` (the second term of Eq. 18) for the stresses ``sig`` (n, 9)."""
+        n = len(sig)
         Kg = np.zeros((n, 3, 6, 3, 6))
         I3 = np.eye(3)
         for e in range(3):
@@ -386,8 +394,23 @@ class DKTSpacar(Element):
             Kg[:, nd, 3:, p, :3] += np.swapaxes(Gs, 1, 2)
             Kg[:, nd, 3:, m, :3] -= np.swapaxes(Gs, 1, 2)
             Kg[:, nd, 3:, nd, 3:] += sk * np.einsum("nc,ncij->nij", l[:, e], H[:, nd])
-        K = K + Kg.reshape(n, 18, 18)
-        return f, (K + Kd if self.drilling else K)
+        return Kg.reshape(n, 18, 18)
+
+    def stress_stiffness(self, q, du):
+        """The geometric stiffness at ``q`` of the stresses of the linearized strain increment
+        along ``du``: ``sum_i s_i d2e_i/dx2`` with ``s = S (de/dx) du`` (and the drilling's
+        ``k phi`` term with ``phi`` linearized), per cell (n, 18, 18). About the stress-free
+        reference it is the ``K_sigma`` of linear buckling, linear in ``du``."""
+        r, _ = self._split(q)
+        (ez, G, H), = self._triad(q, order=2)
+        l = self._edges(r)
+        n = len(r)
+        D = self._strain_jacobian(r, ez, G, l).reshape(n, 9, 18)
+        dx = self.gather(du)
+        K = self._geometric(self._stress((D @ dx[..., None])[..., 0]), l, G, H)
+        if self.drilling:
+            K = K + self._drilling(q, r, l, True, du=dx)[1]
+        return K
 
     def internal_force(self, q):
         return self._kernel(q, want_tangent=False)[0]

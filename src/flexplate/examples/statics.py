@@ -160,14 +160,26 @@ def _transverse_support_dofs(el):
     return {"x": ("z", "z_x"), "y": ("z", "z_y")}
 
 
+def in_plane_holds(probe, mesh) -> list:
+    """x held on x = 0 and y on y = 0: ``(node, coordinate)`` pairs. On an element with slope
+    coordinates the held component's slope along the edge is held too (x_y on x = 0, y_x on
+    y = 0), so the edge stays straight and a load on x = a gives the exactly uniform membrane
+    state (a nodal hold alone lets the edge's Hermite field bend between the nodes)."""
+    out = []
+    for edge, comp, along in (("x0", "x", "y"), ("y0", "y", "x")):
+        names = [comp] + ([f"{comp}_{along}"] if f"{comp}_{along}" in probe.dof_names else [])
+        out += [(int(n), d) for n in mesh.node_set(edge) for d in names]
+    return out
+
+
 def buckling(element: str = "dkt-batoz", mesh: int = 16) -> dict:
     """Simply supported square plate under uniform compression N in x: N_cr = 4 pi^2 D / b^2.
 
     The edges carry transverse simple supports only; in-plane, x is held on
-    x = 0 and y on y = 0, so the membrane state is the uniform N of the load
-    on x = a (free lateral expansion).
+    x = 0 and y on y = 0 (``in_plane_holds``), so the membrane state is the uniform
+    N of the load on x = a (free lateral expansion).
     """
-    from ..analysis.nonlinear import linear_buckling
+    from ..analysis.buckling import linear_buckling
     from ..elements.base import element_class
     from ..loads import EdgeLoad
     from ..material import Material, Section
@@ -183,7 +195,7 @@ def buckling(element: str = "dkt-batoz", mesh: int = 16) -> dict:
     extra = []
     for edge, direction in (("x0", "y"), ("x1", "y"), ("y0", "x"), ("y1", "x")):
         extra += [(int(n), d) for n in msh.node_set(edge) for d in sup[direction]]
-    extra += [(int(n), "x") for n in msh.node_set("x0")] + [(int(n), "y") for n in msh.node_set("y0")]
+    extra += in_plane_holds(probe, msh)
     model = Model(msh, cls, sec, "FFFF", "full", tuple(extra))
     lam, shapes = linear_buckling(model, [EdgeLoad("x1", force=(-1.0, 0.0, 0.0))], n_modes=2)
     exact = 4 * np.pi**2 * sec.D / a**2
