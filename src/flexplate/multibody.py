@@ -344,6 +344,11 @@ class Multibody(PlateSystem):
     def strain_energy(self, q) -> float:
         return super().strain_energy(q[: self.n_plate])
 
+    def load_power(self, q, v, t) -> float:
+        """The plate's loads and damping (the bodies carry only their weight, whose potential
+        is in the energy)."""
+        return super().load_power(q[: self.n_plate], v[: self.n_plate], t)
+
     def gravity_potential(self, q) -> float:
         Vp = super().gravity_potential(q[: self.n_plate])
         if self.gravity is None:

@@ -131,6 +131,13 @@ class Reduction:
         u[self.fixed] = w[self.fixed]
         q[:] = self.to_space(u)
 
+    def support_power(self, r: np.ndarray, v: np.ndarray) -> float:
+        """``r . v`` over the fixed coordinates (plate axes): the power of the reactions ``r``
+        (the residual of the equations of motion) at the supports and prescribed coordinates."""
+        if self.R is None:
+            return float(r[self.fixed] @ v[self.fixed])
+        return float(r @ v - self.vector(r) @ self.vector(v))
+
     def stacked(self, other: "Reduction") -> "Reduction":
         """This basis followed by ``other`` (a block-diagonal basis; same rotation)."""
         R = self.R if self.R is not None else other.R

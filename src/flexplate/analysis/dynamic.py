@@ -38,7 +38,12 @@ from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
 
 
 class DynamicsError(FlexplateError):
-    """A time step failed even after cutting it; names the time and what failed."""
+    """A time step failed even after cutting it, or the run left its energy bound; names the
+    time and what failed. ``result`` holds every step computed before (a DynamicResult)."""
+
+    def __init__(self, message: str, result: "DynamicResult | None" = None):
+        super().__init__(message)
+        self.result = result
 
 
 @dataclass(frozen=True)
@@ -67,6 +72,15 @@ class DynamicSettings:
         Keep every k-th state in the result.
     solver : str
         Factorization backend.
+    energy_tol : float
+        The run stops (``DynamicsError``) when the energy balance ``E - E0 - W`` (W: the work
+        of the loads, the supports' reactions and the damping) has grown beyond this fraction
+        of the run's energy scale: energy created by the integration, a blow-up. Numerical
+        dissipation (rho_inf < 1) lowers E and is not bounded.
+    energy_step_tol : float
+        A step that would create more than this fraction of the energy scale (and most of the
+        step's energy flow) is rejected and cut: Newton has found a spurious root (for a thin,
+        flexible plate typically a corner folded through its thickness) rather than the motion.
     """
 
     dt: float
@@ -79,8 +93,15 @@ class DynamicSettings:
     rayleigh: tuple = (0.0, 0.0)
     save_every: int = 1
     solver: str = "auto"
+    energy_tol: float = 0.1
+    energy_step_tol: float = 0.1
 
     def __post_init__(self):
+        for name in ("energy_tol", "energy_step_tol"):
+            val = getattr(self, name)
+            if not (isinstance(val, (int, float)) and np.isfinite(val) and val > 0):
+                raise InputError(f"{name} = {val!r} is not allowed; allowed: a number > 0 (a fraction of the "
+                                 "energy scale)")
         if not (self.dt > 0 and np.isfinite(self.dt)):
             raise InputError(f"dt = {self.dt!r} is not allowed; allowed: a time step > 0")
         if not (self.t_end > 0 and np.isfinite(self.t_end)):
@@ -115,11 +136,20 @@ class DynamicResult:
     momentum: list = field(default_factory=list)
     angular_momentum: list = field(default_factory=list)
     iterations: list = field(default_factory=list)
+    work: list = field(default_factory=list)
+    energy_scale: float = 0.0
 
     @property
     def energy(self) -> np.ndarray:
         """Total mechanical energy per step [J]."""
         return np.array(self.kinetic) + np.array(self.strain) + np.array(self.gravity)
+
+    @property
+    def energy_balance(self) -> np.ndarray:
+        """``(E - E0 - W) / energy_scale`` per step: the energy the integration created (> 0) or
+        dissipated (< 0), W the work of loads, supports and damping since the start."""
+        E = self.energy
+        return (E - E[0] - np.array(self.work)) / max(self.energy_scale, 1e-300)
 
 
 def rigid_velocity(model: Model, q, omega, v_origin=(0.0, 0.0, 0.0), origin=(0.0, 0.0, 0.0)):
@@ -150,6 +180,7 @@ class PlateSystem:
         self.el = model.kernel
         self.gravity = None if gravity is None else tuple(gravity)
         self.terms = list(loads) + ([Gravity(self.gravity)] if gravity is not None else [])
+        self.loads = list(loads)
         self.lam_t = load_factor or (lambda t: 1.0)
         alpha_r, beta_r = rayleigh
         self.C0 = None
@@ -207,6 +238,17 @@ class PlateSystem:
         """Holonomic constraints ``Phi(q, t) = 0`` solved with multipliers:
         ``(Phi, G = dPhi/dq, Hessian(lam) -> sparse, Phi_t, Phi_tt)``, or None."""
         return None
+
+    def load_power(self, q, v, t) -> float:
+        """Power of the loads (gravity excluded: its potential is in the energy) minus the
+        damping's dissipation at the state ``(q, v)`` [W]."""
+        P = 0.0
+        if self.loads:
+            fe, _ = evaluate_loads(self.model, self.loads, q)
+            P += self.lam_t(t) * float(fe @ v)
+        if self.C0 is not None:
+            P -= float(v @ (self.C0 @ v))
+        return P
 
     # invariants
     def strain_energy(self, q) -> float:
@@ -295,6 +337,7 @@ def integrate(
     if con is None:
         try:
             a += red.expand(factorize(red.matrix(M), settings.solver)(-red.vector(f + M @ a)))
+            r0 = M @ a + f
         except RuntimeError:
             raise DynamicsError("the mass matrix of the free coordinates is singular: some coordinates carry "
                                 "no inertia (fix them, or check the density and the rigid bodies)") from None
@@ -302,66 +345,135 @@ def integrate(
             raise DynamicsError("the mass matrix of the free coordinates is singular (non-finite accelerations)")
     else:
         v += red.expand(_project_velocity(M, con, v, red) - red.vector(v))
-        a += red.expand(_initial_acceleration(M, f, con, v, a, red) - red.vector(a))
+        af0, lam0 = _initial_acceleration(M, f, con, v, a, red)
+        a += red.expand(af0 - red.vector(a))
+        r0 = M @ a + f + con[1].T @ lam0
     abar = a.copy()
     res = DynamicResult()
+    mon = _EnergyMonitor(sysm, settings, q, v, M, red.support_power(r0, v), res)
 
-    def record(qq, vv, MM, iters):
+    def record(qq, vv, MM, iters, energies):
         res.t.append(t)
-        res.kinetic.append(0.5 * float(vv @ (MM @ vv)))
-        res.strain.append(sysm.strain_energy(qq))
-        res.gravity.append(sysm.gravity_potential(qq))
+        res.kinetic.append(energies[0])
+        res.strain.append(energies[1])
+        res.gravity.append(energies[2])
+        res.work.append(mon.W)
         p, L = sysm.momenta(qq, vv, MM)
         res.momentum.append(p)
         res.angular_momentum.append(L)
         res.iterations.append(iters)
+        res.energy_scale = mon.scale
         if (len(res.t) - 1) % settings.save_every == 0:
             res.q.append(qq.copy())
             res.v.append(vv.copy())
             res.frames.append(sysm.state())
 
-    record(q, v, M, 0)
+    record(q, v, M, 0, mon.E)
     dt = settings.dt
     n_steps = int(round(settings.t_end / dt))
     step = 0
     if checkpoint is not None and resume:
         loaded = _load_checkpoint(checkpoint, sysm, res)
         if loaded is not None:
-            t, step, q, v, a, abar = loaded
+            t, step, q, v, a, abar, monitor = loaded
+            mon.restore(monitor, q, v, sysm.mass(q))
     coef = (am, af, gamma, beta)
+    h_min = dt / 2**settings.max_cuts
     while step < n_steps:
-        h = dt
-        for _cut in range(settings.max_cuts + 1):
+        # from t to the next grid time, cutting the step (and its sub-steps) as needed
+        t_target, h = t + dt, dt
+        while t < t_target - 1e-12 * dt:
+            h = min(h, t_target - t)
             out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings)
-            if out is not None:
-                break
-            h /= 2
-        else:
-            why = getattr(sysm, "last_failure", None) or "Newton did not converge"
-            raise DynamicsError(
-                f"time step from t = {t:.6g} s failed after {settings.max_cuts} cuts of dt = {dt:g} s: {why}"
-            )
-        qn, vn, an, abn, iters = out
-        # sub-steps after a cut: continue with the small step up to the grid time
-        t_target = t + dt
-        while True:
-            t += h
-            q, v, a, abar = sysm.rebase(qn, vn, an, abn)
-            if t >= t_target - 1e-12 * dt:
-                break
-            out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings)
+            why = None
             if out is None:
                 why = getattr(sysm, "last_failure", None) or "Newton did not converge"
-                raise DynamicsError(f"time step at t = {t:.6g} s failed with the cut step {h:g} s: {why}")
-            qn, vn, an, abn, iters = out
+            else:
+                why = mon.try_accept(out, t + h, h)
+            if why is not None:
+                sysm.last_failure = None
+                if h / 2 < h_min * (1 - 1e-9):
+                    raise DynamicsError(f"time step from t = {t:.6g} s failed after {settings.max_cuts} cuts of "
+                                        f"dt = {dt:g} s: {why}", res)
+                h /= 2
+                continue
+            qn, vn, an, abn, iters, _, _ = out
+            t += h
+            q, v, a, abar = sysm.rebase(qn, vn, an, abn)
+            mon.accept()
         t = t_target
         step += 1
-        record(q, v, sysm.mass(q), iters)
+        record(q, v, sysm.mass(q), iters, mon.E)
+        bal = mon.balance()
+        if bal > settings.energy_tol:
+            raise DynamicsError(
+                f"the energy balance left its bound at t = {t:.6g} s: E - E0 - W = {bal * mon.scale:.3g} J, "
+                f"{bal:.3g} of the energy scale {mon.scale:.3g} J (energy_tol = {settings.energy_tol:g}); the "
+                "integration created that energy: it diverged (a smaller dt, or rho_inf < 1)", res)
         if checkpoint is not None and (step % checkpoint_every == 0 or step == n_steps):
-            _save_checkpoint(checkpoint, t, step, q, v, a, abar, sysm, res)
+            _save_checkpoint(checkpoint, t, step, q, v, a, abar, sysm, res, mon.state())
         if progress is not None:
             progress(t)
     return res
+
+
+class _EnergyMonitor:
+    """The energy balance of a run: ``E = T + V_strain + V_gravity`` against the work ``W`` of
+    the loads, the supports (reaction times velocity on the fixed coordinates) and the
+    damping, integrated by the trapezoidal rule over each step."""
+
+    def __init__(self, sysm, settings, q, v, M, p_support, res):
+        self.sysm, self.s = sysm, settings
+        self.E = self._energies(q, v, M)
+        self.E0 = sum(self.E)
+        self.Vg0 = self.E[2]
+        self.P = sysm.load_power(q, v, 0.0) + p_support
+        self.W = 0.0
+        self.scale = self._scale(self.E, 0.0)
+        self._pending = None
+
+    def _energies(self, q, v, M):
+        return (0.5 * float(v @ (M @ v)), self.sysm.strain_energy(q), self.sysm.gravity_potential(q))
+
+    def _scale(self, E, W):
+        # the energy that moves around: kinetic and strain, the potential released, the work done
+        return max(E[0] + abs(E[1]), abs(E[2] - self.Vg0), abs(W))
+
+    def try_accept(self, out, t1, h):
+        """None if the step's energy is plausible (then ``accept`` keeps it), else why not."""
+        qn, vn, _, _, _, Mn, p_support = out
+        E = self._energies(qn, vn, Mn)
+        P = self.sysm.load_power(qn, vn, t1) + p_support
+        W = self.W + 0.5 * (self.P + P) * h
+        gain = (sum(E) - sum(self.E)) - (W - self.W)
+        # a spurious root creates energy out of nothing: most of the step's energy flow, and far
+        # more than the run's energy so far (measured on a flapping plate pendulum: 9.4 times the
+        # scale and all of the flow, against at most 8e-4 and 8 % for the accepted steps); the
+        # quadrature of the work at the start of a motion may reach a few per cent of a scale that
+        # is still small, but never the flow
+        flow = sum(abs(e1 - e0) for e1, e0 in zip(E, self.E)) + abs(W - self.W)
+        if not np.isfinite(gain) or (gain > self.s.energy_step_tol * self.scale and gain > 0.5 * flow):
+            return (f"the step would create {gain:.3g} J of energy ({gain / max(self.scale, 1e-300):.3g} of the "
+                    "energy scale): a spurious solution of the step's equations")
+        self._pending = (E, P, W, max(self.scale, self._scale(E, W)))
+        return None
+
+    def accept(self):
+        self.E, self.P, self.W, self.scale = self._pending
+
+    def balance(self) -> float:
+        return (sum(self.E) - self.E0 - self.W) / max(self.scale, 1e-300)
+
+    def state(self) -> np.ndarray:
+        return np.array([self.E0, self.Vg0, self.P, self.W, self.scale])
+
+    def restore(self, state, q, v, M):
+        self.E = self._energies(q, v, M)
+        if state is None:  # a checkpoint without it: balanced at the resumed step
+            self.W, self.P = sum(self.E) - self.E0, 0.0
+            self.scale = max(self.scale, self._scale(self.E, self.W))
+            return
+        self.E0, self.Vg0, self.P, self.W, self.scale = (float(x) for x in state)
 
 
 def _kkt_solve(S, G, rhs_dyn, rhs_con):
@@ -396,14 +508,14 @@ def _initial_acceleration(M, f, con, v, a, red):
     # acceleration-level constraint: G a + v^T H_k v + Phi_tt = 0
     quad = H.quadratic(v) if H is not None else 0.0
     rhs_c = -(quad + Phi_tt) - (G @ a - Gf @ red.vector(a))
-    af_, _ = _kkt_solve(red.matrix(M), Gf, -red.vector(f + M @ a), rhs_c)
-    return af_
+    af_, lam = _kkt_solve(red.matrix(M), Gf, -red.vector(f + M @ a), rhs_c)
+    return af_, lam
 
 
-_HISTORY = ("t", "kinetic", "strain", "gravity", "momentum", "angular_momentum", "iterations")
+_HISTORY = ("t", "kinetic", "strain", "gravity", "momentum", "angular_momentum", "iterations", "work")
 
 
-def _save_checkpoint(path, t, step, q, v, a, abar, el, res):
+def _save_checkpoint(path, t, step, q, v, a, abar, el, res, monitor=None):
     # el: anything with state()/set_state() (an element or a PlateSystem)
     import io as _io
 
@@ -416,6 +528,8 @@ def _save_checkpoint(path, t, step, q, v, a, abar, el, res):
     if state is not None:
         arrays["frames"] = state
         arrays["s_frames"] = np.asarray([f for f in res.frames])
+    if monitor is not None:
+        arrays["monitor"] = monitor
     np.savez(buf, t=t, step=step, q=q, v=v, a=a, abar=abar, **arrays)
     write_text(path, buf.getvalue())
 
@@ -438,7 +552,11 @@ def _load_checkpoint(path, el, res):
             res.frames = list(d["s_frames"])
         else:
             res.frames = [None] * len(res.q)
-        return float(d["t"]), int(d["step"]), d["q"].copy(), d["v"].copy(), d["a"].copy(), d["abar"].copy()
+        monitor = d["monitor"].copy() if "monitor" in d else None
+        if len(res.work) != len(res.t):  # a checkpoint without the work history
+            res.work = [0.0] * len(res.t)
+        return (float(d["t"]), int(d["step"]), d["q"].copy(), d["v"].copy(), d["a"].copy(), d["abar"].copy(),
+                monitor)
     except (OSError, KeyError, ValueError) as exc:
         raise DynamicsError(f"checkpoint {path} cannot be read ({exc}); delete it to start over") from None
 
@@ -498,13 +616,13 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
             M = sysm.mass(q1)
             f, K, Ct = sysm.forces(q1, v1, t1, True)
             con = sysm.constraints(q1, t1)
-            r = M @ a1 + f
+            r_full = M @ a1 + f
             if con is not None:
                 Phi, G, H, _, _ = con
                 if lam is None:
                     lam = np.zeros(G.shape[0])
-                r = r + G.T @ lam
-            r = red.vector(r)
+                r_full = r_full + G.T @ lam
+            r = red.vector(r_full)
             if scale is None:
                 # |M v| / h: the force that would stop the motion within the step, a floor for
                 # a (near-)rigid motion whose inertia and elastic forces both vanish
@@ -517,7 +635,7 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
             return None
         hist.append(nr / scale + nc)
         if (nr <= s.tol * scale and nc <= s.tol) or _stagnated(hist):
-            return q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it
+            return q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it, M, red.support_power(r_full, v1)
         S = M + bp * K
         if Ct is not None:
             S = S + gp * Ct
