@@ -281,8 +281,18 @@ def test_mutated_models_run_or_fail_cleanly(tmp_path_factory, changes):
     try:
         spec = modelfile.build(modelfile.check_document(doc, src))
         summary = modelfile.run(spec, out, quiet=True, echo=lambda s: None)
-    except FlexplateError:
-        assert not any(out.iterdir()), "a rejected or failed model must not leave partial results"
+    except FlexplateError as exc:
+        if exc.exit_code == 2:
+            assert not any(out.iterdir()), "a rejected model must not leave partial results"
+            return
+        # a run that failed (diverged, did not converge) keeps what converged and says so
+        import json
+
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["status"] == "failed" and summary["analyses"][-1]["status"] == "failed"
+        files = {p.name for p in out.iterdir()}
+        for a in summary["analyses"]:
+            assert set(a["files"]) <= files
         return
     files = {p.name for p in out.iterdir()}
     assert not [f for f in files if f.startswith(".")], files  # no temporary files left

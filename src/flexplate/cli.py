@@ -410,7 +410,10 @@ def main(argv=None) -> int:
                 "run": cmd_run, "view": cmd_view, "example": cmd_example}[args.command](args)
     except FlexplateError as exc:
         print(f"flexplate: error: {exc}", file=sys.stderr)
-        return 2
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("flexplate: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

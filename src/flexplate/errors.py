@@ -4,6 +4,20 @@
 class FlexplateError(ValueError):
     """A user input or model error; the CLI prints its message and exits 2."""
 
+    exit_code = 2
+
+
+class AnalysisFailure(FlexplateError):
+    """An analysis ran but its result cannot be trusted (it diverged, or did not converge):
+    the CLI prints the message and exits 1; what did converge is kept (``partial``) and the
+    model-file runs write it, marked as failed."""
+
+    exit_code = 1
+
+    def __init__(self, message: str, partial=None):
+        super().__init__(message)
+        self.partial = partial
+
 
 class InputError(FlexplateError):
     """A value outside its allowed range, named with what is allowed."""

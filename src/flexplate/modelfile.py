@@ -57,7 +57,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import FlexplateError, InputError
+from .errors import AnalysisFailure, FlexplateError, InputError
 
 ANALYSIS_TYPES = ("modal", "static", "nonlinear_static", "buckling", "dynamic")
 #: rigid bodies and joints (flexplate.multibody)
@@ -193,10 +193,17 @@ class Source:
     text: str = ""
     lines: dict = field(default_factory=dict)
 
-    def error(self, path: str, message: str) -> ModelFileError:
+    def _located(self, path: str, message: str) -> str:
         line = line_of(self.lines, path) if path else None
         where = f"{self.name}:{line}" if line else self.name
-        return ModelFileError(f"{where}: {path}: {message}" if path else f"{where}: {message}")
+        return f"{where}: {path}: {message}" if path else f"{where}: {message}"
+
+    def error(self, path: str, message: str) -> ModelFileError:
+        return ModelFileError(self._located(path, message))
+
+    def failure(self, path: str, message: str) -> AnalysisFailure:
+        """A run-time failure of the analysis at ``path`` (exit status 1), located like an error."""
+        return AnalysisFailure(self._located(path, message))
 
 
 # -- value checkers -------------------------------------------------------------------
@@ -601,6 +608,8 @@ def _dynamic_schema():
         "rayleigh": (Pair(), tuple(d["rayleigh"])),
         "save_every": (Int(1), d["save_every"]),
         "solver": (Solver(), d["solver"]),
+        "energy_tol": (POSITIVE, d["energy_tol"]),
+        "energy_step_tol": (POSITIVE, d["energy_step_tol"]),
         "gravity": (Vec3(), None),
         "initial_velocity": (RigidVelocityTable(), None),
         "pin": (Points(single=True), ()),
@@ -1139,7 +1148,7 @@ class DynamicRunner:
         return step
 
     def __call__(self, spec, a, out, prog):
-        from .analysis.dynamic import DynamicSettings, integrate
+        from .analysis.dynamic import DynamicsError, DynamicSettings, integrate
         from .io import write_json
         from .post import vtk
 
@@ -1149,7 +1158,8 @@ class DynamicRunner:
         out.mkdir(parents=True, exist_ok=True)
         settings = DynamicSettings(dt=s["dt"], t_end=s["n_steps"] * s["dt"], rho_inf=s["rho_inf"],
                                    method=s["method"], tol=s["tol"], max_iter=s["max_iter"], max_cuts=s["max_cuts"],
-                                   rayleigh=s["rayleigh"], save_every=s["save_every"], solver=s["solver"])
+                                   rayleigh=s["rayleigh"], save_every=s["save_every"], solver=s["solver"],
+                                   energy_tol=s["energy_tol"], energy_step_tol=s["energy_step_tol"])
         ckpt, meta = out / f"{a.name}.ckpt", out / f"{a.name}.ckpt.json"
         n_plate = model.kernel.n_dofs
         start = self._resume_state(spec, a, n_plate if system is None else system.n, ckpt, meta) if spec.resume else 0
@@ -1163,10 +1173,16 @@ class DynamicRunner:
             load_factor = lambda t: min(t / T, 1.0)  # noqa: E731
         prog.total, prog.done = s["n_steps"], start
         t0 = time.perf_counter()
-        res = integrate(model if system is None else system, settings, v0=v0, loads=[t for _, t in spec.load_terms],
-                        gravity=s["gravity"], load_factor=load_factor, prescribed=prescribed,
-                        progress=lambda t: prog.step(f"t = {t:.6g} s"),
-                        checkpoint=ckpt, checkpoint_every=s["checkpoint_every"], resume=spec.resume)
+        failure = None
+        try:
+            res = integrate(model if system is None else system, settings, v0=v0,
+                            loads=[t for _, t in spec.load_terms], gravity=s["gravity"], load_factor=load_factor,
+                            prescribed=prescribed, progress=lambda t: prog.step(f"t = {t:.6g} s"),
+                            checkpoint=ckpt, checkpoint_every=s["checkpoint_every"], resume=spec.resume)
+        except DynamicsError as exc:
+            if exc.result is None:
+                raise
+            failure, res = str(exc), exc.result  # write every step that converged, then report
         seconds = time.perf_counter() - t0
         el = model.kernel
         k_saved = list(range(0, len(res.t), s["save_every"]))[: len(res.q)]
@@ -1200,7 +1216,7 @@ class DynamicRunner:
         doc = {**_header(spec, a, model),
                "settings": {k: s[k] for k in ("dt", "t_end", "rho_inf", "method", "tol", "max_iter", "max_cuts",
                                               "rayleigh", "save_every", "solver", "gravity", "load_factor",
-                                              "ramp_time", "checkpoint_every")},
+                                              "ramp_time", "checkpoint_every", "energy_tol", "energy_step_tol")},
                "coefficients": dict(zip(("alpha_m", "alpha_f", "gamma", "beta"), settings.coefficients())),
                "initial_velocity": s["initial_velocity"], "initial_mode": self.modes.get(a.index),
                "n_steps": s["n_steps"], "resumed_from_step": start or None,
@@ -1211,13 +1227,20 @@ class DynamicRunner:
                "energy": {"initial": float(E[0]), "final": float(E[-1]), "max_drift": drift,
                           "gravity_released": released,
                           "balance": drift / released if released > 0 else None,
+                          "work": float(res.work[-1]), "scale": float(res.energy_scale),
+                          "created_max": float(res.energy_balance.max()),
+                          "created_note": "max of (E - E0 - W) / scale, W the work of loads, supports and damping; "
+                                          "the run stops above energy_tol",
                           "kinetic_final": float(res.kinetic[-1]), "strain_final": float(res.strain[-1]),
                           "gravity_final": float(res.gravity[-1]),
                           "note": "kinetic + strain + gravity; the work of [[load]] tables is not included"},
                "momentum": {"initial": P[0].tolist(), "final": P[-1].tolist()},
                "angular_momentum": {"initial": L[0].tolist(), "final": L[-1].tolist()},
                "newton_iterations": {"max": int(max(res.iterations)), "total": int(sum(res.iterations))},
-               "final_displacement": vtk.displacements(model, plate_q[-1])}
+               "final_displacement": vtk.displacements(model, plate_q[-1]),
+               "status": "failed" if failure else "completed"}
+        if failure:
+            doc["error"] = failure
         if system is not None:
             doc["rigid_bodies"] = [
                 {"name": b["name"], "mass": b["mass"], "inertia": list(b["inertia"]),
@@ -1237,6 +1260,9 @@ class DynamicRunner:
         summary = {"name": a.name, "type": a.type, "files": files,
                    "t_end": float(res.t[-1]), "steps": len(res.t) - 1, "energy_drift": drift,
                    "energy_balance": doc["energy"]["balance"], "resumed_from_step": start or None}
+        if failure:
+            raise AnalysisFailure(f"{failure}; the {len(res.t) - 1} steps to t = {res.t[-1]:.6g} s are written",
+                                  summary)
         bal = f", energy balance {doc['energy']['balance']:.3g} of the potential released" if released > 0 else ""
         lines = [f"{a.name}: dynamic ({s['method']}, rho_inf = {s['rho_inf']:g}), {len(res.t) - 1} steps of "
                  f"dt = {s['dt']:g} s to t = {res.t[-1]:.6g} s"
@@ -1457,18 +1483,7 @@ class MultibodyBlock:
     def _equilibrium(system, settings, prog):
         from .analysis.constrained import equilibrium
 
-        orig = system.rebase
-
-        def rebase(*args):  # called once per converged increment: the progress hook
-            r = orig(*args)
-            prog.step("load increment")
-            return r
-
-        system.rebase = rebase
-        try:
-            return equilibrium(system, settings)
-        finally:
-            del system.rebase
+        return equilibrium(system, settings, progress=lambda lam: prog.step(f"load factor {lam:.4g}"))
 
     # -- the runs ----------------------------------------------------------------------
     def __call__(self, spec, a, out, prog):
@@ -2205,37 +2220,38 @@ def _run_static(spec, a, model, out, prog):
 
 
 def _run_nonlinear(spec, a, model, out, prog):
-    from .analysis.nonlinear import NewtonSettings, solve_static
+    from .analysis.nonlinear import ConvergenceError, NewtonSettings, solve_static
     from .post import vtk
 
     kernel = model.kernel
-    orig = kernel.rebase
-
-    def rebase(q):  # called once per converged increment: the progress hook
-        r = orig(q)
-        prog.step("load increment")
-        return r
-
-    kernel.rebase = rebase
     state = kernel.state()  # the DKT's nodal frames: the model's reference for the blocks after this one
+    failure = None
     try:
-        path = solve_static(model, [t for _, t in spec.load_terms], NewtonSettings(**a.settings))
+        path = solve_static(model, [t for _, t in spec.load_terms], NewtonSettings(**a.settings),
+                            progress=lambda lam: prog.step(f"load factor {lam:.4g}"))
+    except ConvergenceError as exc:
+        if exc.partial is None:
+            raise
+        failure, path = str(exc), exc.partial  # write the converged increments, then report
     finally:
-        del kernel.rebase
         kernel.set_state(state)
     lam = [float(v) for v in path.load_factors]
     umax = [float(np.linalg.norm(vtk.displacements(model, q), axis=1).max()) for q in path.states]
     iters = [len(h) for h in path.residuals]
     final = vtk.displacements(model, path.q)
     doc = {**_header(spec, a, model), "load_factors": lam, "max_displacement": umax, "iterations": iters,
-           "final_displacement": final}
+           "final_displacement": final, "status": "failed" if failure else "completed"}
+    if failure:
+        doc["error"] = failure
     files = _write(out, a, doc,
                    lambda: _csv([(k, lam[k], umax[k], iters[k]) for k in range(len(lam))],
                                 ["step", "load_factor", "max_displacement", "iterations"]),
                    lambda p, fmt: vtk.write_series(p.parent, a.name, model, path.states, lam, fmt))
-    return ({"name": a.name, "type": a.type, "files": files, "load_factors": lam},
-            [f"{a.name}: nonlinear static, {len(lam) - 1} increments to load factor {lam[-1]:.6g}, "
-             f"max |u| = {umax[-1]:.6g} m"])
+    summary = {"name": a.name, "type": a.type, "files": files, "load_factors": lam}
+    if failure:
+        raise AnalysisFailure(f"{failure}; the {len(lam) - 1} converged increments are written", summary)
+    return (summary, [f"{a.name}: nonlinear static, {len(lam) - 1} increments to load factor {lam[-1]:.6g}, "
+                      f"max |u| = {umax[-1]:.6g} m"])
 
 
 def _run_buckling(spec, a, model, out, prog):
@@ -2295,6 +2311,17 @@ def run(spec: ModelSpec, out, quiet: bool = False, echo=print, resume: bool = Fa
                 summary, lines = r if isinstance(r, tuple) else (r, [])
             else:
                 summary, lines = RUNNERS[a.type](spec, a, spec.model(a.subproblem), out, prog)
+        except AnalysisFailure as exc:
+            # the analysis diverged or did not converge: what converged is written (exc.partial names
+            # the files), summary.json says which analysis failed and why, the run exits 1
+            failed = {"name": a.name, "type": a.type, "files": [], **(exc.partial if isinstance(exc.partial, dict)
+                                                                     else {}), "status": "failed", "error": str(exc)}
+            results.append(failed)
+            write_json(out / "summary.json", {"model": spec.source.name, "title": spec.title,
+                                              "element": spec.element_name, "mesh": _mesh_info(spec),
+                                              "analyses": results, "status": "failed",
+                                              "seconds": round(time.perf_counter() - t0, 3)})
+            raise spec.source.failure(f"{a.path}.type", f"the {a.type} analysis {a.name!r} failed: {exc}") from None
         except (RuntimeError, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
             # a singular factorization (a mechanism the rigid-motion check cannot see), no eigen-convergence,
             # non-finite matrices (LAPACK refuses them with a ValueError: e.g. a denormal thickness)
@@ -2306,7 +2333,8 @@ def run(spec: ModelSpec, out, quiet: bool = False, echo=print, resume: bool = Fa
         for line in lines:
             echo(line)
     summary = {"model": spec.source.name, "title": spec.title, "element": spec.element_name,
-               "mesh": _mesh_info(spec), "analyses": results, "seconds": round(time.perf_counter() - t0, 3)}
+               "mesh": _mesh_info(spec), "analyses": results, "status": "completed",
+               "seconds": round(time.perf_counter() - t0, 3)}
     write_json(out / "summary.json", summary)
     return summary
 

@@ -274,10 +274,11 @@ def linear_equilibrium(system, t: float = 0.0):
     return red.expand(x[: red.n_free]), x[red.n_free:]
 
 
-def equilibrium(system, settings: NewtonSettings = NewtonSettings(), q0=None, t: float = 0.0) -> Equilibrium:
+def equilibrium(system, settings: NewtonSettings = NewtonSettings(), q0=None, t: float = 0.0,
+                progress=None) -> Equilibrium:
     """Static equilibrium of a constrained system under ``lam`` times its loads and gravity,
     followed from ``lam = 0`` (configuration ``q0``, default the system's reference) to
-    ``settings.target`` by load control.
+    ``settings.target`` by load control; ``progress(lam)`` after every converged increment.
 
     Raises
     ------
@@ -300,7 +301,7 @@ def equilibrium(system, settings: NewtonSettings = NewtonSettings(), q0=None, t:
     x = np.concatenate([q, prob.multipliers(q, settings.target / settings.n_steps)])
     ref = max(np.linalg.norm(prob.external(q)) * abs(settings.target), 1e-300)
     path = StaticPath([0.0], [x.copy()], [[]], [prob.state()], [[]], [[]])
-    path = _load_control(prob, x, settings, ref, path, 0.0)
+    path = _load_control(prob, x, settings, ref, path, 0.0, progress)
     n = system.n
     return Equilibrium(path.load_factors, [s[:n] for s in path.states], [s[n:] for s in path.states],
                        path.frames, path.residuals)

@@ -31,19 +31,25 @@ from typing import Callable
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import FlexplateError, InputError
+from ..errors import AnalysisFailure, InputError
 from ..loads import evaluate_loads
 from ..model import Model
 from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
 
 
-class DynamicsError(FlexplateError):
+class DynamicsError(AnalysisFailure):
     """A time step failed even after cutting it, or the run left its energy bound; names the
-    time and what failed. ``result`` holds every step computed before (a DynamicResult)."""
+    time and what failed. ``result`` holds every step computed before (a DynamicResult).
+    Without it (an inconsistent initial state, a singular mass, an unreadable checkpoint) the
+    model is at fault: exit status 2."""
 
     def __init__(self, message: str, result: "DynamicResult | None" = None):
-        super().__init__(message)
+        super().__init__(message, result)
         self.result = result
+
+    @property
+    def exit_code(self) -> int:  # type: ignore[override]
+        return 1 if self.result is not None else 2
 
 
 @dataclass(frozen=True)

@@ -11,14 +11,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import FlexplateError, InputError
+from ..errors import AnalysisFailure, InputError
 from ..loads import evaluate_loads
 from ..model import Model
 from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
 
 
-class ConvergenceError(FlexplateError):
-    """Newton's method failed even after cutting the step to the minimum."""
+class ConvergenceError(AnalysisFailure):
+    """Newton's method failed even after cutting the step to the minimum; ``partial`` is the
+    equilibrium path up to the last converged increment (a StaticPath)."""
 
 
 @dataclass(frozen=True)
@@ -201,10 +202,10 @@ def _newton(prob: _Problem, q, lam, s: NewtonSettings, ref):
 
 
 def solve_static(model: Model, loads, settings: NewtonSettings = NewtonSettings(), q0=None,
-                 lam0: float = 0.0) -> StaticPath:
+                 lam0: float = 0.0, progress=None) -> StaticPath:
     """Follow the equilibrium path from ``q0`` (default: reference) under ``lam * loads``,
     from the load factor ``lam0`` (the factor at which ``q0`` is in equilibrium) to
-    ``settings.target``.
+    ``settings.target``; ``progress(lam)`` is called after every converged increment.
 
     Raises
     ------
@@ -223,11 +224,12 @@ def solve_static(model: Model, loads, settings: NewtonSettings = NewtonSettings(
     ref = max(np.linalg.norm(fe) * abs(settings.target), 1e-300)
     path = StaticPath([lam0], [q.copy()], [[]], [prob.state()], [[]], [[]])
     if settings.arc_length:
-        return _arc_length(prob, q, settings, ref, path)
-    return _load_control(prob, q, settings, ref, path, lam0)
+        return _arc_length(prob, q, settings, ref, path, progress)
+    return _load_control(prob, q, settings, ref, path, lam0, progress)
 
 
-def _load_control(prob, q, settings: NewtonSettings, ref, path: StaticPath, lam0: float) -> StaticPath:
+def _load_control(prob, q, settings: NewtonSettings, ref, path: StaticPath, lam0: float,
+                  progress=None) -> StaticPath:
     """Load-controlled increments with step cutting, from ``q`` at ``lam0`` to the target.
 
     ``prob`` is any problem with ``residual_and_tangent``, ``update``, ``solve``,
@@ -251,7 +253,7 @@ def _load_control(prob, q, settings: NewtonSettings, ref, path: StaticPath, lam0
             if cuts > settings.max_cuts:
                 raise ConvergenceError(
                     f"Newton failed at load factor {lam + step:.6g} (last converged {lam:.6g}) after "
-                    f"{settings.max_cuts} step cuts; residual history {['%.2e' % h for h in hist[-5:]]}"
+                    f"{settings.max_cuts} step cuts; residual history {['%.2e' % h for h in hist[-5:]]}", path
                 )
             dlam = step / 2
             continue
@@ -264,6 +266,8 @@ def _load_control(prob, q, settings: NewtonSettings, ref, path: StaticPath, lam0
         path.energies.append(energy)
         path.corrections.append(steps)
         path.frames.append(prob.state())
+        if progress is not None:
+            progress(lam)
         if len(hist) <= 8:
             # an easy increment: grow back towards the initial step size
             dlam = min(step * 2.0, (settings.target - lam0) / settings.n_steps)
@@ -271,7 +275,7 @@ def _load_control(prob, q, settings: NewtonSettings, ref, path: StaticPath, lam0
     return path
 
 
-def _arc_length(prob: _Problem, q, s: NewtonSettings, ref, path):
+def _arc_length(prob: _Problem, q, s: NewtonSettings, ref, path, progress=None):
     """Crisfield's cylindrical arc length: ``|dq|^2 = dl^2`` on the free coordinates."""
     lam = 0.0
     r, K, fe = prob.residual_and_tangent(q, lam)
@@ -315,7 +319,7 @@ def _arc_length(prob: _Problem, q, s: NewtonSettings, ref, path):
                 break
             dl /= 2
         else:
-            raise ConvergenceError(f"arc length failed after load factor {lam:.6g}")
+            raise ConvergenceError(f"arc length failed after load factor {lam:.6g}", path)
         q = prob.rebase(qt)
         lam = lam + Dlam
         prev = Dq / np.linalg.norm(Dq)
@@ -323,6 +327,12 @@ def _arc_length(prob: _Problem, q, s: NewtonSettings, ref, path):
         path.states.append(q.copy())
         path.residuals.append(hist)
         path.frames.append(prob.state())
+        if progress is not None:
+            progress(lam)
+    if lam < s.target:
+        raise ConvergenceError(f"arc length reached load factor {lam:.6g} of the target {s.target:.6g} in "
+                               f"max_increments = {s.max_increments} increments; allowed: a larger "
+                               "max_increments or arc_length_radius", path)
     return path
 
 
