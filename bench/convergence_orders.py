@@ -1,21 +1,28 @@
 """Observed convergence order of the natural frequencies in the mesh size h.
 
-For every element x mesh pattern x boundary-condition family the lowest
+For every element x mesh pattern x boundary-condition family the eight lowest
 transverse frequencies are computed on meshes of ``n = 4, 8, 16, 32, 64``
 cells per unit length (h = 1/n) and compared with a Rayleigh-Ritz reference
-of high degree (``flexplate.reference.ritz.ritz_transverse``; docs/ritz.md).
+of high degree (``flexplate.reference.ritz.ritz_transverse``, docs/ritz.md).
 The observed order of mode k between the meshes n and 2n is
 
     p_k = log2(|e_k(n)| / |e_k(2n)|),   e_k = omega_k(h) / omega_k,ref - 1.
+
+A case whose worst order at the finest pair is below 1.8 is re-run on one more
+mesh (``--extend-to``, default 128) to tell a pre-asymptotic dip from a lower
+rate. At the finest mesh of every case the frequencies are solved a second
+time with another shift of the eigensolver; their difference estimates the
+round-off floor below which an error (and its order) means nothing.
 
 Run from the repository root::
 
     python bench/convergence_orders.py [--quick] [--json bench/convergence_orders.json]
 
-``--quick`` uses n = 4, 8, 16 and a lower Ritz degree (a smoke test, about a
-minute); the full run takes a few minutes on two cores. The JSON holds the
-frequencies, the signed relative errors per mesh and mode, the orders, a
-reference-free three-mesh order per mode and the reference of every case.
+``--quick`` (n = 4, 8, 16, Ritz degree 30, no extension) takes seconds; the
+full run takes several minutes on two cores. The JSON holds, per case, the
+frequencies and signed relative errors per mesh and mode, the orders, a
+reference-free three-mesh order, the reference, the round-off estimate and
+the worst orders.
 """
 
 from __future__ import annotations
@@ -25,10 +32,12 @@ import contextlib
 import json
 import math
 import platform
+import subprocess
 import sys
 import time
 from dataclasses import asdict, dataclass
-from functools import lru_cache
+from functools import cache
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -44,11 +53,21 @@ E, NU, RHO, THICKNESS = 1.0, 0.3, 1.0, 0.01
 SECTION = Section(Material(E=E, nu=NU, rho=RHO), thickness=THICKNESS)
 N_MODES = 8
 SECOND_ORDER = 1.8
+#: a mode whose |error| is below this fraction of the case's largest one is a
+#: near-cancellation of error terms: its "order" is not a rate
+SMALL_ERROR = 0.05
+#: errors below this multiple of the round-off (or reference) uncertainty are not rates
+NOISE_FACTOR = 10.0
+#: second eigensolver shift (units of omega0^2) for the round-off estimate (default -0.5)
+CHECK_SHIFT = -2.0
 TRIANGLES = ("dkt-spacar", "dkt-batoz")
 PATTERNS = ("/", "\\", "diamond", "star")
 FAMILIES = (("SSSS", 1.0), ("CCCC", 1.0), ("CFFF", 1.0), ("FFFF", 1.0), ("FFFF", 2.0))
-FULL = {"levels": (4, 8, 16, 32, 64), "degree": 60, "check_degree": 50}
-QUICK = {"levels": (4, 8, 16), "degree": 30, "check_degree": 25}
+#: symmetry class of the twisting modes per boundary condition (Ritz labels, docs/ritz.md):
+#: free plate antisymmetric about both mid-lines; cantilever antisymmetric about y = b/2 (torsion)
+TWIST_CLASS = {"FFFF": "AA", "CFFF": "-A"}
+FULL = {"levels": (4, 8, 16, 32, 64), "degree": 60, "check_degree": 50, "extend_to": 128}
+QUICK = {"levels": (4, 8, 16), "degree": 30, "check_degree": 25, "extend_to": 0}
 
 
 @dataclass(frozen=True)
@@ -97,7 +116,10 @@ def build_cases() -> list[Case]:
     return [Case(el, pat, bc, a, 1.0) for el, pat in combos for bc, a in FAMILIES]
 
 
-@lru_cache(maxsize=None)
+# ---------------------------------------------------------------------------
+# reference and finite-element frequencies
+# ---------------------------------------------------------------------------
+@cache
 def reference(bc: str, aspect: float, degree: int, check_degree: int) -> dict:
     """Ritz reference frequencies of one plate, with an error estimate.
 
@@ -110,14 +132,14 @@ def reference(bc: str, aspect: float, degree: int, check_degree: int) -> dict:
     degree : int
         Ritz degree of the reference values.
     check_degree : int
-        Lower degree; ``|Omega(degree) / Omega(check_degree) - 1|`` bounds the
-        reference's own relative error (nested spaces: the values decrease
+        Lower degree; ``|Omega(check_degree) / Omega(degree) - 1|`` estimates
+        the reference's own relative error (nested spaces: the values decrease
         monotonically with the degree towards the exact ones).
 
     Returns
     -------
     dict
-        ``Omega`` (dimensionless, ``omega / omega0`` with the length ``a``),
+        ``Omega`` (``omega / omega0``, ``omega0`` with the length ``a``),
         ``symmetry`` classes, ``uncertainty`` (relative) and the degrees.
     """
     hi = ritz_transverse(bc, aspect=aspect, nu=NU, degree=degree, n_modes=N_MODES)
@@ -164,7 +186,7 @@ def make_mesh(case: Case, n: int):
     return rectangle_triangles(nx, ny, case.a, case.b, pattern=case.pattern)
 
 
-def fe_frequencies(case: Case, n: int) -> dict:
+def fe_frequencies(case: Case, n: int, check_roundoff: bool = False) -> dict:
     """Lowest elastic transverse frequencies of a case on one mesh.
 
     Parameters
@@ -172,21 +194,37 @@ def fe_frequencies(case: Case, n: int) -> dict:
     case : Case
     n : int
         Cells per unit length.
+    check_roundoff : bool, optional
+        Solve a second time with the shift ``CHECK_SHIFT`` and record
+        ``|omega' / omega - 1|`` per mode as ``roundoff``.
 
     Returns
     -------
     dict
         ``omega`` [rad/s] (ascending, rigid modes excluded), ``dofs`` (free
-        coordinates) and ``seconds`` (wall time of model and solve).
+        coordinates), ``seconds`` (wall time of model and solve) and, if
+        asked, ``roundoff``.
     """
     t0 = time.perf_counter()
     model = Model(make_mesh(case, n), case.element, SECTION, bc=case.bc, subproblem="transverse")
-    res = modal(model, ModalSettings(n_modes=N_MODES, kind="transverse"))
+    omega = _solve(model, None)
+    out = {"omega": omega.tolist(), "dofs": int(model.n_free), "seconds": time.perf_counter() - t0}
+    if check_roundoff:
+        out["roundoff"] = np.abs(_solve(model, CHECK_SHIFT) / omega - 1.0).tolist()
+    return out
+
+
+def _solve(model: Model, shift: float | None) -> np.ndarray:
+    """The ``N_MODES`` lowest transverse circular frequencies of a model."""
+    res = modal(model, ModalSettings(n_modes=N_MODES, kind="transverse", shift=shift))
     if len(res.omega) < N_MODES:
-        raise RuntimeError(f"{case.label}, n={n}: only {len(res.omega)} transverse modes found")
-    return {"omega": res.omega.tolist(), "dofs": int(res.dofs), "seconds": time.perf_counter() - t0}
+        raise RuntimeError(f"only {len(res.omega)} transverse modes found")
+    return res.omega
 
 
+# ---------------------------------------------------------------------------
+# orders
+# ---------------------------------------------------------------------------
 def observed_orders(errors: np.ndarray) -> np.ndarray:
     """Orders ``log2(|e(n)| / |e(2n)|)`` of successive meshes.
 
@@ -209,9 +247,9 @@ def observed_orders(errors: np.ndarray) -> np.ndarray:
 def self_orders(omega: np.ndarray) -> np.ndarray:
     """Reference-free orders from three successive meshes (Richardson).
 
-    ``p = log2((w(n) - w(2n)) / (w(2n) - w(4n)))``: it needs no reference and
+    ``p = log2((w(n) - w(2n)) / (w(2n) - w(4n)))`` needs no reference and
     agrees with :func:`observed_orders` once the error behaves like ``C h^p``;
-    a large disagreement shows a pre-asymptotic mesh or a limited reference.
+    a disagreement shows a pre-asymptotic mesh or a limited reference.
 
     Parameters
     ----------
@@ -226,8 +264,7 @@ def self_orders(omega: np.ndarray) -> np.ndarray:
     d = omega[:-1] - omega[1:]
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = d[:-1] / d[1:]
-        p = np.log2(np.where(ratio > 0, ratio, np.nan))
-    return p
+        return np.log2(np.where(ratio > 0, ratio, np.nan))
 
 
 def sign_changes(errors: np.ndarray) -> np.ndarray:
@@ -247,69 +284,161 @@ def sign_changes(errors: np.ndarray) -> np.ndarray:
     return np.sign(errors[:-1]) * np.sign(errors[1:]) < 0
 
 
-def twisting_modes(ref: dict) -> list[int]:
-    """1-based numbers of the twisting modes of a free plate (class AA).
+def unreliable_modes(errors: np.ndarray, crossed: np.ndarray, noise: np.ndarray) -> dict[int, str]:
+    """Modes whose order at the finest pair is not a convergence rate, with the reason.
 
     Parameters
     ----------
+    errors : numpy.ndarray
+        ``(levels, modes)`` signed errors.
+    crossed : numpy.ndarray
+        ``(levels - 1, modes)`` sign changes (:func:`sign_changes`).
+    noise : numpy.ndarray
+        ``(modes,)`` relative uncertainty of the finest error (round-off plus reference).
+
+    Returns
+    -------
+    dict of int to str
+        1-based mode -> ``"sign change"`` (the error crossed zero between the
+        two finest meshes), ``"small"`` (|error| below ``SMALL_ERROR`` times the
+        largest of the case: cancelling error terms) or ``"noise"`` (below
+        ``NOISE_FACTOR`` times the uncertainty).
+    """
+    last = np.abs(errors[-1])
+    out = {}
+    for k in range(last.size):
+        if crossed[-1, k]:
+            out[k + 1] = "sign change"
+        elif last[k] < NOISE_FACTOR * noise[k]:
+            out[k + 1] = "noise"
+        elif last[k] < SMALL_ERROR * last.max():
+            out[k + 1] = "small"
+    return out
+
+
+def worst_order(orders_last: np.ndarray, skip: dict[int, str] | None = None) -> dict:
+    """Minimum order over the modes of one pair of meshes.
+
+    Parameters
+    ----------
+    orders_last : numpy.ndarray
+        ``(modes,)`` orders of the pair.
+    skip : dict of int to str, optional
+        1-based modes to leave out (:func:`unreliable_modes`).
+
+    Returns
+    -------
+    dict
+        ``order``, its 1-based ``mode`` and ``not_second_order`` (order below
+        ``SECOND_ORDER``); ``order`` None if every mode was skipped.
+    """
+    p = np.array(orders_last, dtype=float)
+    p[[k - 1 for k in (skip or {})]] = np.nan
+    if np.all(np.isnan(p)):
+        return {"order": None, "mode": None, "not_second_order": None}
+    k = int(np.nanargmin(p))
+    return {"order": float(p[k]), "mode": k + 1, "not_second_order": bool(p[k] < SECOND_ORDER)}
+
+
+def twisting_modes(bc: str, ref: dict) -> list[int]:
+    """1-based numbers of the twisting modes (``TWIST_CLASS``) of a plate.
+
+    Parameters
+    ----------
+    bc : str
+        Boundary conditions.
     ref : dict
         As returned by :func:`reference`.
 
     Returns
     -------
     list of int
-        Modes antisymmetric about both mid-lines (empty for unsplit classes).
+        Empty for boundary conditions without free edges.
     """
-    return [k + 1 for k, s in enumerate(ref["symmetry"]) if s == "AA"]
+    cls = TWIST_CLASS.get(bc)
+    return [k + 1 for k, s in enumerate(ref["symmetry"]) if s == cls]
 
 
-def worst_order(orders: np.ndarray, crossed: np.ndarray) -> dict:
-    """Minimum order over the modes at the finest pair of meshes.
-
-    Parameters
-    ----------
-    orders, crossed : numpy.ndarray
-        ``(levels - 1, modes)`` orders and sign-change flags.
-
-    Returns
-    -------
-    dict
-        ``order`` and its 1-based ``mode``, ``not_second_order`` (order below
-        ``SECOND_ORDER``) and ``sign_change`` (the error of that mode crossed
-        zero between the two meshes).
-    """
-    last = orders[-1]
-    k = int(np.nanargmin(last))
-    return {"order": float(last[k]), "mode": k + 1, "not_second_order": bool(last[k] < SECOND_ORDER),
-            "sign_change": bool(crossed[-1, k])}
+# ---------------------------------------------------------------------------
+# one case
+# ---------------------------------------------------------------------------
+def run_levels(case: Case, levels: tuple[int, ...], check_roundoff: bool) -> list[dict]:
+    """FE frequencies of a case on the given meshes, round-off checked on the finest."""
+    return [fe_frequencies(case, n, check_roundoff and n == levels[-1]) for n in levels]
 
 
-def run_case(case: Case, levels: tuple[int, ...], ref: dict) -> dict:
-    """Frequencies, errors and orders of one case on all meshes.
+def analyse(case: Case, runs: list[dict], levels: tuple[int, ...], ref: dict, base_pairs: int) -> dict:
+    """Errors, orders and worst orders of a case from its FE runs.
 
     Parameters
     ----------
     case : Case
+    runs : list of dict
+        :func:`fe_frequencies` per mesh of ``levels``.
     levels : tuple of int
         Cells per unit length, each twice the previous.
     ref : dict
         Reference of the case's plate (:func:`reference`).
+    base_pairs : int
+        Number of mesh pairs of the base study (the rest is the extension).
 
     Returns
     -------
     dict
         The JSON record of the case.
     """
-    runs = [fe_frequencies(case, n) for n in levels]
     omega = np.array([r["omega"] for r in runs])
     errors = omega / reference_omega(case, ref)[None, :] - 1.0
     orders, crossed = observed_orders(errors), sign_changes(errors)
+    roundoff = np.asarray(runs[-1].get("roundoff", np.zeros(N_MODES)))
+    skip = unreliable_modes(errors, crossed, roundoff + np.asarray(ref["uncertainty"]))
     return {**asdict(case), "family": case.family, "levels": list(levels), "reference": ref,
-            "twisting_modes": twisting_modes(ref), "dofs": [r["dofs"] for r in runs],
+            "twisting_modes": twisting_modes(case.bc, ref), "dofs": [r["dofs"] for r in runs],
             "seconds": [round(r["seconds"], 3) for r in runs], "omega": omega.tolist(),
             "rel_error": errors.tolist(), "orders": _nan_to_none(orders),
             "sign_change": crossed.tolist(), "self_orders": _nan_to_none(self_orders(omega)),
-            "worst": worst_order(orders, crossed)}
+            "roundoff_finest": roundoff.tolist(), "base_pairs": base_pairs,
+            "worst": worst_order(orders[base_pairs - 1]),
+            "worst_finest": {**worst_order(orders[-1], skip), "pair": list(levels[-2:]),
+                             "skipped": {str(k): v for k, v in skip.items()}}}
+
+
+def run_case(case: Case, settings: dict, check_roundoff: bool) -> dict:
+    """Run one case on the base meshes and, if it is not second order, on finer ones.
+
+    Parameters
+    ----------
+    case : Case
+    settings : dict
+        ``levels``, ``degree``, ``check_degree`` and ``extend_to``.
+    check_roundoff : bool
+        Estimate the round-off at the finest mesh.
+
+    Returns
+    -------
+    dict
+        The JSON record of the case (:func:`analyse`).
+    """
+    ref = reference(case.bc, case.b / case.a, settings["degree"], settings["check_degree"])
+    levels = tuple(settings["levels"])
+    runs = run_levels(case, levels, check_roundoff)
+    rec = analyse(case, runs, levels, ref, len(levels) - 1)
+    extra = _extension(levels[-1], settings["extend_to"])
+    if rec["worst"]["not_second_order"] and extra:
+        if check_roundoff:
+            runs[-1].pop("roundoff", None)
+        runs += run_levels(case, extra, check_roundoff)
+        rec = analyse(case, runs, levels + extra, ref, len(levels) - 1)
+    return rec
+
+
+def _extension(finest: int, extend_to: int) -> tuple[int, ...]:
+    """Mesh levels above ``finest`` up to ``extend_to`` (doubling)."""
+    out, n = [], 2 * finest
+    while extend_to and n <= extend_to:
+        out.append(n)
+        n *= 2
+    return tuple(out)
 
 
 def _nan_to_none(a: np.ndarray) -> list:
@@ -317,6 +446,9 @@ def _nan_to_none(a: np.ndarray) -> list:
     return [[None if math.isnan(x) else float(x) for x in row] for row in a]
 
 
+# ---------------------------------------------------------------------------
+# printing
+# ---------------------------------------------------------------------------
 def _fmt(x) -> str:
     return "   nan" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:6.2f}"
 
@@ -335,50 +467,76 @@ def format_case(rec: dict) -> str:
     """
     twist = set(rec["twisting_modes"])
     head = "   pair  " + " ".join(f"{k:>5}{'t' if k in twist else ' '}" for k in range(1, N_MODES + 1))
-    lines = [f"{rec['element']} {rec['pattern']} {rec['family']}  (t: twisting mode; *: error changes sign)", head]
+    lines = [f"{rec['element']} {rec['pattern']} {rec['family']}  (t: twisting mode; *: error changes sign)",
+             head]
     levels = rec["levels"]
     for i, row in enumerate(rec["orders"]):
         cells = [_fmt(p) + ("*" if rec["sign_change"][i][k] else " ") for k, p in enumerate(row)]
         lines.append(f"{levels[i]:>3}-{levels[i + 1]:<3}  " + "".join(cells))
-    err = " ".join(f"{e:+.1e}" for e in rec["rel_error"][-1])
-    lines.append(f"  rel. error at n={levels[-1]}: {err}")
+    lines.append(f"  rel. error at n={levels[-1]}: " + " ".join(f"{e:+.1e}" for e in rec["rel_error"][-1]))
+    lines.append("  round-off estimate:   " + " ".join(f"{e:.1e}" for e in rec["roundoff_finest"]))
     return "\n".join(lines)
 
 
-def summary_table(records: list[dict]) -> str:
-    """Worst order at the finest pair per element x pattern (rows) x family (columns).
+def summary_table(records: list[dict], key: str) -> str:
+    """Worst orders per element x pattern (rows) x family (columns), Markdown.
 
     Parameters
     ----------
     records : list of dict
         Records from :func:`run_case`.
+    key : str
+        ``"worst"`` (all modes, finest base pair) or ``"worst_finest"``
+        (finest pair computed, unreliable modes left out).
 
     Returns
     -------
     str
-        A Markdown table; ``(k)`` is the mode attaining the minimum, ``!`` marks
-        an order below ``SECOND_ORDER`` and ``~`` a sign change of that mode.
+        ``(k)`` is the mode attaining the minimum, ``!`` marks an order below
+        ``SECOND_ORDER``; for ``worst_finest`` the pair is given where it is
+        not the base one.
     """
     families = list(dict.fromkeys(r["family"] for r in records))
     rows = list(dict.fromkeys((r["element"], r["pattern"]) for r in records))
-    cell = {(r["element"], r["pattern"], r["family"]): r["worst"] for r in records}
+    cell = {(r["element"], r["pattern"], r["family"]): r for r in records}
     out = ["| element | pattern | " + " | ".join(families) + " | all >= 1.8 |",
            "|---|---|" + "---:|" * len(families) + ":---:|"]
     for el, pat in rows:
-        ws = [cell.get((el, pat, f)) for f in families]
-        txt = [_worst_txt(w) for w in ws]
-        ok = all(w is not None and not w["not_second_order"] for w in ws)
-        out.append(f"| {el} | `{pat}` | " + " | ".join(txt) + f" | {'yes' if ok else 'no'} |")
+        recs = [cell.get((el, pat, f)) for f in families]
+        ok = all(r is not None and r[key]["not_second_order"] is False for r in recs)
+        txt = " | ".join(_worst_txt(r, key) for r in recs)
+        out.append(f"| {el} | `{pat}` | {txt} | {'yes' if ok else 'no'} |")
     return "\n".join(out)
 
 
-def _worst_txt(w: dict | None) -> str:
-    if w is None:
+def _worst_txt(rec: dict | None, key: str) -> str:
+    if rec is None:
         return "-"
-    flag = ("!" if w["not_second_order"] else "") + ("~" if w["sign_change"] else "")
-    return f"{w['order']:.2f} ({w['mode']}){flag}"
+    w = rec[key]
+    if w["order"] is None:
+        return "n/a"
+    txt = f"{w['order']:.2f} ({w['mode']}){'!' if w['not_second_order'] else ''}"
+    if key == "worst_finest" and len(rec["levels"]) - 1 > rec["base_pairs"]:
+        txt += f" @{w['pair'][0]}-{w['pair'][1]}"
+    return txt
 
 
+def twisting_table(records: list[dict]) -> str:
+    """Orders of the twisting modes at the last two mesh pairs of each case, Markdown."""
+    out = ["| element | pattern | family | mode (class) | orders (pairs) | rel. error finest |",
+           "|---|---|---|---|---|---:|"]
+    for r in records:
+        for k in r["twisting_modes"]:
+            lv, pairs = r["levels"], range(max(0, len(r["orders"]) - 3), len(r["orders"]))
+            ords = ", ".join(f"{_fmt(r['orders'][i][k - 1]).strip()} ({lv[i]}-{lv[i + 1]})" for i in pairs)
+            out.append(f"| {r['element']} | `{r['pattern']}` | {r['family']} | {k} "
+                       f"({r['reference']['symmetry'][k - 1]}) | {ords} | {r['rel_error'][-1][k - 1]:+.1e} |")
+    return "\n".join(out)
+
+
+# ---------------------------------------------------------------------------
+# command line
+# ---------------------------------------------------------------------------
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """Command-line options.
 
@@ -392,14 +550,30 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     argparse.Namespace
     """
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--quick", action="store_true", help="n = 4, 8, 16 and Ritz degree 30 (smoke test)")
+    ap.add_argument("--quick", action="store_true", help="n = 4, 8, 16, Ritz degree 30, no extension")
     ap.add_argument("--json", type=Path, default=None, help="write the results to this JSON file")
     ap.add_argument("--levels", type=int, nargs="+", default=None,
                     help="cells per unit length, each twice the previous (overrides --quick)")
+    ap.add_argument("--extend-to", type=int, default=None,
+                    help="finest mesh of the re-run of cases below 1.8 (0: none; full default 128)")
     ap.add_argument("--only", default=None,
                     help="run only the cases whose label contains this text, e.g. 'dkt-spacar / FFFF 2:1'")
+    ap.add_argument("--no-roundoff", action="store_true", help="skip the round-off check (one solve less per case)")
     ap.add_argument("--threads", type=int, default=1, help="BLAS threads (needs threadpoolctl; default 1)")
     return ap.parse_args(argv)
+
+
+def settings_of(args: argparse.Namespace) -> dict:
+    """Mesh levels, Ritz degrees and extension of a run from the options."""
+    settings = dict(QUICK if args.quick else FULL)
+    if args.levels:
+        levels = tuple(args.levels)
+        if len(levels) < 2 or any(b != 2 * a for a, b in pairwise(levels)):
+            raise SystemExit("--levels: give at least two sizes, each twice the previous")
+        settings["levels"] = levels
+    if args.extend_to is not None:
+        settings["extend_to"] = args.extend_to
+    return settings
 
 
 def blas_threads(n: int):
@@ -411,40 +585,61 @@ def blas_threads(n: int):
     return threadpool_limits(limits=n, user_api="blas")
 
 
-def settings_of(args: argparse.Namespace) -> dict:
-    """Mesh levels and Ritz degrees of a run from the options."""
-    settings = dict(QUICK if args.quick else FULL)
-    if args.levels:
-        levels = tuple(args.levels)
-        if any(b != 2 * a for a, b in zip(levels, levels[1:])) or len(levels) < 2:
-            raise SystemExit("--levels: give at least two sizes, each twice the previous")
-        settings["levels"] = levels
-    return settings
-
-
-def run_all(cases: list[Case], settings: dict) -> list[dict]:
+def run_all(cases: list[Case], settings: dict, check_roundoff: bool) -> list[dict]:
     """Run every case, printing its block as soon as it is done."""
     records = []
     for case in cases:
         t0 = time.perf_counter()
-        ref = reference(case.bc, case.b / case.a, settings["degree"], settings["check_degree"])
-        rec = run_case(case, settings["levels"], ref)
+        rec = run_case(case, settings, check_roundoff)
         records.append(rec)
         print(format_case(rec), f"\n  [{time.perf_counter() - t0:.1f} s]\n", flush=True)
     return records
 
 
+def _git_version() -> str:
+    root = Path(__file__).resolve().parents[1]
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "src"],
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("+modified src" if dirty else "")
+
+
 def metadata(settings: dict, seconds: float, threads: int) -> dict:
     """Description of the run stored with the results."""
     return {"E": E, "nu": NU, "rho": RHO, "thickness": THICKNESS, "n_modes": N_MODES,
-            "levels": list(settings["levels"]), "h": "1/n (n cells per unit length in x and y)",
+            "levels": list(settings["levels"]), "extend_to": settings["extend_to"],
+            "h": "1/n (n cells per unit length in x and y)",
             "error": "omega_h / omega_ref - 1 (signed, relative)",
             "order": "log2(|e(n)| / |e(2n)|) per mode; self_orders: log2((w(n)-w(2n))/(w(2n)-w(4n)))",
             "reference": f"Ritz (flexplate.reference.ritz.ritz_transverse) at degree {settings['degree']}, "
                          f"uncertainty |Omega(p={settings['check_degree']})/Omega(p={settings['degree']}) - 1|",
-            "second_order_threshold": SECOND_ORDER, "total_seconds": round(seconds, 1),
-            "blas_threads": threads, "python": platform.python_version(), "numpy": np.__version__,
-            "scipy": scipy.__version__, "machine": platform.platform()}
+            "roundoff": f"|omega(shift={CHECK_SHIFT}) / omega(default shift) - 1| at the finest mesh",
+            "worst": "min order over the modes at the finest base pair, all modes",
+            "worst_finest": ("min order at the finest pair computed, leaving out modes whose error changed "
+                             f"sign, is below {NOISE_FACTOR} x (round-off + reference uncertainty) or below "
+                             f"{SMALL_ERROR} x the case's largest error"),
+            "twisting": TWIST_CLASS, "second_order_threshold": SECOND_ORDER,
+            "total_seconds": round(seconds, 1), "blas_threads": threads, "flexplate": _git_version(),
+            "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
+            "machine": platform.platform()}
+
+
+def report(records: list[dict], settings: dict, seconds: float) -> None:
+    """Print the summary tables."""
+    lv = settings["levels"]
+    print(f"Worst observed order over modes 1-{N_MODES} at n = {lv[-2]} -> {lv[-1]}, all modes "
+          f"(k): mode, !: below {SECOND_ORDER}\n")
+    print(summary_table(records, "worst"))
+    print(f"\nWorst order at the finest pair computed (cases below {SECOND_ORDER} re-run up to "
+          f"n = {settings['extend_to']}), modes with a sign change, noise-level or small error left out\n")
+    print(summary_table(records, "worst_finest"))
+    print("\nTwisting modes (FFFF: class AA, CFFF: class -A, torsion)\n")
+    print(twisting_table(records))
+    print(f"\ntotal {seconds:.1f} s")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -456,12 +651,9 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"--only {args.only!r} matches no case")
     t0 = time.perf_counter()
     with blas_threads(args.threads):
-        records = run_all(cases, settings)
+        records = run_all(cases, settings, not args.no_roundoff)
     seconds = time.perf_counter() - t0
-    print(f"Worst observed order over modes 1-{N_MODES} at n = {settings['levels'][-2]} -> "
-          f"{settings['levels'][-1]}  ((k): mode, !: below {SECOND_ORDER}, ~: sign change)\n")
-    print(summary_table(records))
-    print(f"\ntotal {seconds:.1f} s")
+    report(records, settings, seconds)
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         payload = {"meta": metadata(settings, seconds, args.threads), "cases": records}

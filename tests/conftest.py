@@ -42,5 +42,10 @@ def model_file_error(tmp_path, capsys, text, name="bad.toml"):
     assert main(["run", str(f), "--out", str(tmp_path / "never"), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("flexplate: error: "), err
-    assert not (tmp_path / "never").exists()
+    never = tmp_path / "never"
+    if never.exists():  # found when it ran: only the summary saying so (and flexplate's manifest)
+        import json
+
+        assert {p.name for p in never.iterdir()} <= {"summary.json", ".flexplate-manifest.json"}
+        assert json.loads((never / "summary.json").read_text())["status"] == "failed"
     return err.strip()

@@ -7,6 +7,8 @@ FlexplateError, and never leave a partial result behind.
 
 
 import numpy as np
+
+from flexplate.outdir import MANIFEST
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -295,7 +297,7 @@ def test_mutated_models_run_or_fail_cleanly(tmp_path_factory, changes):
             assert set(a["files"]) <= files
         return
     files = {p.name for p in out.iterdir()}
-    assert not [f for f in files if f.startswith(".")], files  # no temporary files left
+    assert not [f for f in files if f.startswith(".") and f != MANIFEST], files  # no temporary files left
     for a in summary["analyses"]:
         assert set(a["files"]) <= files
 

@@ -4,6 +4,8 @@ import io
 import json
 
 import numpy as np
+
+from flexplate.outdir import MANIFEST
 import pytest
 
 from flexplate.analysis.modal import ModalSettings, modal
@@ -29,7 +31,7 @@ def modes():
 
 
 def _no_temporaries(folder):
-    return not [p for p in folder.rglob("*") if p.name.startswith(".")]
+    return not [p for p in folder.rglob("*") if p.name.startswith(".") and p.name != MANIFEST]
 
 
 def test_modes_as_point_data(tmp_path, modes):

@@ -32,7 +32,7 @@ from flexplate.post.figures import panel_boxes  # noqa: E402
 TABLES = (1, 2, 9)
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "reproduction.md"
 FILES = {"tables.json", "extras.json", "report.md", "report.html", "fig4_chladni.png", "fig5_inplane.png",
-         "convergence.png", "figures.json", "docs"}
+         "convergence.png", "figures.json", "docs", ".flexplate-manifest.json"}
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +49,7 @@ def run(tmp_path_factory):
 def test_return_code_and_files(run):
     assert run["rc"] == 0
     assert {p.name for p in run["out"].iterdir()} == FILES  # no temporary files left behind
-    assert not list(run["out"].glob(".*"))
+    assert [p.name for p in run["out"].glob(".*")] == [".flexplate-manifest.json"]  # no temporaries
 
 
 # -- tables.json ----------------------------------------------------------------

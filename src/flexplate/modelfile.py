@@ -1138,7 +1138,9 @@ class DynamicRunner:
         except (OSError, ValueError, KeyError) as exc:
             raise src.error(f"{a.path}.type", f"--resume: the checkpoint {ckpt} (or {meta.name}) cannot be read "
                             f"({type(exc).__name__}); delete it to start over") from None
-        if info.get("fingerprint") != s["fingerprint"] or n_q != n_dofs:
+        # the checkpoint's own fingerprint (its content), else its side file's
+        stored = str(d["tag"]) if "tag" in d.files else info.get("fingerprint")
+        if stored != s["fingerprint"] or info.get("fingerprint") != s["fingerprint"] or n_q != n_dofs:
             raise src.error(f"{a.path}.type", f"--resume: {ckpt.name} was written by a different model or block "
                             "(only t_end, output and checkpoint_every may change); run without --resume to "
                             "start over")
@@ -1178,7 +1180,8 @@ class DynamicRunner:
             res = integrate(model if system is None else system, settings, v0=v0,
                             loads=[t for _, t in spec.load_terms], gravity=s["gravity"], load_factor=load_factor,
                             prescribed=prescribed, progress=lambda t: prog.step(f"t = {t:.6g} s"),
-                            checkpoint=ckpt, checkpoint_every=s["checkpoint_every"], resume=spec.resume)
+                            checkpoint=ckpt, checkpoint_every=s["checkpoint_every"], resume=spec.resume,
+                            checkpoint_tag=s["fingerprint"])
         except DynamicsError as exc:
             if exc.result is None:
                 raise
@@ -1807,6 +1810,9 @@ def check_document(doc: dict, src: Source, folder: Path | None = None) -> ModelS
         name = common["name"] or (kind if counts.get(kind, 0) == 1 else f"{kind}{i + 1}")
         if name in names:
             raise src.error(f"{p}.name", f"{name!r} is used by an earlier analysis; names must be unique")
+        clash = _name_clash(name, kind, names)
+        if clash:
+            raise src.error(f"{p}.name", clash)
         names.add(name)
         # a dynamic block moves in 3-D: the sub-problem "full" unless the block or the file names one
         sub = common["subproblem"] or (top["subproblem"] if kind != "dynamic" or "subproblem" in doc else "full")
@@ -1815,6 +1821,43 @@ def check_document(doc: dict, src: Source, folder: Path | None = None) -> ModelS
             block_runner = blocks(src, p, kind, settings, a)
         spec.analyses.append(AnalysisSpec(i, p, kind, name, sub, common["output"], settings, block_runner))
     return spec
+
+
+#: files of the output folder that belong to the run, not to an analysis block
+RESERVED_FILES = ("summary.json", ".flexplate-manifest.json", ".flexplate.lock")
+
+
+def block_files(name: str, kind: str, output=("json", "csv", "vtu", "xdmf")) -> list[str]:
+    """The files an analysis block named ``name`` writes (its series steps aside:
+    ``series_pattern``)."""
+    files = [f"{name}.{fmt}" for fmt in output]
+    if kind in ("dynamic", "nonlinear_static") and "vtu" in output:
+        files.append(f"{name}.pvd")
+    if kind == "dynamic":
+        files += [f"{name}.ckpt", f"{name}.ckpt.json"]
+    return files
+
+
+def series_pattern(name: str) -> str:
+    """Glob of a block's per-step ``.vtu`` files."""
+    return f"{name}_[0-9][0-9][0-9][0-9].vtu"
+
+
+def _name_clash(name: str, kind: str, earlier) -> str | None:
+    """Why the block name ``name`` would write over another block's (or the run's) files, or None."""
+    import fnmatch
+
+    mine = set(block_files(name, kind)) | {f"{name}.pvd", f"{name}.ckpt", f"{name}.ckpt.json"}
+    for f in RESERVED_FILES:
+        if f in mine:
+            return f"{name!r} is not allowed: its output {f} is the run's own file; choose another name"
+    for other in earlier:
+        theirs = set(block_files(other, "dynamic"))
+        if mine & theirs or any(fnmatch.fnmatch(f, series_pattern(other)) for f in mine) \
+                or any(fnmatch.fnmatch(f, series_pattern(name)) for f in theirs):
+            return (f"{name!r} is not allowed: its files would collide with those of the analysis {other!r} "
+                    f"({other}_0001.vtu, {other}.ckpt.json, ...); choose another name")
+    return None
 
 
 def parse(path) -> tuple[dict, Source]:
@@ -2294,17 +2337,44 @@ def run(spec: ModelSpec, out, quiet: bool = False, echo=print, resume: bool = Fa
     """Run every analysis block of a built model; write the outputs under ``out``.
 
     ``resume``: dynamic blocks continue from their checkpoints ``out/<name>.ckpt``.
-    Returns the summary (also written as ``summary.json``).
+    Returns the summary (also written as ``summary.json``). The folder is locked for the
+    run, and every file it will write is checked first: a file of the same name that
+    flexplate did not write stops the run before it computes (``flexplate.outdir``).
+    A failing analysis leaves what converged, and ``summary.json`` says which failed.
     """
+    from .outdir import OutputFolder
+
+    if str(out) == "":
+        raise InputError("--out '' is not allowed; allowed: a folder (created if missing)")
+    with OutputFolder(out) as folder:
+        folder.claim(RESERVED_FILES[:1] + tuple(f for a in spec.analyses for f in block_files(a.name, a.type, a.output)))
+        for a in spec.analyses:
+            folder.claim_pattern(series_pattern(a.name))
+        return _run_blocks(spec, folder, quiet, echo, resume)
+
+
+def _run_blocks(spec: ModelSpec, folder, quiet, echo, resume) -> dict:
     from .io import write_json
     from .progress import Progress
 
-    out = Path(out)
+    out = folder.path
     spec.resume = resume
     results = []
     t0 = time.perf_counter()
+
+    def finish(status, error=None):
+        summary = {"model": spec.source.name, "title": spec.title, "element": spec.element_name,
+                   "mesh": _mesh_info(spec), "analyses": results, "status": status,
+                   "seconds": round(time.perf_counter() - t0, 3)}
+        if error:
+            summary["error"] = error
+        write_json(out / "summary.json", summary)
+        folder.record(["summary.json"])
+        return summary
+
     for a in spec.analyses:
         prog = Progress(0, quiet, label=a.name, delay=1.0)
+        started = time.time() - 1.0  # file times may be truncated to the second
         try:
             if a.type == "dynamic" or a.runner is not None:
                 r = a.runner(spec, a, out, prog)
@@ -2314,29 +2384,38 @@ def run(spec: ModelSpec, out, quiet: bool = False, echo=print, resume: bool = Fa
         except AnalysisFailure as exc:
             # the analysis diverged or did not converge: what converged is written (exc.partial names
             # the files), summary.json says which analysis failed and why, the run exits 1
-            failed = {"name": a.name, "type": a.type, "files": [], **(exc.partial if isinstance(exc.partial, dict)
-                                                                     else {}), "status": "failed", "error": str(exc)}
-            results.append(failed)
-            write_json(out / "summary.json", {"model": spec.source.name, "title": spec.title,
-                                              "element": spec.element_name, "mesh": _mesh_info(spec),
-                                              "analyses": results, "status": "failed",
-                                              "seconds": round(time.perf_counter() - t0, 3)})
-            raise spec.source.failure(f"{a.path}.type", f"the {a.type} analysis {a.name!r} failed: {exc}") from None
+            partial = exc.partial if isinstance(exc.partial, dict) else {}
+            _record_block(folder, a, partial.get("files", []))
+            results.append({"name": a.name, "type": a.type, "files": [], **partial, "status": "failed",
+                            "error": str(exc)})
+            err = spec.source.failure(f"{a.path}.type", f"the {a.type} analysis {a.name!r} failed: {exc}")
+            finish("failed", str(err))
+            raise err from None
         except (RuntimeError, ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+            if isinstance(exc, FlexplateError):
+                raise
             # a singular factorization (a mechanism the rigid-motion check cannot see), no eigen-convergence,
             # non-finite matrices (LAPACK refuses them with a ValueError: e.g. a denormal thickness)
-            raise spec.source.error(f"{a.path}.type", f"the {a.type} analysis {a.name!r} failed: "
-                                    f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}") from None
+            err = spec.source.error(f"{a.path}.type", f"the {a.type} analysis {a.name!r} failed: "
+                                    f"{type(exc).__name__}: {' '.join(str(exc).split())}")
+            results.append({"name": a.name, "type": a.type, "files": [], "status": "failed", "error": str(err)})
+            finish("failed", str(err))
+            raise err from None
         finally:
             prog.close()
-        results.append(summary)
+            # an interrupted block (Ctrl-C) may have written its checkpoint or files: flexplate's
+            folder.adopt_new(block_files(a.name, a.type, a.output) + [series_pattern(a.name)], started)
+        _record_block(folder, a, summary.get("files", []))
+        results.append({**summary, "status": "completed"})
         for line in lines:
             echo(line)
-    summary = {"model": spec.source.name, "title": spec.title, "element": spec.element_name,
-               "mesh": _mesh_info(spec), "analyses": results, "status": "completed",
-               "seconds": round(time.perf_counter() - t0, 3)}
-    write_json(out / "summary.json", summary)
-    return summary
+    return finish("completed")
+
+
+def _record_block(folder, a, files) -> None:
+    """Note the block's files as flexplate's; drop the steps of an earlier, longer series."""
+    folder.record(files)
+    folder.remove_stale(series_pattern(a.name), files)
 
 
 def run_file(path, out=None, quiet: bool = False, echo=print, resume: bool = False) -> dict:

@@ -119,6 +119,15 @@ class OutputFolder:
         owned.update(str(Path(n)) for n in names)
         self._save(owned)
 
+    def adopt_new(self, patterns, since: float) -> None:
+        """Record the files matching ``patterns`` that were modified at or after ``since`` (a
+        ``time.time()``): what an interrupted run wrote before it could record it (this folder
+        is locked, so nobody else wrote them)."""
+        new = [str(p.relative_to(self.path)) for pat in patterns for p in self.path.glob(pat)
+               if p.is_file() and p.stat().st_mtime >= since]
+        if new:
+            self.record(new)
+
     def remove_stale(self, pattern: str, keep) -> list[str]:
         """Delete the files matching ``pattern`` that flexplate wrote before and did not write
         now (``keep``): a series shortened by a rerun. Returns their names."""

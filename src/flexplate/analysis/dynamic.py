@@ -293,6 +293,7 @@ def integrate(
     checkpoint=None,
     checkpoint_every: int = 50,
     resume: bool = False,
+    checkpoint_tag: str | None = None,
 ) -> DynamicResult:
     """Integrate the equations of motion from ``(q0, v0)``.
 
@@ -313,6 +314,9 @@ def integrate(
         atomically every ``checkpoint_every`` steps and at the end;
         ``resume=True`` continues from that file when it exists, giving the
         same result as an uninterrupted run.
+    checkpoint_tag : str, optional
+        Stored in the checkpoint (e.g. a fingerprint of the model); ``resume`` refuses a
+        checkpoint whose tag differs (another model's), with a clear error.
     """
     sysm = model if isinstance(model, PlateSystem) else PlateSystem(model, loads, gravity, load_factor,
                                                                      settings.rayleigh)
@@ -379,7 +383,7 @@ def integrate(
     n_steps = int(round(settings.t_end / dt))
     step = 0
     if checkpoint is not None and resume:
-        loaded = _load_checkpoint(checkpoint, sysm, res)
+        loaded = _load_checkpoint(checkpoint, sysm, res, checkpoint_tag, len(q))
         if loaded is not None:
             t, step, q, v, a, abar, monitor = loaded
             mon.restore(monitor, q, v, sysm.mass(q))
@@ -417,7 +421,7 @@ def integrate(
                 f"{bal:.3g} of the energy scale {mon.scale:.3g} J (energy_tol = {settings.energy_tol:g}); the "
                 "integration created that energy: it diverged (a smaller dt, or rho_inf < 1)", res)
         if checkpoint is not None and (step % checkpoint_every == 0 or step == n_steps):
-            _save_checkpoint(checkpoint, t, step, q, v, a, abar, sysm, res, mon.state())
+            _save_checkpoint(checkpoint, t, step, q, v, a, abar, sysm, res, mon.state(), checkpoint_tag)
         if progress is not None:
             progress(t)
     return res
@@ -521,7 +525,7 @@ def _initial_acceleration(M, f, con, v, a, red):
 _HISTORY = ("t", "kinetic", "strain", "gravity", "momentum", "angular_momentum", "iterations", "work")
 
 
-def _save_checkpoint(path, t, step, q, v, a, abar, el, res, monitor=None):
+def _save_checkpoint(path, t, step, q, v, a, abar, el, res, monitor=None, tag=None):
     # el: anything with state()/set_state() (an element or a PlateSystem)
     import io as _io
 
@@ -536,17 +540,26 @@ def _save_checkpoint(path, t, step, q, v, a, abar, el, res, monitor=None):
         arrays["s_frames"] = np.asarray([f for f in res.frames])
     if monitor is not None:
         arrays["monitor"] = monitor
+    if tag is not None:
+        arrays["tag"] = np.array(str(tag))
     np.savez(buf, t=t, step=step, q=q, v=v, a=a, abar=abar, **arrays)
     write_text(path, buf.getvalue())
 
 
-def _load_checkpoint(path, el, res):
+def _load_checkpoint(path, el, res, tag=None, n=None):
     import os
 
     if not os.path.exists(path):
         return None
     try:
         d = np.load(path)
+        stored = str(d["tag"]) if "tag" in d else None
+        if tag is not None and stored != str(tag):
+            raise DynamicsError(f"checkpoint {path} was written by another model or analysis (its fingerprint "
+                                "differs); run without resume to start over")
+        if n is not None and d["q"].shape != (n,):
+            raise DynamicsError(f"checkpoint {path} holds {d['q'].shape[0]} coordinates, the model {n}: another "
+                                "model's; run without resume to start over")
         for k in _HISTORY:
             vals = d[f"h_{k}"]
             setattr(res, k, [x if np.ndim(x) else float(x) for x in vals] if k != "iterations"
@@ -563,8 +576,11 @@ def _load_checkpoint(path, el, res):
             res.work = [0.0] * len(res.t)
         return (float(d["t"]), int(d["step"]), d["q"].copy(), d["v"].copy(), d["a"].copy(), d["abar"].copy(),
                 monitor)
-    except (OSError, KeyError, ValueError) as exc:
-        raise DynamicsError(f"checkpoint {path} cannot be read ({exc}); delete it to start over") from None
+    except DynamicsError:
+        raise
+    except (OSError, KeyError, ValueError, EOFError) as exc:
+        raise DynamicsError(f"checkpoint {path} cannot be read ({type(exc).__name__}: {' '.join(str(exc).split())}); "
+                            "delete it to start over") from None
 
 
 def _non_finite_report(sysm, q, t) -> str:

@@ -13,12 +13,12 @@ import contextlib
 import html
 import json
 import math
-import os
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import InputError
 from ..io import write_json, write_text
 from . import load_tables
 from .reproduce import (
@@ -76,37 +76,33 @@ def docs_folder() -> Path | None:
     return installed if (installed / "reproduction.md").is_file() else None
 
 
-def copy_docs(out_dir) -> bool:
-    """Copy the docs (Markdown and images) to ``out_dir/docs`` so that the report's links
-    resolve wherever the report is read; atomic (a temporary folder, then renamed)."""
-    import shutil
-    import tempfile
+def doc_files() -> list[str]:
+    """The docs the report links to, as paths relative to the output folder (``docs/...``)."""
+    src = docs_folder()
+    if src is None:
+        return []
+    return ([f"docs/{f.name}" for f in sorted(src.glob("*.md"))]
+            + [f"docs/img/{f.name}" for f in sorted((src / "img").glob("*.png"))])
+
+
+def copy_docs(folder) -> list[str]:
+    """Copy the docs (Markdown and images) to ``docs/`` of the output folder ``folder`` (an
+    ``flexplate.outdir.OutputFolder``) so that the report's links resolve wherever the report
+    is read: each file written atomically, over a copy flexplate wrote before and never over
+    a file of the user's (``OutputFolder.claim``, checked before the run computes); the
+    user's other files in ``docs/`` stay. Returns the files written."""
+    from ..io import write_text
 
     src = docs_folder()
     if src is None:
-        return False
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".docs-", dir=out))
-    try:
-        for f in src.glob("*.md"):
-            shutil.copy2(f, tmp / f.name)
-        if (src / "img").is_dir():
-            (tmp / "img").mkdir()
-            for f in (src / "img").glob("*.png"):
-                shutil.copy2(f, tmp / "img" / f.name)
-        old = out / "docs"
-        if old.exists():
-            trash = Path(tempfile.mkdtemp(prefix=".old-docs-", dir=out))
-            old.rename(trash / "docs")
-            os.replace(tmp, old)
-            shutil.rmtree(trash)
-        else:
-            os.replace(tmp, old)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp)
-    return True
+        return []
+    names = doc_files()
+    for name in names:
+        write_text(folder.path / name, (src / name.removeprefix("docs/")).read_bytes())
+    folder.record(names)
+    folder.remove_stale("docs/*.md", names)
+    folder.remove_stale("docs/img/*.png", names)
+    return names
 
 
 def doc_link(anchor: str, out_dir=None) -> str:
@@ -697,16 +693,33 @@ def run_reproduce(out_dir="flexplate-report", tables=None, quick=False, quiet=Fa
         return _run_reproduce(out_dir, tables, quick, quiet, figures)
 
 
+REPORT_FILES = ("tables.json", "extras.json", "report.md", "report.html")
+FIGURE_FILES = ("fig4_chladni.png", "fig5_inplane.png", "convergence.png", "figures.json")
+
+
 def _run_reproduce(out_dir, tables, quick, quiet, figures) -> int:
+    from ..outdir import OutputFolder
+
+    if str(out_dir) == "":
+        raise InputError("--out '' is not allowed; allowed: a folder (created if missing)")
+    with OutputFolder(out_dir) as folder:
+        try:
+            from ..post.figures import write_figures  # noqa: F401
+        except ImportError:  # matplotlib missing
+            figures = False
+        # every file this run writes, claimed before it computes: a user's file of the same
+        # name stops it here, untouched
+        folder.claim(REPORT_FILES + (FIGURE_FILES if figures else ()) + tuple(doc_files()))
+        return _reproduce_into(folder, tables, quick, quiet, figures)
+
+
+def _reproduce_into(folder, tables, quick, quiet, figures) -> int:
     tables = tuple(tables or ALL_TABLES)
     t0, c0 = time.perf_counter(), time.process_time()
     paper = load_tables()
-    out = Path(out_dir)
-    try:
+    out = folder.path
+    if figures:
         from ..post.figures import write_figures
-    except ImportError:  # matplotlib missing
-        write_figures = None
-        figures = False
     total = n_steps(tables, quick) + (_figure_steps() if figures else 0)
     prog = Progress(total, quiet)
     ours, extras = compute_reproduction(tables, quick=quick, progress=prog)
@@ -723,9 +736,10 @@ def _run_reproduce(out_dir, tables, quick, quiet, figures) -> int:
                                                "are our models' counts; null: not printed or not computed",
                                                "quick": bool(quick)}})
     write_json(out / "extras.json", extras)
-    copy_docs(out)
+    copy_docs(folder)
     write_text(out / "report.md", render_markdown(ours, paper, tables, extras, fig, out, quick))
     write_text(out / "report.html", render_html(ours, paper, tables, extras, fig, out, quick))
+    folder.record(REPORT_FILES + (FIGURE_FILES if fig else ()))
     print(f"flexplate reproduce{' --quick' if quick else ''}: {wall:.1f} s wall, {cpu:.1f} s CPU, written to {out}/")
     for t in tables:
         print(f"  Table {t:>2}: {summary_line(t, ours[str(t)], paper[str(t)])}")
