@@ -4,9 +4,10 @@
     python bench/plot_examples.py rollup pendulum     # some of them
     python bench/plot_examples.py --from DIR          # reuse DIR/<name>-<element>.json
                                                       # (written by flexplate example --json)
-    python bench/plot_examples.py --table [--from DIR]
+    python bench/plot_examples.py --table [--from DIR] [--json bench/examples.json]
         # every example with every element it supports: a markdown table of
-        # measured vs reference and pass/fail (docs/dynamics.md), no plots
+        # measured vs reference and pass/fail (docs/dynamics.md), no plots;
+        # --json keeps the checks (tests/test_docs_figures.py compares both)
 
 The buckling plot runs every element (the locking of ancf-fp is the point).
 """
@@ -201,16 +202,29 @@ def draw(name: str, src: Path | None) -> Path:
     return out
 
 
-def table(src: Path | None) -> str:
-    rows = ["| example | element | check | measured | reference | tolerance | pass |", "|---|---|---|---|---|---|---|"]
+def checks(src: Path | None) -> dict:
+    """Every example with every element it supports: ``{name: {element: [check, ...]}}`` (or, when
+    the run fails, ``{"error": "..."}`` in place of the list)."""
+    out: dict = {}
     for name, ex in registry().items():
+        out[name] = {}
         for el in ex.elements:
             try:
-                r = result(name, el, src)
+                out[name][el] = result(name, el, src)["checks"]
             except Exception as exc:  # noqa: BLE001  (report, do not stop the table)
-                rows.append(f"| {name} | {el} | {type(exc).__name__}: {exc} | | | | error |")
+                out[name][el] = {"error": f"{type(exc).__name__}: {exc}"}
+    return out
+
+
+def table(data: dict) -> str:
+    """The markdown table of :func:`checks` (docs/dynamics.md, between its ``checks`` markers)."""
+    rows = ["| example | element | check | measured | reference | tolerance | pass |", "|---|---|---|---|---|---|---|"]
+    for name, per_element in data.items():
+        for el, cs in per_element.items():
+            if isinstance(cs, dict):
+                rows.append(f"| {name} | {el} | {cs['error']} | | | | error |")
                 continue
-            for c in r["checks"]:
+            for c in cs:
                 tol = f"{c['tolerance']:.2g}{' rel.' if c['relative'] else ''}"
                 rows.append(f"| {name} | {el} | {c['what']} | {c['measured']:.6g} | {c['reference']:.6g} | {tol} | "
                             f"{'yes' if c['passed'] else '**no**'} |")
@@ -222,10 +236,15 @@ def main(argv=None):
     ap.add_argument("names", nargs="*", help="examples (default all)")
     ap.add_argument("--from", dest="src", default=None, help="folder of <name>-<element>.json results to reuse")
     ap.add_argument("--table", action="store_true", help="print the markdown table of every example and element")
+    ap.add_argument("--json", default=None, help="with --table: also write the checks to this file "
+                    "(bench/examples.json, which docs/dynamics.md's table is made from)")
     args = ap.parse_args(argv)
     src = Path(args.src) if args.src else None
     if args.table:
-        print(table(src))
+        data = checks(src)
+        if args.json:
+            Path(args.json).write_text(json.dumps(data, indent=1, default=float) + "\n")
+        print(table(data))
         return 0
     for name in args.names or list(PLOTS):
         t0 = time.perf_counter()

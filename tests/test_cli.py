@@ -75,7 +75,7 @@ def test_modal_hotint_fd(tmp_path, capsys):
     for m, p in zip(d["modes"], table_column(8, 2)):
         assert abs(m["Omega"] - p) <= 0.5e-6, (m["Omega"], p)
     assert main(["modal", "--element", "ancf-tp", "--mesh", "2", "--hotint-fd", "1e-9"]) == 2
-    assert capsys.readouterr().err.strip() == ("flexplate: error: the HOTINT finite-difference emulation is for "
+    assert capsys.readouterr().err.strip() == ("flexplate: error: --hotint-fd: the HOTINT finite-difference emulation is for "
                                                "ancf-fp; the model has 'ancf-tp'")
     assert main(["modal", "--element", "ancf-fp", "--mesh", "2", "--hotint-fd", "1e-9", "--spin", "1"]) == 2
     assert "--hotint-fd and --spin are not allowed together" in capsys.readouterr().err
@@ -151,5 +151,7 @@ def test_modal_spin_with_and_without_coriolis(tmp_path):
     oc, op = [m["omega"] for m in c["modes"]], [m["omega"] for m in p["modes"]]
     for w, key in ((oc, "flapwise_coriolis"), (oc, "chordwise_coriolis"), (op, "flapwise"), (op, "chordwise")):
         assert min(abs(x - ref[key][1]) for x in w) < 1e-8 * ref[key][1], key
-    assert c["spin"] == {"rate": 4.0, "axis": [0.0, 0.0, 1.0], "coriolis": True}
+    assert {k: c["spin"][k] for k in ("rate", "axis", "centre", "coriolis")} == \
+        {"rate": 4.0, "axis": [0.0, 0.0, 1.0], "centre": [0.0, 0.0, 0.0], "coriolis": True}
+    assert 0 < c["spin"]["stretch"] < 1e-3
     assert main(["modal", "--spin", "1", "--inplane"]) == 2

@@ -27,9 +27,9 @@ def _one(nodes=NODES, E=2.0, nu=0.3, rho=1.5, h=0.1):
 def test_registered_names_and_default_choice():
     assert element_class("dkt-batoz") is DKTBatoz
     assert element_class("dkt-lr") is DKTBatoz
-    assert default_triangle(rectangle_triangles(4, pattern="/")) == "dkt-spacar"
-    assert default_triangle(rectangle_triangles(4, pattern="\\")) == "dkt-spacar"
     for mesh in (
+        rectangle_triangles(4, pattern="/"),  # dkt-spacar converges only without free edges here (docs/elements.md)
+        rectangle_triangles(4, pattern="\\"),
         rectangle_triangles(4, pattern="diamond"),
         meshgen.structured_triangles(4, pattern="unionjack"),
         meshgen.perturbed(meshgen.structured_triangles(4), 0.2),

@@ -272,7 +272,7 @@ def test_example_buckling_toml(tmp_path):
 
 def test_example_files_load_with_any_element_of_their_family():
     """rollup's edge_moment is element-independent: the same file runs ANCF on quads."""
-    text = (EXAMPLES / "rollup.toml").read_text().replace('element = "dkt-spacar"', 'element = "ancf-tp"')
+    text = (EXAMPLES / "rollup.toml").read_text().replace('element = "dkt-batoz"', 'element = "ancf-tp"')
     text = text.replace('pattern = "diamond"', "").replace("ny = 2", "ny = 1").replace("nx = 32", "nx = 4")
     spec = modelfile.load_text(text, "rollup_ancf.toml")
     (p, term), = spec.load_terms
@@ -578,8 +578,10 @@ def test_spinning_modal_blocks_equal_the_api(tmp_path, element):
     assert res["plain"]["modes"][0]["omega"] > 1.4 * res["rest"]["modes"][0]["omega"]  # centrifugal stiffening
     np.testing.assert_allclose([m["omega"] for m in res["again"]["modes"]], [m["omega"] for m in res["rest"]["modes"]],
                                rtol=1e-12)
-    assert res["coriolis"]["spin"] == {"rate": 3.0, "axis": [0.0, 0.0, 1.0], "coriolis": True,
-                                       "max_displacement": res["coriolis"]["spin"]["max_displacement"]}
+    spin = res["coriolis"]["spin"]
+    assert {k: spin[k] for k in ("rate", "axis", "centre", "coriolis")} == {"rate": 3.0, "axis": [0.0, 0.0, 1.0],
+                                                                             "centre": [0.0, 0.0, 0.0], "coriolis": True}
+    assert 0 < spin["stretch"] < 1e-3
 
 
 def test_spinning_modal_block_errors(tmp_path, capsys):

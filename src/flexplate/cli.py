@@ -81,12 +81,20 @@ def _use_solver(args):
     return True
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: the value, the option and what is allowed (the usage is
+    ``--help``'s)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see {self.prog} --help)\n")
+
+
 def _parser():
-    ap = argparse.ArgumentParser(prog="flexplate", description=__doc__)
+    ap = _Parser(prog="flexplate", description=__doc__)
     from . import __version__
 
     ap.add_argument("--version", action="version", version=f"flexplate {__version__}")
-    sub = ap.add_subparsers(dest="command", required=True)
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("reproduce", help="recompute the paper's Tables 1-10 beside the printed values")
     p.add_argument("--out", default="flexplate-report", help="output folder (default ./flexplate-report)")
@@ -96,7 +104,8 @@ def _parser():
 
     p = sub.add_parser("modal", help="eigenfrequencies of a rectangular plate")
     p.add_argument("--element", default=None,
-                   help="element (default dkt-spacar; for a mesh file default_triangle(mesh), ancf-tp on quads)")
+                   help="element (default dkt-batoz on triangles, the one that converges at O(h^2) for every "
+                        "boundary condition (docs/elements.md#orders); ancf-tp on a quad mesh file)")
     p.add_argument("--mesh", type=_mesh_arg, default=None, help="N for an N x N mesh, or a mesh file (meshio)")
     p.add_argument("--set-bc", type=_set_bc, action="append", default=[], metavar="NODESET=L",
                    help="condition F/S/C on any node set of the mesh (repeatable), e.g. boundary=C")
@@ -204,20 +213,14 @@ def cmd_modal(args):
         label = f"{args.mesh} ({mesh.n_cells} {mesh.cell_type}s)"
         mesh_json = {"file": args.mesh, "nodes": mesh.n_nodes, "cells": mesh.n_cells, "cell_type": mesh.cell_type}
     else:
-        from .elements.base import default_triangle
+        from .mesh import DEFAULT_PATTERN
 
-        cls = element_class(args.element or "dkt-spacar")
+        cls = element_class(args.element or "dkt-batoz")
         nx = args.nx or args.mesh or 8
         ny = args.ny or args.mesh or nx
         if cls.cell_type == "triangle":
-            from .paper.reproduce import pattern_for
-
-            pattern = args.pattern or pattern_for(bc, sub)
+            pattern = args.pattern or DEFAULT_PATTERN
             mesh = rectangle_triangles(nx, ny, a, b, pattern=pattern)
-            if args.element is None:
-                # the paper's triangle where it passes the patch test (one-way meshes),
-                # the convergent dkt-batoz elsewhere (docs/elements.md)
-                cls = element_class(default_triangle(mesh))
         else:
             pattern = "quad"
             mesh = rectangle_quads(nx, ny, a, b)
@@ -232,7 +235,13 @@ def cmd_modal(args):
     if args.hotint_fd is not None:
         from .paper.hotint import stiffness_correction
 
-        extra = stiffness_correction(model, args.hotint_fd)
+        if not 1e-16 <= args.hotint_fd <= 1e-2:
+            raise FlexplateError(f"--hotint-fd {args.hotint_fd!r} is not allowed; allowed: HOTINT's numdiffepsi, "
+                                 "1e-16 <= NUMDIFFEPSI <= 1e-2 (the paper's runs: 1e-9, 2e-9)")
+        try:
+            extra = stiffness_correction(model, args.hotint_fd)
+        except FlexplateError as exc:
+            raise FlexplateError(f"--hotint-fd: {exc}") from None
     res = modal(model, ModalSettings(n_modes=args.modes, kind="inplane" if args.inplane else "transverse",
                                      solver=args.solver), extra_stiffness=extra)
     if not root:
@@ -259,33 +268,26 @@ def _spinning_modal(args, model, label, mesh_json, root):
     """``flexplate modal --spin W``: the centrifugal equilibrium, then the modes about it."""
     import numpy as np
 
-    from .analysis.modal import ModalSettings, gyroscopic_modal, modal
-    from .analysis.nonlinear import NewtonSettings, solve_static
+    from .analysis.spinning import spinning_modes
     from .io import write_json
-    from .loads import Centrifugal
 
     W = args.spin
-    axis = tuple(model.mesh.frame[:, 2])
-    cen = Centrifugal(W, axis)
-    q = solve_static(model, [cen], NewtonSettings(n_steps=4)).q if W else model.q0
-    _, Kc = cen.evaluate(model, q)
-    if args.no_coriolis:
-        res = modal(model, ModalSettings(n_modes=args.modes, solver=args.solver), q=q, extra_stiffness=-Kc)
-        omega, kinds = res.omega, res.kind
-    else:
-        res = gyroscopic_modal(model, tuple(W * np.asarray(axis)), n_modes=args.modes, q=q, extra_stiffness=-Kc)
-        omega, kinds = res.omega, res.kind
+    res = spinning_modes(model, W, n_modes=args.modes, coriolis=not args.no_coriolis,
+                         modal_settings={"solver": args.solver})
+    axis, omega, kinds = tuple(res.axis), res.omega, res.kind
     if not root:
         return 0
     w0 = model.omega_transverse
-    print(f"{model.element.name}, {label}, {model.bc}, spinning at {W:g} rad/s about the normal "
+    through = ("its centroid" if not model.fixed_mask.any() else "the origin")
+    print(f"{model.element.name}, {label}, {model.bc}, spinning at {W:g} rad/s about the normal through {through} "
           f"({'without' if args.no_coriolis else 'with'} Coriolis), seen in the turning frame: {model.n_free} free "
           f"dofs, {res.rigid_modes} rigid modes (Omega = omega / omega_0 of the plate at rest)")
     print(_modes_table(zip(omega / w0, omega, omega / (2 * np.pi), kinds)))
     if args.json:
         write_json(args.json, {
             "element": model.element.name, "options": model.element_options, "bc": model.bc, "mesh": mesh_json,
-            "spin": {"rate": W, "axis": list(axis), "coriolis": not args.no_coriolis},
+            "spin": {"rate": W, "axis": list(axis), "centre": res.centre.tolist(), "coriolis": not args.no_coriolis,
+                     "stretch": res.stretch},
             "thickness": args.thickness, "material": {"E": args.E, "nu": args.nu, "rho": args.rho},
             "free_dofs": model.n_free, "rigid_modes": int(res.rigid_modes),
             "modes": [{"omega": float(o), "f": float(o / (2 * np.pi)), "kind": k} for o, k in zip(omega, kinds)],
@@ -325,6 +327,12 @@ def cmd_ritz(args):
     from .reference import ritz
 
     a, b = args.size
+    for name, v in (("a", a), ("b", b)):
+        if not 1e-30 <= v <= 1e30:
+            raise FlexplateError(f"--size {name} = {v!r} is not allowed; allowed: a length, 1e-30 <= {name} <= 1e30 [m]")
+    if not 1e-3 <= b / a <= 1e3:
+        raise FlexplateError(f"--size {a!r} {b!r}: b / a = {b / a:.3g} is not allowed; allowed: 1e-3 <= b / a <= 1e3 "
+                             "(the Ritz series' accuracy)")
     mat = Material(args.E, args.nu, args.rho)
     sec = Section(mat, args.thickness)
     fn = ritz.ritz_inplane if args.inplane else ritz.ritz_transverse
@@ -404,10 +412,29 @@ def cmd_example(args):
 
 
 def main(argv=None) -> int:
+    import numpy as np
+
     args = _parser().parse_args(argv)
+    for key in ("json", "out", "tables"):
+        if getattr(args, key, None) == "":
+            print(f"flexplate: error: --{key} '' is not allowed; allowed: a path (or - for standard output where a "
+                  "file is written)" if key != "tables" else "flexplate: error: --tables '' is not allowed; allowed: "
+                  "comma-separated table numbers 1-10", file=sys.stderr)
+            return 2
+    if getattr(args, "json", None):
+        from .io import check_writable
+
+        try:
+            check_writable(args.json)  # before any computation
+        except FlexplateError as exc:
+            print(f"flexplate: error: --json: {exc}", file=sys.stderr)
+            return 2
     try:
-        return {"modal": cmd_modal, "static": cmd_static, "ritz": cmd_ritz, "reproduce": cmd_reproduce,
-                "run": cmd_run, "view": cmd_view, "example": cmd_example}[args.command](args)
+        # every result is checked for finiteness where it is made: NumPy's warnings would only
+        # precede the one line that says what went wrong
+        with np.errstate(all="ignore"):
+            return {"modal": cmd_modal, "static": cmd_static, "ritz": cmd_ritz, "reproduce": cmd_reproduce,
+                    "run": cmd_run, "view": cmd_view, "example": cmd_example}[args.command](args)
     except FlexplateError as exc:
         print(f"flexplate: error: {exc}", file=sys.stderr)
         return exc.exit_code

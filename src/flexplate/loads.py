@@ -115,25 +115,40 @@ class Gravity:
 
 @dataclass(frozen=True)
 class Centrifugal:
-    """Centrifugal load of a steady spin Omega [rad/s] about ``axis`` through the
-    origin, seen in the co-rotating frame: ``f = Omega^2 dV/dq`` with
-    ``V = 1/2 int rho x^T P x dV``, ``P = I - a a^T``, on the element's own inertia
-    field (``Element.field_quadratic``); its derivative is the spin softening."""
+    """Centrifugal load of a steady spin Omega [rad/s] about ``axis`` through the point
+    ``centre`` [m], seen in the co-rotating frame: ``f = Omega^2 dV/dq`` with
+    ``V = 1/2 int rho (x - c)^T P (x - c) dV``, ``P = I - a a^T``, on the element's own
+    inertia field (``Element.field_quadratic``; the part linear in x is the generalized
+    force of the uniform acceleration ``P c``, ``Element.gravity_force``); its derivative
+    is the spin softening."""
 
     Omega: float
     axis: tuple = (0.0, 0.0, 1.0)
+    centre: tuple = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        a = np.asarray(self.axis, float)
-        if not (np.isfinite(self.Omega) and a.shape == (3,) and np.all(np.isfinite(a)) and np.linalg.norm(a) > 0):
-            raise InputError(f"centrifugal load Omega = {self.Omega!r}, axis = {self.axis!r} is not allowed; "
-                             "allowed: a finite spin rate and a non-zero axis (3 numbers)")
+        a, c = np.asarray(self.axis, float), np.asarray(self.centre, float)
+        ok = (isinstance(self.Omega, (int, float, np.floating, np.integer)) and np.isfinite(self.Omega)
+              and abs(self.Omega) <= 1e150 and a.shape == (3,) and np.all(np.isfinite(a)) and np.linalg.norm(a) > 0
+              and c.shape == (3,) and np.all(np.isfinite(c)))
+        if not ok:
+            raise InputError(f"centrifugal load Omega = {self.Omega!r}, axis = {self.axis!r}, centre = "
+                             f"{self.centre!r} is not allowed; allowed: a finite spin rate (|Omega| <= 1e150 "
+                             "rad/s), a non-zero axis and a point on it (3 numbers each)")
 
     def evaluate(self, model, q):
         a = np.asarray(self.axis, float) / np.linalg.norm(self.axis)
-        _, fe, Ke = model.kernel.field_quadratic(q, np.eye(3) - np.outer(a, a))
+        P = np.eye(3) - np.outer(a, a)
+        _, fe, Ke = model.kernel.field_quadratic(q, P)
+        f, K = model.assembler.vector(fe), model.assembler.matrix(Ke)
+        c = np.asarray(self.centre, float)
+        if np.any(c):
+            fg, Kg = model.kernel.gravity_force(q, P @ c)
+            f = f - model.assembler.vector(fg)
+            if Kg is not None:
+                K = K - model.assembler.matrix(Kg)
         w2 = self.Omega**2
-        return w2 * model.assembler.vector(fe), w2 * model.assembler.matrix(Ke)
+        return w2 * f, w2 * K
 
 
 @dataclass(frozen=True)

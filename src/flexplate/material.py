@@ -18,6 +18,11 @@ def _check_number(name: str, value, allowed: str, ok) -> float:
     return v
 
 
+def _in_range(v: float) -> bool:
+    # physical values lie far inside; beyond, products such as E h^3 over- or underflow
+    return 1e-30 <= v <= 1e30
+
+
 @dataclass(frozen=True)
 class Material:
     """Linear elastic isotropic material.
@@ -37,11 +42,11 @@ class Material:
     rho: float = 1.0
 
     def __post_init__(self):
-        object.__setattr__(self, "E", _check_number("E", self.E, "E > 0", lambda v: v > 0))
+        object.__setattr__(self, "E", _check_number("E", self.E, "1e-30 <= E <= 1e30 [Pa]", _in_range))
         object.__setattr__(
             self, "nu", _check_number("nu", self.nu, "-1 < nu < 0.5", lambda v: -1 < v < 0.5)
         )
-        object.__setattr__(self, "rho", _check_number("rho", self.rho, "rho > 0", lambda v: v > 0))
+        object.__setattr__(self, "rho", _check_number("rho", self.rho, "1e-30 <= rho <= 1e30 [kg/m^3]", _in_range))
 
     @property
     def G(self) -> float:
@@ -74,7 +79,7 @@ class Section:
         object.__setattr__(
             self,
             "thickness",
-            _check_number("thickness", self.thickness, "thickness > 0", lambda v: v > 0),
+            _check_number("thickness", self.thickness, "1e-30 <= thickness <= 1e30 [m]", _in_range),
         )
 
     @property

@@ -28,6 +28,9 @@ import numpy as np
 from .errors import InputError, MeshError
 
 PATTERNS = ("/", "\\", "diamond", "star")
+#: the pattern of a generated triangle mesh when none is named: with dkt-batoz the
+#: combination that converges at O(h^2) for every boundary condition (docs/elements.md#orders)
+DEFAULT_PATTERN = "diamond"
 _PATTERN_ALIASES = {"one-way": "/", "right": "/", "left": "\\", "one-way-back": "\\", "backslash": "\\"}
 
 
@@ -67,9 +70,20 @@ class Mesh:
             raise MeshError(f"nodes must be an (n, 2) array of plate coordinates, got shape {nodes.shape}")
         if not np.all(np.isfinite(nodes)):
             raise MeshError("nodes contain NaN or infinite coordinates")
+        big = float(np.abs(nodes).max())
+        if big > 1e100:
+            raise MeshError(f"node coordinates up to {big:.3g} are not allowed; allowed: |x| <= 1e100 [m]")
+        extent = float(np.ptp(nodes, axis=0).max())
+        if not extent > 1e-100 * max(big, 1.0):
+            raise MeshError(f"the mesh has no extent (all nodes within {extent:.3g} of each other); allowed: a "
+                            "plate of positive size")
+        raw = np.asarray(self.cells)
+        if raw.dtype.kind == "f" and raw.size and not np.all(np.isfinite(raw) & (raw == np.round(raw))):
+            bad = raw.ravel()[~(np.isfinite(raw.ravel()) & (raw.ravel() == np.round(raw.ravel())))][0]
+            raise MeshError(f"cells hold the node index {bad!r}, not an integer; allowed: integer node indices")
         try:
-            cells = np.ascontiguousarray(self.cells, dtype=np.int64)
-        except (TypeError, ValueError):
+            cells = np.ascontiguousarray(raw, dtype=np.int64)
+        except (TypeError, ValueError, OverflowError):
             raise MeshError("cells must be an integer connectivity array") from None
         if cells.ndim != 2 or cells.shape[1] not in (3, 4) or len(cells) == 0:
             raise MeshError(f"cells must be an (n, 3) or (n, 4) array, got shape {cells.shape}")
@@ -214,9 +228,15 @@ def _check_counts(nx, ny):
 
 
 def _rect_nodes(nx, ny, a, b):
+    from .limits import check_mesh_size
+
     for name, v in (("a", a), ("b", b)):
-        if not (isinstance(v, (int, float, np.floating)) and np.isfinite(v) and v > 0):
-            raise InputError(f"plate size {name} = {v!r} is not allowed; allowed: a length > 0")
+        if not (isinstance(v, (int, float, np.floating)) and np.isfinite(v) and 1e-30 <= v <= 1e30):
+            raise InputError(f"plate size {name} = {v!r} is not allowed; allowed: a length, 1e-30 <= {name} <= 1e30 "
+                             "[m]")
+    if not 1e-6 <= a / b <= 1e6:
+        raise InputError(f"plate size a / b = {a / b:.3g} is not allowed; allowed: 1e-6 <= a / b <= 1e6")
+    check_mesh_size((nx + 1) * (ny + 1), nx * ny * 2, f"a {nx} x {ny} mesh")
     # exact fractions so that mid-lines and edges are hit exactly
     x = a * np.arange(nx + 1) / nx
     y = b * np.arange(ny + 1) / ny
@@ -240,7 +260,7 @@ def rectangle_quads(nx: int, ny: int | None = None, a: float = 1.0, b: float | N
 
 
 def rectangle_triangles(
-    nx: int, ny: int | None = None, a: float = 1.0, b: float | None = None, pattern: str = "/"
+    nx: int, ny: int | None = None, a: float = 1.0, b: float | None = None, pattern: str = DEFAULT_PATTERN
 ) -> Mesh:
     """Structured triangle mesh: each of ``nx`` x ``ny`` cells split by one diagonal.
 

@@ -209,6 +209,9 @@ def _node_sets(m, blocks, n_points) -> dict:
 
 def _plane(points, source):
     """Plate coordinates (n, 2), frame and origin of a planar point cloud."""
+    big = float(np.abs(points).max())
+    if big > 1e100:
+        raise MeshError(f"{source}: node coordinates up to {big:.3g}; allowed: |x| <= 1e100 [m]")
     if points.shape[1] == 2:
         return points.copy(), np.eye(3), np.zeros(3)
     size = max(float(np.ptp(points, axis=0).max()), 1e-300)

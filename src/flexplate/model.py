@@ -134,11 +134,30 @@ class Model:
             raise InputError(f"element_options = {self.element_options!r} is not allowed; allowed: a dict of option "
                              f"name to value ({', '.join(sorted(cls.options)) or 'none'} for {cls.name!r})")
         object.__setattr__(self, "element_options", cls.options_for(self.subproblem, self.element_options))
+        self._check_scales(cls)
         if self.chunk_cells is not None and (
             isinstance(self.chunk_cells, bool) or not isinstance(self.chunk_cells, (int, np.integer))
             or self.chunk_cells < 1
         ):
             raise InputError(f"chunk_cells = {self.chunk_cells!r} is not allowed; allowed: an integer >= 1 or None")
+
+    def _check_scales(self, cls) -> None:
+        """A plate, not a block or a film beyond round-off: the thickness against the plate's
+        size, the frequency scale representable, the memory the analyses will need."""
+        from .limits import check_model_size
+
+        size = max(self.mesh.size)
+        h, m = self.section.thickness, self.section.material
+        ratio = h / size
+        if not 1e-7 <= ratio <= 10.0:
+            raise InputError(f"thickness = {h!r} is {ratio:.3g} of the plate's size {size:.3g}; allowed: 1e-7 <= "
+                             "thickness / size <= 10 (a plate)")
+        w2 = self.section.D / (m.rho * h * size**4)
+        if not 1e-250 <= w2 <= 1e250:
+            raise InputError(f"the frequency scale D / (rho h a^4) = {w2:.3g} 1/s^2 of E = {m.E!r}, rho = {m.rho!r}, "
+                             f"thickness = {h!r} and size {size:.3g} is beyond floating point; allowed: values whose "
+                             "scale lies within 1e-250 ... 1e250")
+        check_model_size(self.mesh.n_nodes, len(cls.dof_names), f"{cls.name} on {self.mesh.n_cells} cells")
 
     @cached_property
     def kernel(self) -> Element:

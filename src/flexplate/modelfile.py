@@ -49,6 +49,8 @@ prescribed body motions such as a hub spun up about an axis) plug in at
 from __future__ import annotations
 
 import math
+import os
+import zipfile
 import re
 import time
 import tomllib
@@ -70,8 +72,6 @@ GEOMETRY_TYPES = ("rectangle", "mesh", "circle", "annulus", "lshape")
 LOAD_TYPES = ("edge", "nodal_force", "nodal_moment", "gravity", "pressure", "slope_moment", "edge_moment")
 EDGE_LETTERS = "FSCM"
 SET_LETTERS = "FSC"
-#: guards against runaway documents (a typo of 10000 for 100)
-MAX_CELLS = 2_000_000
 
 
 class ModelFileError(InputError):
@@ -1135,7 +1135,7 @@ class DynamicRunner:
             info = json.loads(meta.read_text())
             d = np.load(ckpt)
             step, n_q = int(d["step"]), int(d["q"].shape[0])
-        except (OSError, ValueError, KeyError) as exc:
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
             raise src.error(f"{a.path}.type", f"--resume: the checkpoint {ckpt} (or {meta.name}) cannot be read "
                             f"({type(exc).__name__}); delete it to start over") from None
         # the checkpoint's own fingerprint (its content), else its side file's
@@ -1860,21 +1860,46 @@ def _name_clash(name: str, kind: str, earlier) -> str | None:
     return None
 
 
+#: the largest model file read [bytes]; a model is a few kB, its meshes live in their own files
+MAX_MODEL_BYTES = 16 << 20
+
+
 def parse(path) -> tuple[dict, Source]:
-    """Read and parse a model file: (document, source)."""
+    """Read and parse a model file: (document, source). Only a regular file of at most
+    ``MAX_MODEL_BYTES`` is read (a device such as /dev/zero would be read forever, a FIFO
+    would hang); a UTF-8 byte-order mark is skipped."""
+    import stat
+
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        mode = os.stat(path).st_mode
     except FileNotFoundError:
         raise ModelFileError(f"{path}: model file does not exist") from None
+    except OSError as exc:
+        raise ModelFileError(f"{path}: model file cannot be read ({exc.strerror})") from None
+    if stat.S_ISDIR(mode):
+        raise ModelFileError(f"{path}: is a folder; allowed: a TOML model file")
+    if not stat.S_ISREG(mode):
+        raise ModelFileError(f"{path}: is not a regular file (a device, FIFO or socket); allowed: a TOML model file")
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_MODEL_BYTES + 1)
+        if len(data) > MAX_MODEL_BYTES:
+            raise ModelFileError(f"{path}: model file larger than {MAX_MODEL_BYTES >> 20} MB; allowed: a TOML model "
+                                 "file (meshes belong in their own files)")
+        text = data.decode("utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
         raise ModelFileError(f"{path}: model file cannot be read ({type(exc).__name__}: {exc})") from None
     return parse_text(text, str(path))
 
 
 def parse_text(text: str, name: str = "<model>") -> tuple[dict, Source]:
+    text = text.removeprefix("\ufeff")
     try:
         doc = tomllib.loads(text)
+    except RecursionError:
+        raise ModelFileError(f"{name}: arrays or tables nested too deeply; allowed: a model file's few levels") \
+            from None
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         m = re.search(r"\(at line (\d+), column (\d+)\)", msg)
@@ -1888,6 +1913,7 @@ def parse_text(text: str, name: str = "<model>") -> tuple[dict, Source]:
 def _mesh(spec: ModelSpec):
     from . import meshgen
     from .errors import MeshError
+    from .limits import check_mesh_size
     from .mesh import rectangle_quads
 
     src, g = spec.source, spec.geometry
@@ -1896,8 +1922,10 @@ def _mesh(spec: ModelSpec):
         if kind == "rectangle":
             nx = g["nx"]
             ny = g["ny"] or nx
-            if nx * ny > MAX_CELLS:
-                raise src.error("geometry.nx", f"nx * ny = {nx * ny} cells is too many; allowed: at most {MAX_CELLS}")
+            try:
+                check_mesh_size((nx + 1) * (ny + 1), 2 * nx * ny, f"nx * ny = {nx * ny} cells")
+            except InputError as exc:
+                raise src.error("geometry.nx", str(exc)) from None
             cell = "triangle"
             if spec.element:
                 from .elements.base import element_class
@@ -1908,14 +1936,9 @@ def _mesh(spec: ModelSpec):
                     raise src.error("geometry.pattern", f"element {spec.element!r} uses quadrilaterals; a triangle "
                                     "pattern is not allowed here")
                 return rectangle_quads(nx, ny, g["a"], g["b"])
-            pattern = g["pattern"]
-            if pattern is None:
-                from .paper.reproduce import pattern_for
+            from .mesh import DEFAULT_PATTERN
 
-                bc = "".join(v if isinstance(v := spec.boundary.get(e, "F"), str) else "F"
-                             for e in ("x0", "y0", "x1", "y1"))
-                pattern = pattern_for(bc, spec.subproblem)
-            return meshgen.structured_triangles(nx, ny, g["a"], g["b"], pattern)
+            return meshgen.structured_triangles(nx, ny, g["a"], g["b"], g["pattern"] or DEFAULT_PATTERN)
         if kind == "mesh":
             from .meshio_io import read_mesh
 
@@ -1925,13 +1948,13 @@ def _mesh(spec: ModelSpec):
                 mesh = read_mesh(f, g["format"])
             except FlexplateError as exc:
                 raise src.error("geometry.file", str(exc)) from None
-            if mesh.n_cells > MAX_CELLS:
-                raise src.error("geometry.file", f"{mesh.n_cells} cells is too many; allowed: at most {MAX_CELLS}")
             return mesh
         ext = {"circle": 2 * g.get("radius", 1.0), "annulus": 2 * g.get("radius", 1.0), "lshape": g.get("a", 1.0)}[kind]
-        if (ext / g["size"]) ** 2 > MAX_CELLS / 2:
-            raise src.error("geometry.size", f"{g['size']!r} is too small for a plate of extent {ext:g}; allowed: "
-                            f"size >= {ext / math.sqrt(MAX_CELLS / 2):.3g}")
+        n_est = 2.0 * (ext / g["size"]) ** 2  # triangles of a mesh of element size ``size``
+        try:
+            check_mesh_size(min(n_est, 1e30), min(2 * n_est, 1e30), f"size = {g['size']!r} on a plate of extent {ext:g}")
+        except InputError as exc:
+            raise src.error("geometry.size", str(exc)) from None
         from .meshio_io import gmsh_available, gmsh_mesh
 
         if kind == "circle":
@@ -2200,34 +2223,25 @@ def _run_modal(spec, a, model, out, prog):
 
 def _run_spinning_modal(spec, a, model, out, prog, spin, kind, s):
     """A modal block with ``spin``: the centrifugal equilibrium, then the modes about it."""
-    from .analysis.modal import ModalSettings, gyroscopic_modal, modal
-    from .analysis.nonlinear import NewtonSettings, solve_static
-    from .loads import Centrifugal
+    from .analysis.spinning import spinning_modes
     from .post import vtk
 
     W, axis = spin["rate"], np.asarray(spin["axis"], float)
-    kernel = model.kernel
-    state = kernel.state()  # the DKT's frames: the reference of the blocks after this one
+    opts = {k: v for k, v in s.items() if k != "n_modes"}
     try:
-        cen = Centrifugal(W, tuple(axis))
-        q = solve_static(model, [cen], NewtonSettings(n_steps=spin["n_steps"])).q if W else model.q0
-        prog.step("centrifugal equilibrium")
-        _, Kc = cen.evaluate(model, q)
-        if spin["coriolis"]:
-            res = gyroscopic_modal(model, tuple(W * axis), n_modes=s["n_modes"], q=q, extra_stiffness=-Kc,
-                                   dense_limit=s["dense_limit"])
-            omega, growth, shapes, kinds = res.omega, res.growth, np.real(res.shapes), res.kind
-        else:
-            res = modal(model, ModalSettings(kind=kind, **s), q=q, extra_stiffness=-Kc)
-            omega, growth, shapes, kinds = res.omega, np.zeros(len(res.omega)), res.shapes, res.kind
-        prog.step("modal solve")
-        umax = float(np.linalg.norm(vtk.displacements(model, q), axis=1).max())
-    finally:
-        kernel.set_state(state)
+        res = spinning_modes(model, W, axis, n_modes=s["n_modes"], coriolis=spin["coriolis"], n_steps=spin["n_steps"],
+                             kind=kind, modal_settings={k: v for k, v in opts.items() if k != "dense_limit"}
+                             if not spin["coriolis"] else None, dense_limit=s["dense_limit"],
+                             progress=prog.step)
+    except InputError as exc:
+        raise spec.source.error(f"{a.path}.spin", str(exc)) from None
+    omega, growth, shapes, kinds = res.omega, res.growth, np.real(res.shapes), res.kind
+    umax = float(np.linalg.norm(vtk.displacements(model, res.q), axis=1).max())
     modes = [{"omega": float(o), "f": float(o / (2 * np.pi)), "growth": float(g), "kind": k}
              for o, g, k in zip(omega, growth, kinds)]
-    doc = {**_header(spec, a, model), "spin": {"rate": W, "axis": axis.tolist(), "coriolis": spin["coriolis"],
-                                               "max_displacement": umax},
+    doc = {**_header(spec, a, model), "spin": {"rate": W, "axis": axis.tolist(), "centre": res.centre.tolist(),
+                                               "coriolis": spin["coriolis"], "max_displacement": umax,
+                                               "stretch": res.stretch},
            "rigid_modes": int(res.rigid_modes), "modes": modes,
            "note": "seen in the frame turning with the plate, about its centrifugally stretched equilibrium with "
                    "the spin softening" + ("; with the Coriolis coupling the shapes are complex: their real parts "

@@ -548,6 +548,7 @@ def _save_checkpoint(path, t, step, q, v, a, abar, el, res, monitor=None, tag=No
 
 def _load_checkpoint(path, el, res, tag=None, n=None):
     import os
+    import zipfile
 
     if not os.path.exists(path):
         return None
@@ -578,7 +579,7 @@ def _load_checkpoint(path, el, res, tag=None, n=None):
                 monitor)
     except DynamicsError:
         raise
-    except (OSError, KeyError, ValueError, EOFError) as exc:
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise DynamicsError(f"checkpoint {path} cannot be read ({type(exc).__name__}: {' '.join(str(exc).split())}); "
                             "delete it to start over") from None
 

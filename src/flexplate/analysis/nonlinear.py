@@ -220,9 +220,19 @@ def solve_static(model: Model, loads, settings: NewtonSettings = NewtonSettings(
     prob = _Problem(model, loads, settings.solver)
     q = (model.q0 if q0 is None else np.asarray(q0, float)).copy()
     check_restrained(model, "nonlinear static", load=evaluate_loads(model, prob.loads, q)[0])
-    _, _, fe = prob.residual_and_tangent(q, 0.0, tangent=False)
+    r0, _, fe = prob.residual_and_tangent(q, 0.0, tangent=False)
     ref = max(np.linalg.norm(fe) * abs(settings.target), 1e-300)
     path = StaticPath([lam0], [q.copy()], [[]], [prob.state()], [[]], [[]])
+    if not np.any(fe) and not np.any(r0):
+        # no load on the free coordinates (or one below the floating-point range) and q in
+        # equilibrium: q is the solution at every load factor
+        path.load_factors.append(settings.target)
+        path.states.append(q.copy())
+        path.residuals.append([0.0])
+        path.frames.append(prob.state())
+        path.energies.append([])
+        path.corrections.append([])
+        return path
     if settings.arc_length:
         return _arc_length(prob, q, settings, ref, path, progress)
     return _load_control(prob, q, settings, ref, path, lam0, progress)

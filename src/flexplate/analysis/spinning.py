@@ -110,7 +110,9 @@ def spinning_modes(model: Model, rate: float, axis=None, centre=None, n_modes: i
     kernel = model.kernel
     state = kernel.state()
     try:
-        q = solve_static(model, [cen], NewtonSettings(n_steps=n_steps)).q if W else model.q0
+        m = model.section.material
+        negligible = m.rho * W**2 * max(model.mesh.size) ** 2 / m.E < 1e-16  # the stretch scale, below round-off
+        q = model.q0 if negligible else solve_static(model, [cen], NewtonSettings(n_steps=n_steps)).q
         stretch = edge_stretch(model, q)
         if not stretch <= MAX_STRETCH:
             raise InputError(f"spin = {W:.6g} rad/s stretches the plate by {stretch:.3g} (the largest relative "

@@ -331,13 +331,13 @@ ONE_WAY_PATTERNS = ("/", "\\")
 
 
 def default_triangle(mesh: Mesh) -> str:
-    """Triangle element to use on ``mesh`` when the user names none.
+    """Triangle element to use on ``mesh`` when the user names none: ``"dkt-batoz"``.
 
-    ``"dkt-spacar"`` (the paper's element, Eq. (3)) on structured one-way
-    meshes, the only ones on which its bending field passes the patch test;
-    ``"dkt-batoz"`` (same strains and large-rotation kernel, DKT bending
-    field, passes the patch test on any mesh) everywhere else.
+    It is the one triangle that converges at O(h^2) for every boundary-condition family
+    (SSSS, CCCC, CFFF, FFFF, the free plates' twisting modes included), on every pattern
+    (bench/convergence_orders.py, docs/elements.md#orders). The paper's ``"dkt-spacar"``
+    converges at O(h^2) only on one-way meshes and only without free edges (first order in
+    the free plates' twisting modes and the cantilever's, first order or stalling on
+    diamond meshes): it stays the paper reproduction's element, chosen there by name.
     """
-    if mesh.structured is not None and mesh.pattern in ONE_WAY_PATTERNS:
-        return "dkt-spacar"
     return "dkt-batoz"

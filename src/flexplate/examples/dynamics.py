@@ -272,11 +272,11 @@ def campbell(element: str = "ancf-tp", mesh: int = 16, rates=(0.0, 1.0, 2.0, 4.0
 
 EXAMPLES = (
     Example("spinning", "free plate thrown spinning: momentum and energy", spinning,
-            ("dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-fp"), 4),
+            ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 4),
     Example("pendulum", "plate pinned at a corner falling under gravity", pendulum,
-            ("dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-fp"), 4),
+            ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 4),
     Example("hub", "strip on a spinning hub: centrifugal stiffening", hub,
-            ("dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-fp"), 16),
+            ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 16),
     Example("campbell", "Campbell diagram of the hub strip: flap and lead-lag with Coriolis", campbell,
-            ("dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-fp"), 16),
+            ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 16),
 )

@@ -79,7 +79,7 @@ def newton_order(path) -> float:
     return float(max(orders)) if orders else float("nan")
 
 
-def rollup(element: str = "dkt-spacar", mesh: int = 32, n_steps: int = 16, **options) -> dict:
+def rollup(element: str = "dkt-batoz", mesh: int = 32, n_steps: int = 16, **options) -> dict:
     """Cantilever strip rolled into a full circle by M = 2 pi EI / L (``options``: the
     element's, e.g. ``curvature="unit-normal"`` for ancf-tp)."""
     from ..analysis.nonlinear import NewtonSettings, solve_static
@@ -121,7 +121,7 @@ def rollup(element: str = "dkt-spacar", mesh: int = 32, n_steps: int = 16, **opt
     }
 
 
-def elastica(element: str = "dkt-spacar", mesh: int = 16, k_values=(1.0, 2.0, 5.0, 10.0)) -> dict:
+def elastica(element: str = "dkt-batoz", mesh: int = 16, k_values=(1.0, 2.0, 5.0, 10.0)) -> dict:
     """Cantilever strip under a dead tip load P, against the elastica at k = P L^2/EI."""
     from ..analysis.nonlinear import NewtonSettings, solve_static
     from ..loads import NodalForce
@@ -206,9 +206,9 @@ def buckling(element: str = "dkt-batoz", mesh: int = 16) -> dict:
 
 EXAMPLES = (
     Example("rollup", "cantilever strip rolled into a circle by an end moment", rollup,
-            ("dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-fp"), 32),
+            ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 32),
     Example("elastica", "cantilever strip under a tip load against the Euler elastica", elastica,
-            ("dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-fp"), 16),
+            ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 16),
     Example("buckling", "simply supported square plate under uniform compression", buckling,
-            ("dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-fp", "ancf-fp-nl"), 16),
+            ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp", "ancf-fp-nl"), 16),
 )

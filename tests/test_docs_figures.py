@@ -1,0 +1,50 @@
+"""Every figure quoted in the docs comes from a script in the repository, and a test fails
+when the code's figure moves away from it.
+
+- docs/elements.md#orders is the table that bench/convergence_orders.py writes from
+  bench/convergence_orders.json, and that JSON matches the code: coarse meshes of a few
+  of its cases are recomputed here and compared with the frequencies it stores.
+"""
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _bench(name):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "bench" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _block(doc: str, key: str) -> str:
+    text = (ROOT / "docs" / doc).read_text()
+    begin, end = f"<!-- {key}:begin -->\n", f"\n<!-- {key}:end -->"
+    assert begin in text and end in text, f"docs/{doc} has no {key} block"
+    return text.split(begin, 1)[1].split(end, 1)[0]
+
+
+def test_the_orders_in_the_docs_are_the_benchmarks():
+    co = _bench("convergence_orders")
+    data = json.loads((ROOT / "bench" / "convergence_orders.json").read_text())
+    expected = co.summary_table(data["cases"], "worst_finest") + "\n\n" + co.twisting_table(data["cases"])
+    assert _block("elements.md", "orders") == expected
+
+
+@pytest.mark.parametrize("label", ["dkt-batoz diamond CFFF 1:1", "dkt-spacar / FFFF 2:1", "ancf-tp quad SSSS 1:1"])
+def test_the_orders_benchmark_matches_the_code(label):
+    co = _bench("convergence_orders")
+    data = json.loads((ROOT / "bench" / "convergence_orders.json").read_text())
+    (rec,) = [r for r in data["cases"] if f"{r['element']} {r['pattern']} {r['family']}" == label]
+    case = co.Case(rec["element"], rec["pattern"], rec["bc"], rec["a"], rec["b"])
+    for k, n in enumerate(rec["levels"][:2]):
+        omega = co.fe_frequencies(case, n)["omega"]
+        np.testing.assert_allclose(omega, rec["omega"][k], rtol=1e-9)
