@@ -231,6 +231,22 @@ def table(data: dict) -> str:
     return "\n".join(rows)
 
 
+def example_table(data: dict, name: str) -> str:
+    """One example's checks, a row per element (docs/dynamics.md, its ``checks:NAME`` block)."""
+    per_element = {el: cs for el, cs in data[name].items() if not isinstance(cs, dict)}
+    first = next(iter(per_element.values()))
+    head = [f"{c['what']} (ref. {c['reference']:.6g}, tol. {c['tolerance']:.2g}{' rel.' if c['relative'] else ''})"
+            for c in first]
+    rows = ["| element | " + " | ".join(head) + " | pass |", "|---|" + "---|" * (len(head) + 1)]
+    for el, cs in data[name].items():
+        if isinstance(cs, dict):
+            rows.append(f"| {el} | {cs['error']} |" + " |" * len(head))
+            continue
+        vals = " | ".join(f"{c['measured']:.6g}" for c in cs)
+        rows.append(f"| {el} | {vals} | {'yes' if all(c['passed'] for c in cs) else '**no**'} |")
+    return "\n".join(rows)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("names", nargs="*", help="examples (default all)")

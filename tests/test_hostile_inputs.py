@@ -243,3 +243,24 @@ def test_ctrl_c_exits_130_with_one_line(tmp_path):
     assert p.returncode == 130 and err.strip() == "flexplate: interrupted", err
     # what it computed is kept (the checkpoint), and flexplate knows it wrote it
     assert (tmp_path / "out" / "d.ckpt").exists() or not (tmp_path / "out" / "d.csv").exists()
+
+
+@pytest.mark.parametrize("kind", ["folder", "fifo"])
+@pytest.mark.parametrize("cmd", [["modal", "--mesh"], ["view"]])
+def test_mesh_and_result_paths_say_what_they_are(tmp_path, capsys, kind, cmd):
+    path = tmp_path / "x.vtu"
+    path.mkdir() if kind == "folder" else os.mkfifo(path)
+    rc, cap = _clean(capsys, cmd + [str(path)])
+    assert rc == 2 and ("is a folder" if kind == "folder" else "not a regular file") in cap.err
+
+
+def test_float_connectivity_is_refused_not_truncated():
+    import numpy as np
+
+    from flexplate.errors import MeshError
+    from flexplate.mesh import Mesh
+
+    nodes = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    with pytest.raises(MeshError, match="node index 2.5, not an integer"):
+        Mesh(nodes, np.array([[0, 1, 2.5], [1, 3, 2]]))
+    assert Mesh(nodes, np.array([[0.0, 1.0, 2.0], [1.0, 3.0, 2.0]])).cells.dtype == np.int64  # whole floats are fine

@@ -18,7 +18,7 @@ def test_readme_python_block_runs(code, capsys):
 def test_readme_has_the_two_setup_commands_and_ci_runs_the_test_command():
     text = README.read_text()
     assert "pip install . && flexplate reproduce" in text
-    test_cmd = "python -m pytest -q tests"
+    test_cmd = "python -m pytest -q -n auto tests"
     assert test_cmd in text
     ci = (README.parent / ".ci" / "run").read_text()
     assert test_cmd in ci

@@ -55,6 +55,23 @@ def _special(path: Path) -> bool:
     return not stat.S_ISREG(mode)
 
 
+def check_readable(path, what: str = "file") -> Path:
+    """A path to read: an existing regular file, else an InputError that says what it is
+    (missing, a folder, a device or FIFO, which would block or never end)."""
+    p = Path(path)
+    try:
+        mode = os.stat(p).st_mode
+    except FileNotFoundError:
+        raise InputError(f"{what} {str(p)!r} does not exist") from None
+    except OSError as exc:
+        raise InputError(f"{what} {str(p)!r} cannot be read ({exc.strerror})") from None
+    if stat.S_ISDIR(mode):
+        raise InputError(f"{what} {str(p)!r} is a folder; allowed: a file")
+    if not stat.S_ISREG(mode):
+        raise InputError(f"{what} {str(p)!r} is not a regular file (a device, FIFO or socket); allowed: a file")
+    return p
+
+
 def check_writable(path) -> None:
     """Refuse, before any computation, an output path that cannot be written: a folder, a
     missing or read-only parent folder, an empty name."""

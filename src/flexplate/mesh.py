@@ -80,7 +80,7 @@ class Mesh:
         raw = np.asarray(self.cells)
         if raw.dtype.kind == "f" and raw.size and not np.all(np.isfinite(raw) & (raw == np.round(raw))):
             bad = raw.ravel()[~(np.isfinite(raw.ravel()) & (raw.ravel() == np.round(raw.ravel())))][0]
-            raise MeshError(f"cells hold the node index {bad!r}, not an integer; allowed: integer node indices")
+            raise MeshError(f"cells hold the node index {float(bad)!r}, not an integer; allowed: integer node indices")
         try:
             cells = np.ascontiguousarray(raw, dtype=np.int64)
         except (TypeError, ValueError, OverflowError):

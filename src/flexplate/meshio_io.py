@@ -87,9 +87,9 @@ def read_mesh(path, file_format: str | None = None) -> Mesh:
     import contextlib
     import io
 
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"mesh file {str(path)!r} does not exist")
+    from .io import check_readable
+
+    path = check_readable(path, "mesh file")
     meshio = require_meshio()
     if file_format is None:
         formats, ext = [], ""

@@ -131,9 +131,9 @@ def read_result(path):
 
     from ..errors import InputError
 
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"result file {str(path)!r} does not exist")
+    from ..io import check_readable
+
+    path = check_readable(path, "result file")
     meshio = require_meshio()
     fmt = {".vtu": "vtu", ".xdmf": "xdmf", ".vtk": "vtk"}.get(path.suffix.lower())
     if fmt is None:

@@ -1,0 +1,113 @@
+"""Every shipped dynamic example, run to four times its t_end, for rho_inf = 0.5, 0.8 and 1.
+
+    python bench/long_runs.py [--json bench/long_runs.json] [--factor 4] [NAME ...]
+
+Each model file of examples/ with a dynamic block is run as it is but for ``t_end``
+(times ``--factor``) and ``rho_inf``; the outcome is recorded: completed or failed (with the
+reason), the time reached, the largest energy created by the integration (``created_max``:
+max of (E - E0 - W) / scale, which the run's ``energy_tol`` bounds), the step rejections are
+inside. docs/dynamics.md#long-runs is rendered from the JSON (tests/test_docs_figures.py).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "src"))
+
+from flexplate import modelfile  # noqa: E402
+from flexplate.errors import FlexplateError  # noqa: E402
+
+RHOS = (0.5, 0.8, 1.0)
+
+
+def dynamic_examples() -> list[Path]:
+    """The example model files with a dynamic block."""
+    files = sorted((ROOT / "examples").glob("*.toml")) + sorted((ROOT / "examples" / "multibody").glob("*.toml"))
+    return [f for f in files if 'type = "dynamic"' in f.read_text()]
+
+
+def variant(text: str, factor: float, rho: float) -> str:
+    """The model text with ``t_end`` times ``factor`` and ``rho_inf = rho`` in its dynamic block."""
+    t_end = float(re.search(r"^t_end\s*=\s*([0-9.eE+-]+)", text, re.M).group(1))
+    text = re.sub(r"^t_end\s*=.*$", f"t_end = {factor * t_end!r}", text, count=1, flags=re.M)
+    if re.search(r"^rho_inf\s*=", text, re.M):
+        return re.sub(r"^rho_inf\s*=.*$", f"rho_inf = {rho!r}", text, count=1, flags=re.M)
+    return text.replace('type = "dynamic"', f'type = "dynamic"\nrho_inf = {rho!r}', 1)
+
+
+def run_one(path: Path, factor: float, rho: float) -> dict:
+    """One long run: its outcome and energy figures."""
+    text = variant(path.read_text(), factor, rho)
+    t0 = time.process_time()
+    with tempfile.TemporaryDirectory() as tmp:
+        model = Path(tmp) / path.name
+        model.write_text(text)
+        for f in path.parent.glob("*.msh"):
+            (Path(tmp) / f.name).write_bytes(f.read_bytes())
+        status, error = "completed", None
+        try:
+            modelfile.run_file(model, Path(tmp) / "out", quiet=True, echo=lambda s: None)
+        except FlexplateError as exc:
+            status, error = ("failed" if exc.exit_code == 1 else "error"), str(exc).split(": ", 2)[-1]
+        summary = json.loads((Path(tmp) / "out" / "summary.json").read_text())
+        a = summary["analyses"][0]
+        doc = json.loads((Path(tmp) / "out" / f"{a['name']}.json").read_text()) if a.get("files") else {}
+    t_end = float(re.search(r"^t_end\s*=\s*([0-9.eE+-]+)", text, re.M).group(1))
+    return {"example": str(path.relative_to(ROOT)), "rho_inf": rho, "t_end": t_end, "status": status,
+            "error": error, "t_reached": a.get("t_end"), "steps": a.get("steps"),
+            "created_max": doc.get("energy", {}).get("created_max"),
+            "energy_drift": a.get("energy_drift"), "cpu_seconds": round(time.process_time() - t0, 1)}
+
+
+def table(runs: list[dict]) -> str:
+    """Markdown: one row per example, one column per rho_inf."""
+    examples = list(dict.fromkeys(r["example"] for r in runs))
+    rhos = sorted({r["rho_inf"] for r in runs})
+    cell = {(r["example"], r["rho_inf"]): r for r in runs}
+    out = ["| example | t_end | " + " | ".join(f"rho_inf = {p:g}" for p in rhos) + " |",
+           "|---|---:|" + "---|" * len(rhos)]
+    for ex in examples:
+        cells = []
+        for p in rhos:
+            r = cell.get((ex, p))
+            if r is None:
+                cells.append("-")
+            elif r["status"] == "completed":
+                cells.append(f"to t_end, created at most {r['created_max']:.2g}")
+            else:
+                cells.append(f"**{r['status']}** at t = {r['t_reached']:.4g} s")
+        t_end = next(r["t_end"] for r in runs if r["example"] == ex)
+        out.append(f"| `{ex}` | {t_end:g} s | " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("names", nargs="*", help="example file names (default: every dynamic example)")
+    ap.add_argument("--factor", type=float, default=4.0, help="multiple of each example's t_end (default 4)")
+    ap.add_argument("--json", default=None, help="write the runs to this file")
+    args = ap.parse_args(argv)
+    files = [f for f in dynamic_examples() if not args.names or f.stem in args.names]
+    runs = []
+    for f in files:
+        for rho in RHOS:
+            r = run_one(f, args.factor, rho)
+            print(f"{r['example']} rho_inf = {rho:g}: {r['status']} to t = {r['t_reached']} s "
+                  f"({r['cpu_seconds']} s CPU){'; ' + r['error'] if r['error'] else ''}", flush=True)
+            runs.append(r)
+    if args.json:
+        Path(args.json).write_text(json.dumps({"factor": args.factor, "runs": runs}, indent=1) + "\n")
+    print(table(runs))
+    return 0 if all(r["status"] == "completed" for r in runs) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
