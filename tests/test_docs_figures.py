@@ -48,3 +48,40 @@ def test_the_orders_benchmark_matches_the_code(label):
     for k, n in enumerate(rec["levels"][:2]):
         omega = co.fe_frequencies(case, n)["omega"]
         np.testing.assert_allclose(omega, rec["omega"][k], rtol=1e-9)
+
+
+def _examples():
+    return json.loads((ROOT / "bench" / "examples.json").read_text())
+
+
+def test_the_example_tables_in_the_docs_are_the_benchmarks():
+    pe = _bench("plot_examples")
+    data = _examples()
+    assert _block("dynamics.md", "checks:all") == pe.table(data)
+    for name in data:
+        assert _block("dynamics.md", f"checks:{name}") == pe.example_table(data, name), name
+
+
+def _rerun(name, element):
+    from flexplate.examples import registry
+
+    ex = registry()[name]
+    got = ex.run(element=element, mesh=ex.default_mesh)["checks"]
+    want = _examples()[name][element]
+    assert [c["what"] for c in got] == [c["what"] for c in want]
+    for g, w in zip(got, want, strict=True):
+        assert g["measured"] == pytest.approx(w["measured"], rel=1e-6, abs=1e-12), (name, element, g["what"])
+        assert g["passed"] == w["passed"]
+
+
+@pytest.mark.parametrize("name,element", [("rollup", "dkt-batoz"), ("rollup", "ancf-tp"), ("buckling", "dkt-batoz"),
+                                          ("buckling", "ancf-fp"), ("spinning", "ancf-tp")])
+def test_the_examples_benchmark_matches_the_code(name, element):
+    _rerun(name, element)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,element", [("pendulum", "ancf-tp"), ("campbell", "dkt-batoz"),
+                                          ("elastica", "ancf-fp"), ("rollup", "dkt-spacar")])
+def test_the_slower_examples_match_the_benchmark(name, element):
+    _rerun(name, element)
