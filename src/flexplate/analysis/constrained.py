@@ -289,6 +289,8 @@ def equilibrium(system, settings: NewtonSettings = NewtonSettings(), q0=None, t:
     """
     if settings.arc_length:
         raise InputError("arc_length = True is not available for constrained systems; allowed: load control")
+    if q0 is None and system.reference_state() is not None:
+        system.set_state(system.reference_state())  # from the reference: the DKT's frames too
     prob = _ConstrainedProblem(system, t)
     q = (system.q0 if q0 is None else np.asarray(q0, float)).copy()
     if q.shape != (system.n,):

@@ -276,6 +276,9 @@ class PlateSystem:
     def state(self):
         return self.el.state()
 
+    def reference_state(self):
+        return self.el.reference_state()
+
     def set_state(self, state):
         self.el.set_state(state)
 
@@ -324,6 +327,10 @@ def integrate(
         raise InputError("a system seen in a turning frame (Multibody(spin=...)) is for statics and modes; the "
                          "time integration runs in the inertial frame: prescribe the spin of a body instead")
     red = sysm.reduction
+    if q0 is None and sysm.reference_state() is not None:
+        # from the reference: the element's reference state too (an earlier analysis of the
+        # same model may have left its re-based DKT frames)
+        sysm.set_state(sysm.reference_state())
     q = (sysm.q0 if q0 is None else np.asarray(q0, float)).copy()
     v = np.zeros_like(q) if v0 is None else np.asarray(v0, float).copy()
     am, af, gamma, beta = settings.coefficients()

@@ -218,6 +218,8 @@ def solve_static(model: Model, loads, settings: NewtonSettings = NewtonSettings(
     from .static import check_restrained
 
     prob = _Problem(model, loads, settings.solver)
+    if q0 is None and model.kernel.reference_state() is not None:
+        model.kernel.set_state(model.kernel.reference_state())  # from the reference: its frames too
     q = (model.q0 if q0 is None else np.asarray(q0, float)).copy()
     check_restrained(model, "nonlinear static", load=evaluate_loads(model, prob.loads, q)[0])
     r0, _, fe = prob.residual_and_tangent(q, 0.0, tangent=False)

@@ -167,6 +167,12 @@ class Element(ABC):
         """Extra configuration state beyond ``q`` (the DKT's nodal frames), or None."""
         return None
 
+    def reference_state(self):
+        """The state of the reference configuration (:meth:`initial_coordinates`): an analysis
+        that starts from the reference restores it first, so one model serves any sequence
+        of analyses."""
+        return None
+
     def set_state(self, state) -> None:
         """Restore what :meth:`state` returned."""
 

@@ -618,6 +618,9 @@ class DKTSpacar(Element):
     def state(self):
         return self.frames.copy()
 
+    def reference_state(self):
+        return self.frames0.copy()
+
     def set_state(self, state):
         self.frames = np.array(state, dtype=float)
 
