@@ -201,7 +201,7 @@ def test_unreadable_and_truncated_mesh_files(tmp_path, capsys):
         rc = main(["modal", "--mesh", str(tmp_path / name)])
         _expect(capsys, rc, frag)
     (tmp_path / "dir.msh").mkdir()
-    _expect(capsys, main(["modal", "--mesh", str(tmp_path / "dir.msh")]), "does not exist")
+    _expect(capsys, main(["modal", "--mesh", str(tmp_path / "dir.msh")]), "is a folder")
 
 
 def test_unreadable_model_file(tmp_path, capsys):
