@@ -1,4 +1,4 @@
-"""Figures 4 and 5 of the paper and the convergence plot (flexplate.post)."""
+"""Figures 4 and 5 of the paper and the convergence plot (flexplate.paper.figures)."""
 
 import json
 
@@ -14,7 +14,7 @@ from flexplate.material import Material, Section  # noqa: E402
 from flexplate.mesh import rectangle_triangles  # noqa: E402
 from flexplate.model import Model  # noqa: E402
 from flexplate.paper import table_column  # noqa: E402
-from flexplate.post import (  # noqa: E402
+from flexplate.paper.figures import (  # noqa: E402
     PAPER_IGUCHI_20x20,
     boundary_crossings,
     chladni_figure,
@@ -33,7 +33,7 @@ from flexplate.post import (  # noqa: E402
 @pytest.fixture(scope="module")
 def written(tmp_path_factory):
     """write_figures once (Fig. 4 and 5 at the paper's meshes, a small convergence study)."""
-    import flexplate.post.figures as F
+    import flexplate.paper.figures as F
 
     out = tmp_path_factory.mktemp("figs")
     with pytest.MonkeyPatch.context() as mp:
@@ -96,7 +96,7 @@ def test_fig4_png_not_blank(fig4):
 
 
 def test_fig4_omega_are_the_modal_run(modes20):
-    # the brief's model, solved independently of flexplate.post
+    # the brief's model, solved independently of flexplate.paper.figures
     model = Model(rectangle_triangles(20, pattern="diamond"), "dkt-spacar",
                   Section(Material(1.0, 0.3, 1.0), 0.01), "FFFF", "transverse")
     res = modal(model, ModalSettings(n_modes=32, kind="transverse"))

@@ -193,7 +193,9 @@ def test_dynamics_hook_is_the_one_plug(monkeypatch, tmp_path):
         assert doc["rigid_body"][0]["mass"] == 2.0
         return lambda spec, a, out, prog: calls.append(a.settings) or {"name": a.name, "type": a.type, "files": []}
 
-    monkeypatch.setattr(modelfile, "dynamics_hook", hook)
+    from flexplate.modelfile import document
+
+    monkeypatch.setattr(document, "dynamics_hook", hook)
     spec = modelfile.load_text(text, "dyn.toml")
     summary = modelfile.run(spec, tmp_path, quiet=True, echo=lambda s: None)
     assert calls == [{"t_end": 1.0}] and [a["name"] for a in summary["analyses"]] == ["ssss", "swing"]

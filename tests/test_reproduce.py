@@ -27,7 +27,7 @@ from flexplate.paper.report import (  # noqa: E402
     run_reproduce,
 )
 from flexplate.paper.reproduce import EXTRA_COLUMNS, Progress, _jobs, n_steps  # noqa: E402
-from flexplate.post.figures import panel_boxes  # noqa: E402
+from flexplate.paper.figures import panel_boxes  # noqa: E402
 
 TABLES = (1, 2, 9)
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "reproduction.md"

@@ -46,7 +46,7 @@ class Assembler:
         self._setup(np.asarray(cell_dofs, dtype=np.int64), int(n_dofs), 1, keep)
 
     @classmethod
-    def from_cells(cls, cells: np.ndarray, n_nodes: int, n_dofs_per_node: int, keep=None) -> "Assembler":
+    def from_cells(cls, cells: np.ndarray, n_nodes: int, n_dofs_per_node: int, keep=None) -> Assembler:
         obj = cls.__new__(cls)
         obj._setup(np.asarray(cells, dtype=np.int64), int(n_nodes), int(n_dofs_per_node), keep)
         return obj

@@ -209,7 +209,8 @@ def cmd_modal(args):
             raise FlexplateError("--nx, --ny and --pattern describe a generated rectangle; not allowed with a mesh file")
         mesh = read_mesh(args.mesh)
         cls = element_class(args.element or (default_triangle(mesh) if mesh.cell_type == "triangle" else "ancf-tp"))
-        pattern, a, b = mesh.pattern, *mesh.size
+        pattern = mesh.pattern
+        a, b = mesh.size
         label = f"{args.mesh} ({mesh.n_cells} {mesh.cell_type}s)"
         mesh_json = {"file": args.mesh, "nodes": mesh.n_nodes, "cells": mesh.n_cells, "cell_type": mesh.cell_type}
     else:
@@ -364,7 +365,8 @@ def cmd_reproduce(args):
         try:
             tables = tuple(int(t) for t in args.tables.split(","))
         except ValueError:
-            raise FlexplateError(f"--tables {args.tables!r} is not allowed; allowed: comma-separated numbers 1-10")
+            raise FlexplateError(
+                f"--tables {args.tables!r} is not allowed; allowed: comma-separated numbers 1-10") from None
         bad = [t for t in tables if not 1 <= t <= 10]
         if bad:
             raise FlexplateError(f"--tables: table {bad[0]} does not exist; allowed: 1-10")

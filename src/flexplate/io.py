@@ -103,8 +103,11 @@ def atomic_target(path, suffix: str = ".tmp"):
     ``suffix``: for writers that pick the format by the file name."""
     through = is_stdout(path) or _special(Path(path))
     target = Path(os.path.realpath(path)) if not is_stdout(path) else None
-    folder = Path(tempfile.gettempdir()) if through else target.parent
-    if not through:
+    if through:
+        folder = Path(tempfile.gettempdir())
+    else:
+        assert target is not None  # not stdout, else ``through``
+        folder = target.parent
         folder.mkdir(parents=True, exist_ok=True)
     name = "stdout" if target is None else target.name
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=suffix)
@@ -117,6 +120,7 @@ def atomic_target(path, suffix: str = ".tmp"):
         else:
             # mkstemp creates 0600; give the result the permissions a plain open() would
             os.chmod(tmp, 0o666 & ~_umask())
+            assert target is not None  # not stdout, else ``through``
             os.replace(tmp, target)
     except BaseException:
         if os.path.exists(tmp):

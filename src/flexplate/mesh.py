@@ -19,9 +19,9 @@ Triangle patterns for structured rectangles (cell (i, j) has corners
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Mapping
 
 import numpy as np
 
@@ -204,7 +204,7 @@ class Mesh:
         except KeyError:
             raise InputError(f"unknown node set {name!r}; this mesh has {sorted(self.node_sets)}") from None
 
-    def placed(self, frame=None, origin=None) -> "Mesh":
+    def placed(self, frame=None, origin=None) -> Mesh:
         """The same mesh placed with another frame and origin (a rigid motion)."""
         return Mesh(
             self.nodes,

@@ -60,8 +60,8 @@ def structured_triangles(
     idx = np.arange((nx + 1) * (ny + 1)).reshape(ny + 1, nx + 1)
     n00, n10 = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel()
     n11, n01 = idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
-    I, J = np.meshgrid(np.arange(nx), np.arange(ny))
-    I, J = I.ravel(), J.ravel()
+    grid_i, grid_j = np.meshgrid(np.arange(nx), np.arange(ny))
+    I, J = grid_i.ravel(), grid_j.ravel()
     slash = (I + J) % 2 == 0 if pattern == "unionjack" else I % 2 == 0
     t_slash = np.stack([np.column_stack([n00, n10, n11]), np.column_stack([n00, n11, n01])], 1)
     t_back = np.stack([np.column_stack([n00, n10, n01]), np.column_stack([n10, n11, n01])], 1)
@@ -160,15 +160,15 @@ def delaunay_rectangle(
         ]
     )
     rows = max(2, int(round(b / (h * np.sqrt(3) / 2))))
-    lattice = []
+    lattice_rows = []
     for j in range(1, rows):
         y = b * j / rows
         if j % 2:
             x = a * (np.arange(n) + 0.5) / n
         else:
             x = a * np.arange(1, n) / n
-        lattice.append(np.column_stack([x, np.full_like(x, y)]))
-    lattice = np.vstack(lattice)
+        lattice_rows.append(np.column_stack([x, np.full_like(x, y)]))
+    lattice = np.vstack(lattice_rows)
     for k in range(tries):
         rng = np.random.default_rng(seed + k)
         r = jitter * h * np.sqrt(rng.uniform(size=len(lattice)))
@@ -179,12 +179,12 @@ def delaunay_rectangle(
         pts = np.vstack([bnd, inner])
         cells = _delaunay_cells(pts, h)
         nb = len(bnd)
-        t = 1e-9 * max(a, b)
+        tol = 1e-9 * max(a, b)
         sets = {
-            "x0": np.nonzero(np.abs(pts[:nb, 0]) <= t)[0],
-            "x1": np.nonzero(np.abs(pts[:nb, 0] - a) <= t)[0],
-            "y0": np.nonzero(np.abs(pts[:nb, 1]) <= t)[0],
-            "y1": np.nonzero(np.abs(pts[:nb, 1] - b) <= t)[0],
+            "x0": np.nonzero(np.abs(pts[:nb, 0]) <= tol)[0],
+            "x1": np.nonzero(np.abs(pts[:nb, 0] - a) <= tol)[0],
+            "y0": np.nonzero(np.abs(pts[:nb, 1]) <= tol)[0],
+            "y1": np.nonzero(np.abs(pts[:nb, 1] - b) <= tol)[0],
             "boundary": np.arange(nb),
         }
         mesh = Mesh(pts, cells, sets, pattern="delaunay")
@@ -208,13 +208,13 @@ def disk(n_rings: int, radius: float = 1.0, jitter: float = 0.15, seed: int = 0,
         raise InputError(f"radius = {radius!r} is not allowed; allowed: a length > 0")
     h = radius / n_rings
     rng = np.random.default_rng(seed)
-    pts = [np.zeros((1, 2))]
+    rings = [np.zeros((1, 2))]
     for k in range(1, n_rings + 1):
         m = 6 * k
         off = 0.0 if k == n_rings else rng.uniform(0, 2 * np.pi / m)
         t = off + 2 * np.pi * np.arange(m) / m
-        pts.append(radius * k / n_rings * np.column_stack([np.cos(t), np.sin(t)]))
-    pts = np.vstack(pts)
+        rings.append(radius * k / n_rings * np.column_stack([np.cos(t), np.sin(t)]))
+    pts = np.vstack(rings)
     nb = 6 * n_rings
     bnd = np.arange(len(pts) - nb, len(pts))
     inner = np.arange(1, len(pts) - nb)

@@ -331,7 +331,7 @@ def write_mesh(mesh: Mesh, path, file_format: str | None = None) -> Path:
             cell_data={"gmsh:physical": phys, "gmsh:geometrical": [p.copy() for p in phys]},
             field_data=field_data,
         )
-        kwargs = {"binary": False} if fmt == "gmsh22" else {}
+        kwargs: dict[str, bool | str] = {"binary": False} if fmt == "gmsh22" else {}
         return atomic_meshio_write(path, m, fmt, **kwargs)
     point_data = {}
     for name, idx in mesh.node_sets.items():

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import cast
 
 import numpy as np
 import scipy.sparse as sp
@@ -100,6 +101,11 @@ class Model:
     element_options: dict = field(default_factory=dict)
     congruent_cells: bool = True
 
+    @property
+    def element_type(self) -> type[Element]:
+        """The element class (a name given as ``element`` is resolved by ``__post_init__``)."""
+        return cast("type[Element]", self.element)
+
     def __post_init__(self):
         cls = element_class(self.element) if isinstance(self.element, str) else self.element
         object.__setattr__(self, "element", cls)
@@ -162,7 +168,7 @@ class Model:
     @cached_property
     def kernel(self) -> Element:
         """The element evaluated on this mesh (reference data computed once)."""
-        return self.element(self.mesh, self.section, **self.element_options)
+        return self.element_type(self.mesh, self.section, **self.element_options)
 
     @cached_property
     def layout(self) -> Element:
@@ -171,29 +177,29 @@ class Model:
         kernel is not built, a bare instance on the mesh without per-cell data."""
         if "kernel" in self.__dict__ or not self.chunked:
             return self.kernel
-        el = object.__new__(self.element)
+        el = object.__new__(self.element_type)
         el.mesh, el.section = self.mesh, self.section
         return el
 
     @property
     def n_dofs(self) -> int:
         """All coordinates (free and fixed)."""
-        return self.mesh.n_nodes * len(self.element.dof_names)
+        return self.mesh.n_nodes * len(self.element_type.dof_names)
 
     @cached_property
     def assembler(self) -> Assembler:
-        return Assembler.from_cells(self.mesh.cells, self.mesh.n_nodes, len(self.element.dof_names))
+        return Assembler.from_cells(self.mesh.cells, self.mesh.n_nodes, len(self.element_type.dof_names))
 
     @cached_property
     def reduced_assembler(self) -> Assembler:
         """Assembles directly on the free coordinates (no full matrix formed)."""
-        return Assembler.from_cells(self.mesh.cells, self.mesh.n_nodes, len(self.element.dof_names), ~self.fixed_mask)
+        return Assembler.from_cells(self.mesh.cells, self.mesh.n_nodes, len(self.element_type.dof_names), ~self.fixed_mask)
 
     @cached_property
     def q0(self) -> np.ndarray:
         if not self.chunked or "kernel" in self.__dict__:
             return self.kernel.initial_coordinates()
-        nd = len(self.element.dof_names)
+        nd = len(self.element_type.dof_names)
         q = np.zeros((self.mesh.n_nodes, nd))
         for _, nodes, ck in self._chunks():
             q[nodes] = ck.initial_coordinates().reshape(-1, nd)
@@ -205,7 +211,7 @@ class Model:
         el = self.layout
         nd = el.n_dofs_per_node
         mask = np.zeros((self.mesh.n_nodes, nd), bool)
-        for name in self.element.fixed_names(self.subproblem, self.element_options):
+        for name in self.element_type.fixed_names(self.subproblem, self.element_options):
             mask[:, el.dof_index(name)] = True
         for edge, letter in parse_bc(self.bc).items():
             if letter == "F":
@@ -226,8 +232,8 @@ class Model:
     def reduction(self) -> Reduction:
         """The free coordinates as a basis in the plate's axes (``fixed_mask`` names
         components there)."""
-        nd = len(self.element.dof_names)
-        tri = np.asarray(self.element.spatial_vectors, np.int64).reshape(-1, 3)
+        nd = len(self.element_type.dof_names)
+        tri = np.asarray(self.element_type.spatial_vectors, np.int64).reshape(-1, 3)
         triples = (np.arange(self.mesh.n_nodes)[:, None, None] * nd + tri[None]).reshape(-1, 3)
         return Reduction(self.fixed_mask, self.mesh.frame, triples)
 
@@ -250,7 +256,7 @@ class Model:
     def n_dofs_paper(self) -> int:
         """Coordinates of the sub-problem before the edge constraints (the tables' count)."""
         el = self.layout
-        return self.mesh.n_nodes * (el.n_dofs_per_node - len(self.element.fixed_names(self.subproblem,
+        return self.mesh.n_nodes * (el.n_dofs_per_node - len(self.element_type.fixed_names(self.subproblem,
                                                                                        self.element_options)))
 
     # -- chunked evaluation ------------------------------------------------
@@ -260,7 +266,7 @@ class Model:
         entries (32 MB of doubles) per chunk."""
         if self.chunk_cells is not None:
             return int(self.chunk_cells)
-        k = self.mesh.cells.shape[1] * len(self.element.dof_names)
+        k = self.mesh.cells.shape[1] * len(self.element_type.dof_names)
         return max(256, 2**22 // (k * k))
 
     @property
@@ -283,7 +289,7 @@ class Model:
             nodes, local = np.unique(mesh.cells[sl], return_inverse=True)
             sub = Mesh(mesh.nodes[nodes], local.reshape(-1, mesh.cells.shape[1]), frame=mesh.frame,
                        origin=mesh.origin, pattern=mesh.pattern)
-            out.append((sl, nodes, self.element(sub, self.section, **self.element_options)))
+            out.append((sl, nodes, self.element_type(sub, self.section, **self.element_options)))
         cache[(lo, hi)] = out
         return out
 
@@ -303,8 +309,8 @@ class Model:
         if cells is None and (not self.chunked or not node_state):
             return self._assemble_all(asm, self.kernel, q, what, slice(None), None, du)
         if not node_state:
-            raise InputError(f"element {self.element.name!r} keeps a state that cannot be split by cells")
-        nd = len(self.element.dof_names)
+            raise InputError(f"element {self.element_type.name!r} keeps a state that cannot be split by cells")
+        nd = len(self.element_type.dof_names)
         qn = q.reshape(self.mesh.n_nodes, nd)
         dun = None if du is None else np.asarray(du, dtype=float).reshape(self.mesh.n_nodes, nd)
         acc = self._assemble_all(asm, None, None, what, None, None) if cells is not None else None
@@ -338,7 +344,7 @@ class Model:
         nodes, local = np.unique(mesh.cells[rep], return_inverse=True)
         sub = Mesh(mesh.nodes[nodes], local.reshape(-1, mesh.cells.shape[1]), frame=mesh.frame, origin=mesh.origin,
                    pattern=mesh.pattern)
-        el = self.element(sub, self.section, **self.element_options)
+        el = self.element_type(sub, self.section, **self.element_options)
         if "kernel" in self.__dict__:
             # a kernel moved away from its reference state (the DKT's re-based frames) is not
             # the reference any more: evaluate cell by cell
@@ -390,9 +396,9 @@ class Model:
 
     def _to_plate_axes(self, parts):
         """Cell vectors and matrices in plate-axes components: ``Te^T f``, ``Te^T K Te``."""
-        nd = len(self.element.dof_names)
+        nd = len(self.element_type.dof_names)
         Tn = np.eye(nd)
-        for tri in self.element.spatial_vectors:
+        for tri in self.element_type.spatial_vectors:
             Tn[np.ix_(tri, tri)] = self.mesh.frame
         out = {}
         for w, A in parts.items():
@@ -426,7 +432,7 @@ class Model:
         if not self.chunked:
             return asm.matrix(self.kernel.gyroscopic(q, omega))
         state = self.kernel.state() if "kernel" in self.__dict__ else None
-        qn = q.reshape(self.mesh.n_nodes, len(self.element.dof_names))
+        qn = q.reshape(self.mesh.n_nodes, len(self.element_type.dof_names))
         data = asm.new_data()
         for sl, nodes, ck in self._chunks():
             if state is not None:

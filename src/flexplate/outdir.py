@@ -43,7 +43,7 @@ class OutputFolder:
             raise InputError(f"output folder {str(self.path)!r} is not a folder; allowed: a folder (created if missing)")
 
     # -- the lock ------------------------------------------------------------------------
-    def __enter__(self) -> "OutputFolder":
+    def __enter__(self) -> OutputFolder:
         try:
             self.path.mkdir(parents=True, exist_ok=True)
         except OSError as exc:

@@ -138,7 +138,7 @@ class Reduction:
             return float(r[self.fixed] @ v[self.fixed])
         return float(r @ v - self.vector(r) @ self.vector(v))
 
-    def stacked(self, other: "Reduction") -> "Reduction":
+    def stacked(self, other: Reduction) -> Reduction:
         """This basis followed by ``other`` (a block-diagonal basis; same rotation)."""
         R = self.R if self.R is not None else other.R
         tri = np.concatenate([self.triples, other.triples + self.n]) if R is not None else None

@@ -274,7 +274,7 @@ def linear_equilibrium(system, t: float = 0.0):
     return red.expand(x[: red.n_free]), x[red.n_free:]
 
 
-def equilibrium(system, settings: NewtonSettings = NewtonSettings(), q0=None, t: float = 0.0,
+def equilibrium(system, settings: NewtonSettings | None = None, q0=None, t: float = 0.0,
                 progress=None) -> Equilibrium:
     """Static equilibrium of a constrained system under ``lam`` times its loads and gravity,
     followed from ``lam = 0`` (configuration ``q0``, default the system's reference) to
@@ -287,6 +287,7 @@ def equilibrium(system, settings: NewtonSettings = NewtonSettings(), q0=None, t:
     InputError
         When ``q0`` does not satisfy the constraints.
     """
+    settings = NewtonSettings() if settings is None else settings
     if settings.arc_length:
         raise InputError("arc_length = True is not available for constrained systems; allowed: load control")
     if q0 is None and system.reference_state() is not None:

@@ -25,8 +25,8 @@ Jacobian of the exponential map.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 import scipy.sparse as sp
@@ -43,7 +43,7 @@ class DynamicsError(AnalysisFailure):
     Without it (an inconsistent initial state, a singular mass, an unreadable checkpoint) the
     model is at fault: exit status 2."""
 
-    def __init__(self, message: str, result: "DynamicResult | None" = None):
+    def __init__(self, message: str, result: DynamicResult | None = None):
         super().__init__(message, result)
         self.result = result
 
@@ -87,6 +87,9 @@ class DynamicSettings:
         A step that would create more than this fraction of the energy scale (and most of the
         step's energy flow) is rejected and cut: Newton has found a spurious root (for a thin,
         flexible plate typically a corner folded through its thickness) rather than the motion.
+        The same test keeps the undamped trapezoidal rule (rho_inf = 1) stable: in a nonlinear
+        elastic motion it is not unconditionally stable, and a step that gains energy is where it
+        starts to diverge; cutting that step (the default 1 %) bounds the balance (bench/long_runs.py).
     """
 
     dt: float
@@ -100,7 +103,7 @@ class DynamicSettings:
     save_every: int = 1
     solver: str = "auto"
     energy_tol: float = 0.1
-    energy_step_tol: float = 0.1
+    energy_step_tol: float = 0.01
 
     def __post_init__(self):
         for name in ("energy_tol", "energy_step_tol"):
@@ -185,7 +188,9 @@ class PlateSystem:
         self.model = model
         self.el = model.kernel
         self.gravity = None if gravity is None else tuple(gravity)
-        self.terms = list(loads) + ([Gravity(self.gravity)] if gravity is not None else [])
+        self.terms = list(loads) + ([Gravity(self.gravity)] if self.gravity is not None else [])
+        #: why the last step's Newton failed, when it knows better than "did not converge"
+        self.last_failure: str | None = None
         self.loads = list(loads)
         self.lam_t = load_factor or (lambda t: 1.0)
         alpha_r, beta_r = rayleigh
@@ -404,7 +409,7 @@ def integrate(
             out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings)
             why = None
             if out is None:
-                why = getattr(sysm, "last_failure", None) or "Newton did not converge"
+                why = sysm.last_failure or "Newton did not converge"
             else:
                 why = mon.try_accept(out, t + h, h)
             if why is not None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sl
@@ -19,8 +20,8 @@ import scipy.sparse.linalg as spla
 
 from ..errors import InputError
 from ..model import Model
-from .static import plate_axes_rigid_motions, rigid_null_combinations
 from ..solvers import as_operator, eig_dense, factorize, resolve
+from .static import plate_axes_rigid_motions, rigid_null_combinations
 
 KINDS = ("transverse", "inplane")
 
@@ -156,7 +157,7 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None, extra
     backend = resolve(settings.solver)
     t_start = time.perf_counter()
     c_start = time.process_time()
-    timings = {"backend": backend, "assembly": 0.0, "factorization": 0.0, "eigensolve": 0.0, "solve": 0.0, "solves": 0}
+    timings: dict[str, Any] = {"backend": backend, "assembly": 0.0, "factorization": 0.0, "eigensolve": 0.0, "solve": 0.0, "solves": 0}
     distributed = backend == "slepc" and model.n_free > settings.dense_limit
     if distributed:
         from ..solvers.slepc import ShiftInvert
@@ -220,7 +221,7 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None, extra
                 solve1 = factorize((K - sigma * M).tocsc(), settings.solver)
                 timings["factorization"] = time.perf_counter() - t0
 
-                def solve(b):
+                def solve(b, solve1=solve1):
                     t1 = time.perf_counter()
                     x = solve1(b)
                     timings["solve"] += time.perf_counter() - t1

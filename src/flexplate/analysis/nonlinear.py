@@ -162,9 +162,9 @@ def _at_round_off_floor(hist, s: NewtonSettings) -> bool:
 
 def _newton(prob: _Problem, q, lam, s: NewtonSettings, ref):
     """Newton at fixed load factor; returns (q, history) or (None, history)."""
-    hist = []
-    energy = []
-    steps = []
+    hist: list[float] = []
+    energy: list[float] = []
+    steps: list[float] = []
     for _ in range(s.max_iter):
         r, K, _ = prob.residual_and_tangent(q, lam)
         nr = np.linalg.norm(r)
@@ -265,7 +265,7 @@ def _load_control(prob, q, settings: NewtonSettings, ref, path: StaticPath, lam0
             if cuts > settings.max_cuts:
                 raise ConvergenceError(
                     f"Newton failed at load factor {lam + step:.6g} (last converged {lam:.6g}) after "
-                    f"{settings.max_cuts} step cuts; residual history {['%.2e' % h for h in hist[-5:]]}", path
+                    f"{settings.max_cuts} step cuts; residual history {[f'{h:.2e}' for h in hist[-5:]]}", path
                 )
             dlam = step / 2
             continue

@@ -122,10 +122,10 @@ def spinning_modes(model: Model, rate: float, axis=None, centre=None, n_modes: i
             progress("centrifugal equilibrium")
         _, Kc = cen.evaluate(model, q)
         if coriolis:
-            res = gyroscopic_modal(model, tuple(W * axis), n_modes=n_modes, q=q, extra_stiffness=-Kc,
-                                   dense_limit=dense_limit)
-            out = SpinningModes(W, axis, centre, q, stretch, res.omega, res.growth, res.shapes, res.kind,
-                                int(res.rigid_modes), True)
+            gyro = gyroscopic_modal(model, tuple(W * axis), n_modes=n_modes, q=q, extra_stiffness=-Kc,
+                                    dense_limit=dense_limit)
+            out = SpinningModes(W, axis, centre, q, stretch, gyro.omega, gyro.growth, gyro.shapes, gyro.kind,
+                                int(gyro.rigid_modes), True)
         else:
             res = modal(model, ModalSettings(n_modes=n_modes, kind=kind, **(modal_settings or {})), q=q,
                         extra_stiffness=-Kc)

@@ -47,8 +47,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ancf_shape import (ANCFPlate, add_geometric, field_kernel, gauss as gauss_rule, gauss_square, green_kernel,
-                         green_strains, isotropic_voigt, linear_green_stress, mapped_bilinear, mapped_cubic)
+from .ancf_shape import (
+    ANCFPlate,
+    add_geometric,
+    field_kernel,
+    gauss_square,
+    green_kernel,
+    green_strains,
+    isotropic_voigt,
+    linear_green_stress,
+    mapped_bilinear,
+    mapped_cubic,
+)
+from .ancf_shape import gauss as gauss_rule
 from .base import register
 
 _ALL = ("x", "y", "z", "x_x", "y_x", "z_x", "x_y", "y_y", "z_y", "x_z", "y_z", "z_z")

@@ -45,7 +45,7 @@ the constant mass Eq. (35), consistent edge loads, slopes and rigid motions.
 from __future__ import annotations
 
 from fractions import Fraction
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 
@@ -242,7 +242,7 @@ def green_strains(F: np.ndarray) -> np.ndarray:
     return np.stack([0.5 * (C[..., i, i] - 1.0) if i == j else C[..., i, j] for i, j in VOIGT[dim]], -1)
 
 
-@lru_cache(maxsize=None)
+@cache
 def voigt_selectors(dim: int) -> np.ndarray:
     """``Cs`` (nv, dim, dim), read-only: ``e_i e_i^T`` for a normal strain, ``e_i e_j^T + e_j e_i^T``
     for an engineering shear, so that ``eps_s = (sum_ij Cs[s, i, j] C_ij - [s normal]) / 2``

@@ -40,9 +40,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ancf_shape import (ANCFPlate, add_geometric, field_kernel, gauss_square, green_parts, green_strains, isotropic_voigt,
-                         linear_green_stress, mapped_cubic)
 from ..errors import InputError
+from .ancf_shape import (
+    ANCFPlate,
+    add_geometric,
+    field_kernel,
+    gauss_square,
+    green_parts,
+    green_strains,
+    isotropic_voigt,
+    linear_green_stress,
+    mapped_cubic,
+)
 from .base import register
 
 

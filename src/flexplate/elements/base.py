@@ -173,7 +173,7 @@ class Element(ABC):
         of analyses."""
         return None
 
-    def set_state(self, state) -> None:
+    def set_state(self, state) -> None:  # noqa: B027 (stateless elements have nothing to restore)
         """Restore what :meth:`state` returned."""
 
     # -- loads and results ---------------------------------------------------
@@ -321,10 +321,10 @@ def register(cls: type[Element]) -> type[Element]:
 
 def element_class(name: str) -> type[Element]:
     """Element class by its command-line name."""
-    from . import dkt_spacar, dkt_batoz  # noqa: F401  (registers)
+    from . import dkt_batoz, dkt_spacar  # noqa: F401  (registers)
 
     try:
-        from . import ancf_thin, ancf_full  # noqa: F401
+        from . import ancf_full, ancf_thin  # noqa: F401
     except ImportError:
         pass
     try:

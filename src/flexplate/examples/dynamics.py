@@ -45,7 +45,10 @@ def spinning(element: str = "ancf-tp", mesh: int = 4, t_end: float = 0.5, axis: 
         c = model.mesh.points.mean(axis=0)
         omega = 2 * np.pi * np.eye(3)["xyz".index(axis)]
         v0 = rigid_velocity(model, model.q0, omega, (0.1, 0.0, 0.2), origin=c)
-        runs[dt] = (model, integrate(model, DynamicSettings(dt=dt, t_end=t_end, rho_inf=1.0), v0=v0))
+        # the order in dt needs the steps as given: no step cut by the energy test (at dt = 0.02 s one
+        # step's trapezoidal error is 1.2 % of the energy scale, which the default would cut)
+        settings = DynamicSettings(dt=dt, t_end=t_end, rho_inf=1.0, energy_step_tol=1.0)
+        runs[dt] = (model, integrate(model, settings, v0=v0))
     model, r = runs[0.01]
     P, L = np.array(r.momentum), np.array(r.angular_momentum)
     dP = np.abs(P - P[0]).max() / np.linalg.norm(P[0])
@@ -244,8 +247,8 @@ def campbell(element: str = "ancf-tp", mesh: int = 16, rates=(0.0, 1.0, 2.0, 4.0
         gflap = gyro.omega[np.argmin(np.abs(gyro.omega - flap))]
         gchord = gyro.omega[np.argmin(np.abs(gyro.omega - chord))]
         rows.append((W, flap, gflap, chord, gchord))
-    rows = np.array(rows)
-    W, flap, gflap, chord, gchord = rows.T
+    table = np.array(rows)
+    W, flap, gflap, chord, gchord = table.T
     top = int(np.argmax(W))
     southwell = np.sqrt(omega0**2 + 1.193 * W**2)
     lead_lag = (chord[top] ** 2 - chord[0] ** 2) / W[top] ** 2

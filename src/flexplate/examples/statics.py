@@ -13,6 +13,8 @@ Strip: L = 1, b = 0.1, h = 0.01, E = 1e6, nu = 0 (so EI = D b exactly).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from . import Example, check
@@ -135,7 +137,8 @@ def elastica(element: str = "dkt-batoz", mesh: int = 16, k_values=(1.0, 2.0, 5.0
     loads = [NodalForce(edge[i : i + 1], (0.0, 0.0, P * w[i] / B)) for i in range(len(edge))]
     stops = tuple(k / kmax for k in sorted(k_values))
     path = solve_static(model, loads, NewtonSettings(n_steps=16, stops=stops, line_search=False))
-    checks, series = [], {"k": [], "tip": [], "exact": [], "residual_history": []}
+    checks = []
+    series: dict[str, list[Any]] = {"k": [], "tip": [], "exact": [], "residual_history": []}
     lam = np.array(path.load_factors)
     for k in sorted(k_values):
         i = int(np.argmin(np.abs(lam - k / kmax)))

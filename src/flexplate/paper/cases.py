@@ -7,6 +7,7 @@ boundary conditions and the cantilever's side-edge constraint.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 
@@ -106,7 +107,7 @@ def cantilever(
     cls = element_class(element)
     mesh = paper_mesh(cls, n, "/")
     sec = Section(Material(E, nu, 1.0), thickness)
-    extra = ()
+    extra: tuple[tuple[int, str], ...] = ()
     edge = mesh.node_set("x1")
     if slip_node and cls.cell_type == "triangle":
         # the node (l, l - h) on the loaded edge, for pattern "/"
@@ -131,8 +132,11 @@ def cantilever(
                          + (", nodes+midpoints" if cls.cell_type == "quad" else ""))
     model = Model(mesh, cls, sec, bc, "transverse", extra)
     el = model.kernel
+    # moment_on, slots, edge_trace exist on the ANCF element classes, not on the Element base
+    # class; the option checks above allow the options that reach them only for those
+    ancf = cast(Any, el)
     if moment_on != "slope":
-        el.moment_on = moment_on
+        ancf.moment_on = moment_on
     if load == "moment":
         f = el.edge_load(edge, moment=(0.0, -1.0, 0.0))
         M, F = 1.0, 0.0
@@ -151,10 +155,10 @@ def cantilever(
     if edge_points == "nodes":
         w = (el.node_translations(u) @ mesh.frame)[edge, 2]
         slope = el.linear_slopes(u)[edge, 0]
-        director = np.asarray(u).reshape(mesh.n_nodes, el.slots, 3)[edge, 3] if phi_from != "slope" else None
+        director = np.asarray(u).reshape(mesh.n_nodes, ancf.slots, 3)[edge, 3] if phi_from != "slope" else None
     else:
-        r, r_x, _, r_z = el.edge_trace(u, edge, (0.0, 0.5))
-        last = el.edge_trace(u, edge[-2:], (1.0,))
+        r, r_x, _, r_z = ancf.edge_trace(u, edge, (0.0, 0.5))
+        last = ancf.edge_trace(u, edge[-2:], (1.0,))
         w = np.append((r @ e3).ravel(), last[0] @ e3)
         slope = np.append((r_x @ e3).ravel(), last[1] @ e3)
         director = None if r_z is None else np.concatenate([r_z.reshape(-1, 3), last[3].reshape(-1, 3)])

@@ -122,7 +122,7 @@ def fd_stiffness(element, q0: np.ndarray, numdiffepsi: float, scheme: str = "for
         x = q0[c]
         eps = numdiffepsi * np.maximum(1e-2, np.abs(x))
 
-        def forces(step):
+        def forces(step, x=x, c=c):
             du = (x + step) - x  # the step as the absolute coordinates see it (rounded to their grid)
             U = (eye[None] * du[:, :, None]).reshape(x.shape[0], nq, nq // 3, 3)
             return green_forces(element.Phi[c], element.weights[c], m.lame_lambda, m.G, U)

@@ -241,7 +241,7 @@ def extra_agreement(t: int, xcols: list[dict], ours: dict, paper: dict) -> str:
         if xc.get("compare") not in labels:
             continue
         ok_n = counts.setdefault(xc["name"].split(" ")[0], [0, 0])
-        for r, c, o, pv in table_rows(t, ours, paper):
+        for r, c, _o, pv in table_rows(t, ours, paper):
             v = xc["values"].get(r)
             if c != xc["compare"] or pv is None or v is None:
                 continue
@@ -273,7 +273,7 @@ def extra_columns(t: int, extras: dict | None) -> list[dict]:
     if t in (1, 2):
         names = []
         for q in ("w", "phi"):
-            for mesh, cells in ex["data"][q].items():
+            for _mesh, cells in ex["data"][q].items():
                 names += [k for k in cells if k not in names]
         for name in names:
             meta = cantilever_extra_meta(name)  # a per-nu column sits beside its nu's paper column
@@ -296,7 +296,7 @@ def _reference_value(t, ref: str, row: str, ours: dict, paper: dict, extras_cols
     for c in extras_cols:
         if c["name"] == ref:
             return c["values"].get(row)
-    for r, c, o, p in table_rows(t, ours, paper):
+    for r, c, _o, p in table_rows(t, ours, paper):
         if r == row and c == ref:
             return p
     return None
@@ -346,7 +346,7 @@ def figure_checks(meta: dict | None) -> list[str]:
     """Sentences checking the figures against the paper (Sec. 4's Iguchi values, Table 9's 16x16 column)."""
     if not meta:
         return []
-    from ..post.figures import PAPER_IGUCHI_20x20
+    from .figures import PAPER_IGUCHI_20x20
 
     out = []
     fam = meta.get("fig4_iguchi", [])
@@ -462,7 +462,7 @@ def render_markdown(ours: dict, paper: dict, tables, extras: dict | None = None,
         dofs = _dofs_row(t, o, p, extras)
         if dofs:
             dc = []
-            for k, c in layout:
+            for _k, c in layout:
                 if c in dofs:
                     ov, pv = dofs[c]
                     dc.append(f"{'–' if ov is None else ov}" + ("" if pv is None else f" / {pv}"))
@@ -595,7 +595,7 @@ def render_html(ours: dict, paper: dict, tables, extras: dict | None = None, fig
         out.append("<h2 id='figures'>Figures</h2><ul>")
         out += [f"<li>{esc(s)}</li>" for s in figure_checks(figures.get("meta"))]
         out.append("</ul>")
-        for key, name, caption in FIGURES:
+        for key, _name, caption in FIGURES:
             path = figures.get("paths", {}).get(key)
             if path is None:
                 continue
@@ -674,7 +674,7 @@ def limit_blas_threads(n: int | None):
 
 
 def _figure_steps() -> int:
-    from ..post.figures import CONVERGENCE_ELEMENTS
+    from .figures import CONVERGENCE_ELEMENTS
 
     return 3 + 3 * sum(available(e) for e in CONVERGENCE_ELEMENTS)
 
@@ -704,7 +704,7 @@ def _run_reproduce(out_dir, tables, quick, quiet, figures) -> int:
         raise InputError("--out '' is not allowed; allowed: a folder (created if missing)")
     with OutputFolder(out_dir) as folder:
         try:
-            from ..post.figures import write_figures  # noqa: F401
+            from .figures import write_figures  # noqa: F401
         except ImportError:  # matplotlib missing
             figures = False
         # every file this run writes, claimed before it computes: a user's file of the same
@@ -719,7 +719,7 @@ def _reproduce_into(folder, tables, quick, quiet, figures) -> int:
     paper = load_tables()
     out = folder.path
     if figures:
-        from ..post.figures import write_figures
+        from .figures import write_figures
     total = n_steps(tables, quick) + (_figure_steps() if figures else 0)
     prog = Progress(total, quiet)
     ours, extras = compute_reproduction(tables, quick=quick, progress=prog)

@@ -22,6 +22,7 @@ import copy
 import sys
 import time
 from dataclasses import dataclass, field
+from typing import Any, cast
 
 from . import load_tables
 from .cases import PAPER_THICKNESS, cantilever, paper_mesh, tangential_director_fixed
@@ -65,7 +66,7 @@ CANTILEVER_NUS = (0.3, 0.0)
 CANTILEVER_SHEAR_FACTOR = 5.0 / 6.0
 #: the cantilever as the paper's ANCFfp runs had it (cases.cantilever options;
 #: docs/reproduction.md#ancffp-cantilever)
-CANTILEVER_CASE = {"clamp_free": ["x_z", "y_z"], "moment_on": "director", "phi_from": "rotation",
+CANTILEVER_CASE: dict[str, Any] = {"clamp_free": ["x_z", "y_z"], "moment_on": "director", "phi_from": "rotation",
                    "edge_points": "nodes+midpoints", "shear_factor": CANTILEVER_SHEAR_FACTOR}
 
 #: one line per table: how it is computed (docs/reproduction.md has the details)
@@ -87,7 +88,7 @@ TABLE_SETUP = {
 }
 
 #: the extra columns of extras.json and the report: name -> description
-EXTRA_COLUMNS = {
+EXTRA_COLUMNS: dict[str, dict[str, Any]] = {
     "SPACAR_clean": {
         "tables": [1, 2], "element": "dkt-spacar", "beside": "SPACAR", "compare": "SPACAR",
         "description": "SPACAR without the extra loaded-edge node constraint (slip_node=False): side edges only",
@@ -258,7 +259,7 @@ class Progress:
     quiet: bool = False
     done: int = 0
     t0: float = field(default_factory=time.perf_counter)
-    stream: object = None
+    stream: Any = None  # a text stream; None: sys.stderr
     tty: bool | None = None
 
     def __post_init__(self):
@@ -290,7 +291,7 @@ class Progress:
 
 def _jobs(tables, quick: bool, paper: dict):
     """(table, kind, key, column label, element, mesh n) of every run, in order."""
-    jobs = []
+    jobs: list[tuple[int, str, Any, str, str, int | None]] = []
     for t in tables:
         spec = paper[str(t)]
         if t in (1, 2):
@@ -306,7 +307,8 @@ def _jobs(tables, quick: bool, paper: dict):
             continue
         bc, sub, table_el = MODAL_TABLES[t]
         for ci, col in enumerate(spec["columns"]):
-            label = col.get("element") or col.get("name") or table_el
+            # a column of a table without a table element (table_el None) names its own
+            label = cast(str, col.get("element") or col.get("name") or table_el)
             if label == "Analytic":
                 jobs.append((t, "analytic", ci, label, "ritz", None))
             else:
@@ -400,7 +402,8 @@ def compute_reproduction(tables=ALL_TABLES, quick: bool = False, quiet: bool = F
                 spec["data"]["phi"][key][col] = None if r is None else r.phi
             else:
                 meta = cantilever_extra_meta(col)
-                case = {k: tuple(v) if isinstance(v, list) else v for k, v in meta.get("case", {}).items()}
+                case: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
+                                        for k, v in meta.get("case", {}).items()}
                 slip = col != "SPACAR_clean"
                 r = None if skip else cantilever(el, n, spec["load"], nu=meta.get("nu", 0.3), slip_node=slip,
                                                  **case)

@@ -1,41 +1,4 @@
-"""Post-processing: the paper's Figures 4 and 5 and a convergence plot (PNG, Agg)."""
+"""Output of the user's results: VTU/XDMF files (:mod:`.vtk`) and PNG views (:mod:`.view`).
 
-from .figures import (
-    FIG_PATTERN,
-    PAPER_IGUCHI_20x20,
-    ModeSet,
-    boundary_crossings,
-    canonical_modes,
-    chladni_figure,
-    convergence_data,
-    convergence_figure,
-    iguchi_family,
-    inplane_figure,
-    inplane_modes,
-    nodal_lines,
-    panel_boxes,
-    refined_field,
-    relative_errors,
-    transverse_modes,
-    write_figures,
-)
-
-__all__ = [
-    "FIG_PATTERN",
-    "PAPER_IGUCHI_20x20",
-    "ModeSet",
-    "boundary_crossings",
-    "canonical_modes",
-    "chladni_figure",
-    "convergence_data",
-    "convergence_figure",
-    "iguchi_family",
-    "inplane_figure",
-    "inplane_modes",
-    "nodal_lines",
-    "panel_boxes",
-    "refined_field",
-    "relative_errors",
-    "transverse_modes",
-    "write_figures",
-]
+The paper's Figures 4 and 5 and its convergence plot are the paper's: :mod:`flexplate.paper.figures`.
+"""

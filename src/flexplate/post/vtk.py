@@ -130,7 +130,6 @@ def read_result(path):
     import io
 
     from ..errors import InputError
-
     from ..io import check_readable
 
     path = check_readable(path, "result file")

@@ -1,5 +1,6 @@
 """Reference solutions: Rayleigh-Ritz "Analytic" columns and closed forms."""
 
+from .closed_form import cantilever_exact, iguchi_family, ssss_omega
 from .ritz import (
     RitzResult,
     convergence,
@@ -9,7 +10,6 @@ from .ritz import (
     ritz_transverse,
     square_diagonal_classes,
 )
-from .closed_form import cantilever_exact, iguchi_family, ssss_omega
 
 __all__ = [
     "RitzResult",

@@ -12,7 +12,6 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from .ritz import square_diagonal_classes

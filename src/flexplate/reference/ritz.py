@@ -45,6 +45,7 @@ import warnings
 from dataclasses import dataclass, field
 from functools import lru_cache
 from itertools import product
+from typing import cast
 
 import numpy as np
 from numpy.polynomial import legendre as npleg
@@ -249,7 +250,7 @@ def _basis_1d(kL: int, kR: int, degree: int, length: float, parity: int):
     M00 = (B[0] * wJ) @ B[0].T
     s = 1.0 / np.sqrt(np.diag(M00))
     B = [b * s[:, None] for b in B]
-    out = {"n": idx}
+    out: dict[str, np.ndarray] = {"n": idx}
     for key, (i, j) in {"00": (0, 0), "11": (1, 1), "22": (2, 2), "10": (1, 0), "20": (2, 0)}.items():
         mat = (B[i] * wJ) @ B[j].T
         mat.setflags(write=False)
@@ -491,7 +492,7 @@ def ritz_inplane(bc: str = "FFFF", *, aspect: float = 1.0, nu: float = 0.3,
         raise ValueError(
             f"in-plane boundary condition string {bc!r}: only 'F' (free) and "
             "'C' (clamped, u = v = 0) are supported for in-plane vibration")
-    k = tuple(1 if ke == 2 else 0 for ke in k)  # u = v = 0: first-order factor
+    k = cast("tuple[int, int, int, int]", tuple(1 if ke == 2 else 0 for ke in k))  # u = v = 0: first-order factor
     _check_common(nu, aspect, degree, n_modes)
     dmin = _min_degree("inplane", k)
     if degree < dmin:
@@ -505,7 +506,7 @@ def ritz_inplane(bc: str = "FFFF", *, aspect: float = 1.0, nu: float = 0.3,
         lab = lx + ly
         lab_all += [lab if lab != "--" else ""] * len(lam)
     lam = np.concatenate(lam_all)
-    rig = _rigid_count_expected("inplane", tuple(2 * ke for ke in k))
+    rig = _rigid_count_expected("inplane", cast("tuple[int, int, int, int]", tuple(2 * ke for ke in k)))
     Om, lab, nr = _finish(lam, lab_all, n_modes, rig,
                           lambda l: np.sqrt(np.maximum(l, 0.0)), f"ritz_inplane({bc!r})",
                           _shift("inplane", float(aspect)))
@@ -637,7 +638,7 @@ def convergence(bc: str, *, kind: str = "transverse", degrees=range(5, 22, 2),
     if kind == "inplane":
         if 1 in k:
             fun(bc)  # raises the in-plane bc error
-        k = tuple(1 if ke == 2 else 0 for ke in k)
+        k = cast("tuple[int, int, int, int]", tuple(1 if ke == 2 else 0 for ke in k))
     nx, ny = (k[0] + k[2]), (k[1] + k[3])
     out: dict[int, np.ndarray] = {}
     for p in degrees:

@@ -24,6 +24,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -210,8 +211,8 @@ class ShiftInvert:
         self.max_diag_ratio = float(r.max()[1])
         self.timings = {"assembly": time.perf_counter() - t0, "factorization": 0.0, "eigensolve": 0.0}
         self.scale = scale
-        self._eps = None
-        self._sigma = None
+        self._eps: Any = None  # a slepc4py EPS once built
+        self._sigma: float | None = None
 
     def __call__(self, nev: int, sigma: float):
         P, S = self.P, self.S

@@ -45,12 +45,17 @@ symmetric (node set and cells) are skipped.
 from __future__ import annotations
 
 import io
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..io import write_json, write_text
+
+if TYPE_CHECKING:
+    from ..model import Model
 
 #: Fig. 4 and Fig. 5 use the nested-diamond pattern (NOTES.md; the 20x20
 #: diamond run reproduces the four Omega quoted in Sec. 4 to every digit).
@@ -223,7 +228,7 @@ class ModeSet:
     parity : list of dicts ``{"x", "y", "d"} -> +1/-1/0``
     """
 
-    model: object
+    model: Model
     Omega: np.ndarray
     shapes: np.ndarray
     fields: list
@@ -258,7 +263,9 @@ def canonical_modes(model, n_modes: int, kind: str) -> ModeSet:
         pk = parities(f, maps, kind)
         for which, s in pk.items():  # exact projection (removes round-off asymmetry)
             if s:
-                f[:] = 0.5 * (f + s * _mirror(f, maps[which], kind, which))
+                perm = maps[which]
+                assert perm is not None  # a nonzero parity only where the mirror exists
+                f[:] = 0.5 * (f + s * _mirror(f, perm, kind, which))
         par.append(pk)
         fields[k] = f
     return ModeSet(model, Om, shapes, fields, par, kind)
@@ -510,6 +517,7 @@ def inplane_figure(path, n: int = 16, n_modes: int = 10, ncols: int = 5, *, ampl
 # convergence
 # ---------------------------------------------------------------------------
 def _reference_transverse(bc: str, n_modes: int = 10) -> list[float]:
+    ritz_transverse: Callable[..., Any] | None
     try:
         from ..reference.ritz import ritz_transverse
     except ImportError:
@@ -643,7 +651,7 @@ def _convergence_per_mode(path, results: dict, dpi: int) -> None:
     fig = _figure(0.4 + 1.75 * ncol, 0.9 + 1.6 * nrow)
     colors = {el: f"C{i % 10}" for i, el in enumerate(els)}
     marks = "osD^vP*X"
-    handles = {}
+    handles: dict[str, Any] = {}
     for r, bc in enumerate(bcs):
         ref = np.asarray(results[bc]["reference"], float)
         for m in range(n_modes):

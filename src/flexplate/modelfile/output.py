@@ -1,0 +1,83 @@
+"""Output files of a run: the files of each block, name clashes, CSV text, atomic writes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+#: files of the output folder that belong to the run, not to an analysis block
+RESERVED_FILES = ("summary.json", ".flexplate-manifest.json", ".flexplate.lock")
+
+
+def block_files(name: str, kind: str, output=("json", "csv", "vtu", "xdmf")) -> list[str]:
+    """The files an analysis block named ``name`` writes (its series steps aside:
+    ``series_pattern``)."""
+    files = [f"{name}.{fmt}" for fmt in output]
+    if kind in ("dynamic", "nonlinear_static") and "vtu" in output:
+        files.append(f"{name}.pvd")
+    if kind == "dynamic":
+        files += [f"{name}.ckpt", f"{name}.ckpt.json"]
+    return files
+
+
+def series_pattern(name: str) -> str:
+    """Glob of a block's per-step ``.vtu`` files."""
+    return f"{name}_[0-9][0-9][0-9][0-9].vtu"
+
+
+def _name_clash(name: str, kind: str, earlier) -> str | None:
+    """Why the block name ``name`` would write over another block's (or the run's) files, or None."""
+    import fnmatch
+
+    mine = set(block_files(name, kind)) | {f"{name}.pvd", f"{name}.ckpt", f"{name}.ckpt.json"}
+    for f in RESERVED_FILES:
+        if f in mine:
+            return f"{name!r} is not allowed: its output {f} is the run's own file; choose another name"
+    for other in earlier:
+        theirs = set(block_files(other, "dynamic"))
+        if mine & theirs or any(fnmatch.fnmatch(f, series_pattern(other)) for f in mine) \
+                or any(fnmatch.fnmatch(f, series_pattern(name)) for f in theirs):
+            return (f"{name!r} is not allowed: its files would collide with those of the analysis {other!r} "
+                    f"({other}_0001.vtu, {other}.ckpt.json, ...); choose another name")
+    return None
+
+
+# -- running -------------------------------------------------------------------------------
+def _mesh_info(spec):
+    m = spec.mesh
+    return {"nodes": m.n_nodes, "cells": m.n_cells, "cell_type": m.cell_type, "pattern": m.pattern,
+            "source": spec.geometry.get("file") or spec.geometry["type"]}
+
+
+def _header(spec, a, model):
+    return {"type": a.type, "name": a.name, "title": spec.title, "element": model.element.name,
+            "subproblem": a.subproblem, "bc": model.bc, "node_set_bcs": dict(model.node_set_bcs),
+            "mesh": _mesh_info(spec), "thickness": spec.thickness, "material": dict(spec.material),
+            "free_dofs": int(model.n_free)}
+
+
+def _csv(rows, header) -> str:
+    lines = [",".join(header)]
+    for r in rows:
+        lines.append(",".join(f"{v:.12g}" if isinstance(v, float) else str(v) for v in r))
+    return "\n".join(lines) + "\n"
+
+
+def _write(out: Path, a, doc, csv_text, mesh_writer) -> list[str]:
+    from ..io import write_json, write_text
+
+    files = []
+    for fmt in a.output:
+        p = out / f"{a.name}.{fmt}"
+        if fmt == "json":
+            files.append(write_json(p, doc))
+        elif fmt == "csv":
+            files.append(write_text(p, csv_text()))
+        elif mesh_writer is not None:  # None: nothing to show on the mesh (no buckling mode)
+            files += mesh_writer(p, fmt)
+    return [str(Path(f).relative_to(out)) for f in files]
+
+
+def _record_block(folder, a, files) -> None:
+    """Note the block's files as flexplate's; drop the steps of an earlier, longer series."""
+    folder.record(files)
+    folder.remove_stale(series_pattern(a.name), files)

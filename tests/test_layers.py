@@ -1,0 +1,42 @@
+"""The layers of the package: the paper's reproduction consumes the core, never the other way round."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+RUN_A_MODEL = """
+import sys
+from pathlib import Path
+import tempfile
+from flexplate import modelfile
+text = (Path({examples!r}) / "square_ssss_modal.toml").read_text().replace("nx = 16\\nny = 16", "nx = 4\\nny = 4")
+spec = modelfile.load_text(text, "m.toml")
+with tempfile.TemporaryDirectory() as tmp:
+    modelfile.run(spec, tmp, quiet=True, echo=lambda s: None)
+import flexplate.analysis, flexplate.multibody, flexplate.model
+print(sorted(k for k in sys.modules if k.startswith("flexplate.paper")))
+"""
+
+
+def test_running_a_model_file_does_not_load_the_paper():
+    out = subprocess.run([sys.executable, "-c", RUN_A_MODEL.format(examples=str(ROOT / "examples"))],
+                         capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout
+
+
+def test_the_core_never_imports_the_paper():
+    core = [p for p in (ROOT / "src" / "flexplate").rglob("*.py")
+            if not {"paper", "post"} & set(p.relative_to(ROOT / "src" / "flexplate").parts[:-1])
+            and p.name != "cli.py"]
+    offenders = [str(p.relative_to(ROOT)) for p in core
+                 if "from .paper" in p.read_text() or "from ..paper" in p.read_text()
+                 or "flexplate.paper" in p.read_text()]
+    assert len(core) > 30 and offenders == []
+
+
+def test_modelfile_is_a_package_of_small_modules():
+    mods = sorted((ROOT / "src" / "flexplate" / "modelfile").rglob("*.py"))
+    sizes = {str(p.relative_to(ROOT)): len(p.read_text().splitlines()) for p in mods}
+    assert len(mods) >= 10 and max(sizes.values()) <= 600, sizes
