@@ -40,3 +40,20 @@ def test_modelfile_is_a_package_of_small_modules():
     mods = sorted((ROOT / "src" / "flexplate" / "modelfile").rglob("*.py"))
     sizes = {str(p.relative_to(ROOT)): len(p.read_text().splitlines()) for p in mods}
     assert len(mods) >= 10 and max(sizes.values()) <= 600, sizes
+
+
+FEATURES = ("rotation_dofs", "frames", "frames0", "node_axes", "slots", "moment_on", "drilling_strains", "edge_trace")
+
+
+def test_element_features_are_declared_not_probed():
+    import re
+
+    from flexplate.elements.base import NodeRotations, element_class
+
+    probe = re.compile(r"(?:getattr|hasattr)\([^)]*[\"'](%s)[\"']" % "|".join(FEATURES))
+    outside = [p for p in (ROOT / "src" / "flexplate").rglob("*.py") if "elements" not in p.parts]
+    hits = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in outside for m in probe.finditer(p.read_text())]
+    assert len(outside) > 40 and hits == []
+    # the protocol answers for the class and for an instance alike
+    assert [isinstance(element_class(n), NodeRotations) for n in ("dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-fp")] \
+        == [True, True, False, False]

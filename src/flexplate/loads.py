@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from .elements.base import NodeRotations
 from .errors import InputError
 
 
@@ -81,12 +82,12 @@ class NodalMoment:
         from .rotations import moment_to_generalized
 
         el = model.kernel
-        rot = getattr(el, "rotation_dofs", None)
-        if rot is None:
+        if not isinstance(el, NodeRotations):
             raise InputError(f"element {el.name!r} has no rotation coordinates; apply moments as edge loads")
         nodes = _node_array(model, self.nodes)
         nd = el.n_dofs_per_node
         Q = np.asarray(q, dtype=float).reshape(-1, nd)
+        rot = el.rotation_dofs
         psi = Q[nodes][:, list(rot)]
         m = np.broadcast_to(np.asarray(self.moment, float), (len(nodes), 3))
         if not self.follower:

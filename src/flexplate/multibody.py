@@ -35,6 +35,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .analysis.dynamic import PlateSystem
+from .elements.base import NodeRotations
 from .errors import InputError
 
 
@@ -534,10 +535,10 @@ class Multibody(PlateSystem):
                     Q.add(coef)
                 sb = self.body_slice(b).start
                 what = "a fixed joint" if isinstance(J, Fixed) else "a hinge"
-                if getattr(el, "rotation_dofs", None) is None and isinstance(J, Hinge):
+                if not isinstance(el, NodeRotations) and isinstance(J, Hinge):
                     self._gradient_hinge_rows(Q, J, b, R0, q0n, nd)
                     continue
-                if getattr(el, "rotation_dofs", None) is not None:
+                if isinstance(el, NodeRotations):
                     if "rz" in self.model.element.fixed_names(self.model.subproblem, self.model.element_options):
                         raise InputError(f"{what} turns node {J.node} about the plate normal, but element "
                                          f"{el.name!r} has its drilling rotation rz fixed here; use drilling > 0 in "

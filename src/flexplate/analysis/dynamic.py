@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from ..elements.base import NodeRotations
 from ..errors import AnalysisFailure, InputError
 from ..loads import evaluate_loads
 from ..model import Model
@@ -273,10 +274,9 @@ class PlateSystem:
 
     # rotations
     def rebase(self, q, v, a, abar):
-        rot = getattr(self.el, "rotation_dofs", None)
-        if rot is None:
+        if not isinstance(self.el, NodeRotations):
             return q, v, a, abar
-        return _rebase(self.el, q, v, a, abar, rot)
+        return _rebase(self.el, q, v, a, abar, self.el.rotation_dofs)
 
     def state(self):
         return self.el.state()

@@ -301,6 +301,27 @@ class Element(ABC):
 
 
 @runtime_checkable
+class NodeRotations(Protocol):
+    """Elements whose nodes carry rotation coordinates (the DKT's psi_x, psi_y, psi_z about nodal
+    frames that :meth:`Element.rebase` moves between steps); the others (ANCF) carry slopes.
+
+    ``isinstance(element_or_class, NodeRotations)`` is how analyses, loads and joints ask."""
+
+    #: the positions of the rotation coordinates among a node's coordinates
+    rotation_dofs: tuple[int, int, int]
+
+    def node_axes(self, q, axes=(2,), order=2, nodes=None) -> list:
+        """Nodal axes (frame columns ``axes``) at ``q`` and their derivatives up to ``order``."""
+
+    def drilling_strains(self, q) -> np.ndarray:
+        """Drilling angle per cell node (n_cells, 3) [rad]: the rotation of the nodal frame about
+        the normal relative to the cell's own rotation."""
+
+    def set_state(self, state) -> None:
+        """Restore the nodal frames (what ``state()`` returned)."""
+
+
+@runtime_checkable
 class StressStiffness(Protocol):
     """Elements that give the stress (geometric) stiffness of linear buckling."""
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..elements.base import NodeRotations
 from . import Example, check
 
 
@@ -65,7 +66,7 @@ def spinning(element: str = "ancf-tp", mesh: int = 4, t_end: float = 0.5, axis: 
     expected = model.mesh.points.mean(axis=0) + np.array([0.1, 0.0, 0.2]) * t_end
     strain_ratio = max(r.strain) / r.kinetic[0]
     series = {}
-    if hasattr(model.kernel, "drilling_strains"):
+    if isinstance(model.kernel, NodeRotations):
         el = model.kernel
         drill = 0.0
         for q, fr in zip(r.q, r.frames):
@@ -132,7 +133,7 @@ def _hub_strip(element: str, mesh: int):
 
     cls = element_class(element)
     L, b, h = 1.0, 0.1, 0.01
-    rot = getattr(cls, "rotation_dofs", None) is not None
+    rot = isinstance(cls, NodeRotations)
     msh = rectangle_triangles(mesh, 2, L, b, pattern="diamond") if rot else rectangle_quads(mesh, 1, L, b)
     sec = Section(Material(1.0e5, 0.0, 1.0), h)
     EI, rhoA = sec.D * b, sec.material.rho * b * h
@@ -151,7 +152,7 @@ def hub(element: str = "ancf-tp", mesh: int = 16, Omega: float = 3.0, t_spin: fl
 
     model, omega0 = _hub_strip(element, mesh)
     cls, msh = model.element, model.mesh
-    rot = getattr(cls, "rotation_dofs", None) is not None
+    rot = isinstance(cls, NodeRotations)
     q0 = model.q0
     ez = np.array([0.0, 0.0, 1.0])
 

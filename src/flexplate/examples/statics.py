@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from ..elements.base import NodeRotations
 from . import Example, check
 
 L, B, H, E_MOD = 1.0, 0.1, 0.01, 1.0e6
@@ -54,7 +55,7 @@ def _end_moment_loads(model, M):
 
     edge, w = _edge_weights(model)
     el = model.kernel
-    if getattr(el, "rotation_dofs", None) is not None:
+    if isinstance(el, NodeRotations):
         return [NodalMoment(edge[i : i + 1], (0.0, -M * w[i] / B, 0.0)) for i in range(len(edge))]
     return [SlopeMoment(edge[i : i + 1], M * w[i] / B) for i in range(len(edge))]
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..elements.base import NodeRotations
 from ..errors import FlexplateError, InputError
 from .checks import _check_loads, _check_output_packages
 from .document import check_document
@@ -160,7 +161,7 @@ class _EdgeMoment:
     def evaluate(self, model, q):
         from ..loads import NodalMoment, SlopeMoment
 
-        if getattr(model.kernel, "rotation_dofs", None) is not None:
+        if isinstance(model.kernel, NodeRotations):
             m = np.zeros((len(self.nodes), 3))
             m[:, 1] = -self.moments
             return NodalMoment(self.nodes, m).evaluate(model, q)

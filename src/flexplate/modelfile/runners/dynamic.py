@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...elements.base import NodeRotations
 from ...errors import AnalysisFailure, FlexplateError, InputError
 from ..bodies import _nearest_nodes, body_motion
 from ..checks import _check_loads, _check_output_packages
@@ -106,7 +107,7 @@ class DynamicRunner:
                 nd = model.kernel.n_dofs_per_node
                 names = sorted({model.kernel.dof_names[k % nd] for k in bad})
                 why = ""
-                if getattr(model.kernel, "rotation_dofs", None) is not None and "rz" in names:
+                if isinstance(model.kernel, NodeRotations) and "rz" in names:
                     why = (" (drilling = 0 fixes the DKT's drilling rotation rz: a spin about the plate normal "
                            "needs drilling > 0)")
                 raise src.error(f"{p}.initial_velocity", f"the rigid velocity moves fixed coordinates {names} "
@@ -195,7 +196,7 @@ class DynamicRunner:
 
         joints, used, groups = [], {}, []
         pos = list(el.position_dofs)
-        rot = getattr(el, "rotation_dofs", None)
+        rot = isinstance(el, NodeRotations)
         for d in self.joints:
             jp, kind = d["path"], d["type"]
             first = len(joints)
@@ -204,14 +205,14 @@ class DynamicRunner:
                 k = index[d["body"]]
                 nodes, where = plate_nodes(d)
                 what = "a fixed joint" if kind == "fixed" else "a hinge"
-                if rot is None and kind == "hinge" and "x_z" not in el.dof_names:
+                if not rot and kind == "hinge" and "x_z" not in el.dof_names:
                     ax = np.asarray(d["axis"], float)
                     normal = model.mesh.frame[:, 2]
                     if abs(ax @ normal) > 1e-9 * np.linalg.norm(ax):
                         raise src.error(f"{jp}.axis", f"axis = {d['axis']!r} is not allowed for element {el.name!r}: "
                                         "its nodes carry the in-plane gradients only; allowed: an axis in the plate "
                                         f"plane (normal to {normal.round(12).tolist()})")
-                if rot is not None and "rz" in model.element.fixed_names(model.subproblem, model.element_options):
+                if rot and "rz" in model.element.fixed_names(model.subproblem, model.element_options):
                     raise src.error(f"{jp}.type", f"{what} turns its nodes about the plate normal, but element "
                                     f"{el.name!r} has its drilling rotation rz fixed (drilling = 0); allowed: "
                                     "drilling > 0 (the default is 1)")
