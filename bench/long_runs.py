@@ -27,6 +27,10 @@ from flexplate.errors import FlexplateError  # noqa: E402
 
 RHOS = (0.5, 0.8, 1.0)
 
+#: further runs the audit named: (example, t_end, rho_inf values); free_hub's joints make it an
+#: index-3 system, on which the undamped trapezoidal rule is not stable (Cardona and Geradin 1989)
+EXTRA = (("examples/multibody/free_hub.toml", 12.0, (1.0, 0.99)),)
+
 
 def dynamic_examples() -> list[Path]:
     """The example model files with a dynamic block."""
@@ -34,18 +38,20 @@ def dynamic_examples() -> list[Path]:
     return [f for f in files if 'type = "dynamic"' in f.read_text()]
 
 
-def variant(text: str, factor: float, rho: float) -> str:
-    """The model text with ``t_end`` times ``factor`` and ``rho_inf = rho`` in its dynamic block."""
-    t_end = float(re.search(r"^t_end\s*=\s*([0-9.eE+-]+)", text, re.M).group(1))
-    text = re.sub(r"^t_end\s*=.*$", f"t_end = {factor * t_end!r}", text, count=1, flags=re.M)
+def variant(text: str, factor: float, rho: float, t_end: float | None = None) -> str:
+    """The model text with ``t_end`` times ``factor`` (or ``t_end`` itself) and ``rho_inf = rho``
+    in its dynamic block."""
+    t0 = float(re.search(r"^t_end\s*=\s*([0-9.eE+-]+)", text, re.M).group(1))
+    t1 = factor * t0 if t_end is None else t_end
+    text = re.sub(r"^t_end\s*=.*$", f"t_end = {t1!r}", text, count=1, flags=re.M)
     if re.search(r"^rho_inf\s*=", text, re.M):
         return re.sub(r"^rho_inf\s*=.*$", f"rho_inf = {rho!r}", text, count=1, flags=re.M)
     return text.replace('type = "dynamic"', f'type = "dynamic"\nrho_inf = {rho!r}', 1)
 
 
-def run_one(path: Path, factor: float, rho: float) -> dict:
+def run_one(path: Path, factor: float, rho: float, t_end: float | None = None) -> dict:
     """One long run: its outcome and energy figures."""
-    text = variant(path.read_text(), factor, rho)
+    text = variant(path.read_text(), factor, rho, t_end)
     t0 = time.process_time()
     with tempfile.TemporaryDirectory() as tmp:
         model = Path(tmp) / path.name
@@ -89,6 +95,16 @@ def table(runs: list[dict]) -> str:
     return "\n".join(out)
 
 
+def extra_table(runs: list[dict]) -> str:
+    """Markdown: one row per further run."""
+    out = ["| example | t_end | rho_inf | outcome | energy created at most |", "|---|---:|---:|---|---:|"]
+    for r in runs:
+        what = "completed" if r["status"] == "completed" else f"**{r['status']}** at t = {r['t_reached']:.4g} s"
+        created = "-" if r["created_max"] is None else f"{r['created_max']:.2g}"
+        out.append(f"| `{r['example']}` | {r['t_end']:g} s | {r['rho_inf']:g} | {what} | {created} |")
+    return "\n".join(out)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("names", nargs="*", help="example file names (default: every dynamic example)")
@@ -96,16 +112,20 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default=None, help="write the runs to this file")
     args = ap.parse_args(argv)
     files = [f for f in dynamic_examples() if not args.names or f.stem in args.names]
-    runs = []
-    for f in files:
-        for rho in RHOS:
-            r = run_one(f, args.factor, rho)
+    runs, extra = [], []
+    cases = [(f, None, RHOS, runs) for f in files]
+    if not args.names:
+        cases += [(ROOT / name, t_end, rhos, extra) for name, t_end, rhos in EXTRA]
+    for f, t_end, rhos, into in cases:
+        for rho in rhos:
+            r = run_one(f, args.factor, rho, t_end)
             print(f"{r['example']} rho_inf = {rho:g}: {r['status']} to t = {r['t_reached']} s "
                   f"({r['cpu_seconds']} s CPU){'; ' + r['error'] if r['error'] else ''}", flush=True)
-            runs.append(r)
+            into.append(r)
     if args.json:
-        Path(args.json).write_text(json.dumps({"factor": args.factor, "runs": runs}, indent=1) + "\n")
+        Path(args.json).write_text(json.dumps({"factor": args.factor, "runs": runs, "extra": extra}, indent=1) + "\n")
     print(table(runs))
+    print(extra_table(extra))
     return 0 if all(r["status"] == "completed" for r in runs) else 1
 
 

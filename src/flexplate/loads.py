@@ -109,9 +109,7 @@ class Gravity:
     g: tuple = (0.0, 0.0, -9.81)
 
     def evaluate(self, model, q):
-        fe, Ke = model.kernel.gravity_force(q, self.g)
-        f = model.assembler.vector(fe)
-        return f, None if Ke is None else model.assembler.matrix(Ke)
+        return model.assemble_cells(q, lambda el, qc: el.gravity_force(qc, self.g))
 
 
 @dataclass(frozen=True)
@@ -140,14 +138,13 @@ class Centrifugal:
     def evaluate(self, model, q):
         a = np.asarray(self.axis, float) / np.linalg.norm(self.axis)
         P = np.eye(3) - np.outer(a, a)
-        _, fe, Ke = model.kernel.field_quadratic(q, P)
-        f, K = model.assembler.vector(fe), model.assembler.matrix(Ke)
+        f, K = model.assemble_cells(q, lambda el, qc: el.field_quadratic(qc, P)[1:])
         c = np.asarray(self.centre, float)
         if np.any(c):
-            fg, Kg = model.kernel.gravity_force(q, P @ c)
-            f = f - model.assembler.vector(fg)
+            fg, Kg = model.assemble_cells(q, lambda el, qc: el.gravity_force(qc, P @ c))
+            f = f - fg
             if Kg is not None:
-                K = K - model.assembler.matrix(Kg)
+                K = K - Kg
         w2 = self.Omega**2
         return w2 * f, w2 * K
 
@@ -159,8 +156,7 @@ class Pressure:
     p: float
 
     def evaluate(self, model, q):
-        fe, Ke = model.kernel.pressure_force(q, self.p)
-        return model.assembler.vector(fe), model.assembler.matrix(Ke)
+        return model.assemble_cells(q, lambda el, qc: el.pressure_force(qc, self.p))
 
 
 @dataclass(frozen=True)

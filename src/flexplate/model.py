@@ -36,6 +36,8 @@ from .reduction import Reduction
 EDGE_NAMES = ("x0", "y0", "x1", "y1")
 EDGE_DIRECTION = {"x0": "y", "x1": "y", "y0": "x", "y1": "x"}
 SUBPROBLEMS = ("transverse", "inplane", "full")
+#: the kernel outputs that are vectors (the others are matrices)
+VECTORS = ("force", "convective")
 #: letters allowed for a node set other than the four edges (no edge direction there)
 NODE_SET_LETTERS = "FSC"
 
@@ -293,33 +295,81 @@ class Model:
         cache[(lo, hi)] = out
         return out
 
-    def _evaluate(self, q, what: tuple[str, ...], reduced: bool = False, cells: slice | None = None, du=None):
-        """Assemble kernel outputs ``what`` (``"tangent"``, ``"mass"``, ``"force"``, and
-        ``"stress"``: the stress stiffness along the increment ``du``) at ``q``, chunk by
-        chunk when the model is chunked; with ``cells`` (a slice) only those cells'
-        contributions (one rank's part of a distributed model)."""
-        asm = self.reduced_assembler if reduced else self.assembler
-        if q is None and du is None and self.congruent_cells and self._congruence is not None:
-            done = self._evaluate_congruent(asm, what, cells)
-            if done is not None:
-                return done
-        q = self.q0 if q is None else np.asarray(q, dtype=float)
+    def _pieces(self, q, *nodal, cells: slice | None = None):
+        """``(cell slice, kernel, q, nodal arrays)`` per piece of the model: the whole kernel, or
+        chunk by chunk (the chunk's element with the kernel's state of its nodes, ``q`` and the
+        arrays ``nodal`` (all coordinates, or None) restricted to its nodes) when the model is
+        chunked or ``cells`` names a part. Every kernel evaluation of every analysis and load
+        goes through here."""
         state = self.kernel.state() if "kernel" in self.__dict__ else None
         node_state = state is None or (isinstance(state, np.ndarray) and len(state) == self.mesh.n_nodes)
         if cells is None and (not self.chunked or not node_state):
-            return self._assemble_all(asm, self.kernel, q, what, slice(None), None, du)
+            yield slice(None), self.kernel, q, nodal
+            return
         if not node_state:
             raise InputError(f"element {self.element_type.name!r} keeps a state that cannot be split by cells")
         nd = len(self.element_type.dof_names)
         qn = q.reshape(self.mesh.n_nodes, nd)
-        dun = None if du is None else np.asarray(du, dtype=float).reshape(self.mesh.n_nodes, nd)
-        acc = self._assemble_all(asm, None, None, what, None, None) if cells is not None else None
+        arrays = [None if a is None else np.asarray(a, dtype=float).reshape(self.mesh.n_nodes, nd) for a in nodal]
         for sl, nodes, ck in self._chunks(slice(None) if cells is None else cells):
             if state is not None:
                 ck.set_state(state[nodes])
-            acc = self._assemble_all(asm, ck, qn[nodes].ravel(), what, sl, acc,
-                                     None if dun is None else dun[nodes].ravel())
+            yield sl, ck, qn[nodes].ravel(), tuple(None if a is None else a[nodes].ravel() for a in arrays)
+
+    def _evaluate(self, q, what: tuple[str, ...], reduced: bool = False, cells: slice | None = None, du=None,
+                  v=None):
+        """Assemble kernel outputs ``what`` (``"tangent"``, ``"mass"``, ``"force"``, ``"stress"``:
+        the stress stiffness along the increment ``du``, ``"convective"`` and
+        ``"convective_tangent"``: the velocity-quadratic inertia force at the velocity ``v`` and
+        its v-derivative) at ``q``, chunk by chunk when the model is chunked; with ``cells`` (a
+        slice) only those cells' contributions (one rank's part of a distributed model)."""
+        asm = self.reduced_assembler if reduced else self.assembler
+        if q is None and du is None and v is None and self.congruent_cells and self._congruence is not None:
+            done = self._evaluate_congruent(asm, what, cells)
+            if done is not None:
+                return done
+        q = self.q0 if q is None else np.asarray(q, dtype=float)
+        acc = self._assemble_all(asm, None, None, what, None, None) if cells is not None else None
+        for sl, el, qc, (duc, vc) in self._pieces(q, du, v, cells=cells):
+            acc = self._assemble_all(asm, el, qc, what, sl, acc, duc, vc)
         return acc
+
+    def assemble_cells(self, q, evaluate, v=None) -> tuple[np.ndarray, sp.csr_matrix | None]:
+        """A vector and a matrix on all coordinates from per-cell terms: ``evaluate(element, q)``
+        (or ``evaluate(element, q, v)`` with the velocity ``v``) returns the cells' vectors
+        ``(n_cells, k)`` and matrices ``(n_cells, k, k)`` (either may be None) of the element it
+        is given, which is the whole kernel or one chunk's. The loads (gravity, pressure,
+        centrifugal) are assembled here, through the same pieces as the element's own terms."""
+        asm = self.assembler
+        f, K = np.zeros(asm.n_dofs + 1), None
+        q = np.asarray(q, dtype=float)
+        for sl, el, qc, (vc,) in self._pieces(q, v):
+            fe, Ke = evaluate(el, qc) if v is None else evaluate(el, qc, vc)
+            if fe is not None:
+                asm.add_vectors(f, fe, sl)
+            if Ke is not None:
+                K = asm.new_data() if K is None else K
+                asm.add_matrices(K, Ke, sl)
+        return f[: asm.n_dofs], None if K is None else asm.csr(K)
+
+    def sum_cells(self, q, evaluate) -> float:
+        """The sum over the cells of ``evaluate(element, q)`` (per-cell values, e.g. the strain
+        energy), piece by piece like :meth:`assemble_cells`."""
+        q = np.asarray(q, dtype=float)
+        return float(sum(float(np.sum(evaluate(el, qc))) for _, el, qc, _ in self._pieces(q)))
+
+    def motion_forces(self, q, v, tangent: bool = True):
+        """``(f_int(q) + h(q, v), K_t, dh/dv)`` on all coordinates, in one pass: the internal
+        force, the velocity-quadratic inertia force ``h`` and, with ``tangent``, the tangent
+        stiffness and the convective tangent (None for an element of constant mass, whose ``h``
+        vanishes; the tangent None without ``tangent``)."""
+        what: tuple[str, ...] = ("force", "tangent") if tangent else ("force",)
+        moving = not self.element_type.constant_mass
+        if moving:
+            what += ("convective", "convective_tangent") if tangent else ("convective",)
+        out = dict(zip(what, self._finish(self._evaluate(q, what, v=v), what, False)))
+        f = out["force"] + out["convective"] if moving else out["force"]
+        return f, out.get("tangent"), out.get("convective_tangent")
 
     @cached_property
     def _congruence(self):
@@ -360,11 +410,11 @@ class Model:
         for c0 in range(lo, hi, self.chunk_size):
             sl = slice(c0, min(c0 + self.chunk_size, hi))
             for a, w in zip(acc, what):
-                (asm.add_vectors if w == "force" else asm.add_matrices)(a, parts[w][inverse[sl]], sl)
+                (asm.add_vectors if w in VECTORS else asm.add_matrices)(a, parts[w][inverse[sl]], sl)
         return acc
 
     @staticmethod
-    def _assemble_parts(el, q, what, du=None):
+    def _assemble_parts(el, q, what, du=None, v=None):
         if "force" in what and "tangent" in what:
             f, K = el.force_and_tangent(q)
             parts = {"force": f, "tangent": K}
@@ -380,18 +430,22 @@ class Model:
             if not isinstance(el, StressStiffness):
                 raise InputError(f"element {el.name!r} provides no stress stiffness (linear buckling)")
             parts["stress"] = el.stress_stiffness(q, du)
+        if "convective" in what:
+            parts["convective"] = el.convective_force(q, v)
+        if "convective_tangent" in what:
+            parts["convective_tangent"] = el.convective_tangent(q, v)
         return parts
 
-    def _assemble_all(self, asm, el, q, what, sl, acc, du=None):
+    def _assemble_all(self, asm, el, q, what, sl, acc, du=None, v=None):
         if acc is None:
-            acc = [asm.new_data() if w != "force" else np.zeros(asm.n_dofs + 1) for w in what]
+            acc = [np.zeros(asm.n_dofs + 1) if w in VECTORS else asm.new_data() for w in what]
         if el is None:
             return acc
-        parts = Model._assemble_parts(el, q, what, du)
+        parts = Model._assemble_parts(el, q, what, du, v)
         if asm is not self.assembler and self.rotated:
             parts = self._to_plate_axes(parts)
         for a, w in zip(acc, what):
-            (asm.add_vectors if w == "force" else asm.add_matrices)(a, parts[w], sl)
+            (asm.add_vectors if w in VECTORS else asm.add_matrices)(a, parts[w], sl)
         return acc
 
     def _to_plate_axes(self, parts):
@@ -403,7 +457,7 @@ class Model:
         out = {}
         for w, A in parts.items():
             n, k = A.shape[0], A.shape[1] // nd
-            if w == "force":
+            if w in VECTORS:
                 out[w] = (A.reshape(n, k, nd) @ Tn).reshape(A.shape)
             else:
                 B = A.reshape(n, k, nd, k, nd)
@@ -412,7 +466,7 @@ class Model:
 
     def _finish(self, acc, what, reduced):
         asm = self.reduced_assembler if reduced else self.assembler
-        return [a[: asm.n_dofs] if w == "force" else asm.csr(a) for a, w in zip(acc, what)]
+        return [a[: asm.n_dofs] if w in VECTORS else asm.csr(a) for a, w in zip(acc, what)]
 
     # -- global matrices ----------------------------------------------------
     def stiffness(self, q=None) -> sp.csr_matrix:
@@ -428,17 +482,9 @@ class Model:
         """The Coriolis matrix in a frame turning at ``omega`` [rad/s] (``Element.gyroscopic``),
         at ``q`` (default: the reference), on all coordinates; chunk by chunk when chunked."""
         q = self.q0 if q is None else np.asarray(q, float)
-        asm = self.assembler
-        if not self.chunked:
-            return asm.matrix(self.kernel.gyroscopic(q, omega))
-        state = self.kernel.state() if "kernel" in self.__dict__ else None
-        qn = q.reshape(self.mesh.n_nodes, len(self.element_type.dof_names))
-        data = asm.new_data()
-        for sl, nodes, ck in self._chunks():
-            if state is not None:
-                ck.set_state(state[nodes])
-            asm.add_matrices(data, ck.gyroscopic(qn[nodes].ravel(), omega), sl)
-        return asm.csr(data)
+        _, G = self.assemble_cells(q, lambda el, qc: (None, el.gyroscopic(qc, omega)))
+        assert G is not None
+        return G
 
     def stress_stiffness(self, du, q=None) -> sp.csr_matrix:
         """The stress (geometric) stiffness ``K_sigma`` on the free coordinates (plate axes) of

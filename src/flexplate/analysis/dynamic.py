@@ -91,6 +91,13 @@ class DynamicSettings:
         The same test keeps the undamped trapezoidal rule (rho_inf = 1) stable: in a nonlinear
         elastic motion it is not unconditionally stable, and a step that gains energy is where it
         starts to diverge; cutting that step (the default 1 %) bounds the balance (bench/long_runs.py).
+    velocity_tol : float
+        Systems with joints: when a step's velocity leaves the velocity constraint,
+        ``|G v + Phi_t| > velocity_tol |v|``, it is projected back onto it (the M-closest velocity
+        that satisfies it). Index-3 generalized-alpha satisfies the constraints on positions only;
+        without numerical dissipation (rho_inf = 1) the velocity error grows exponentially (free_hub:
+        x2.7 per 0.5 s, until Newton fails at t = 10 s); the projection removes it, and only takes
+        energy out of the motion, ``dv^T M dv / 2``.
     """
 
     dt: float
@@ -105,9 +112,10 @@ class DynamicSettings:
     solver: str = "auto"
     energy_tol: float = 0.1
     energy_step_tol: float = 0.01
+    velocity_tol: float = 1e-8
 
     def __post_init__(self):
-        for name in ("energy_tol", "energy_step_tol"):
+        for name in ("energy_tol", "energy_step_tol", "velocity_tol"):
             val = getattr(self, name)
             if not (isinstance(val, (int, float)) and np.isfinite(val) and val > 0):
                 raise InputError(f"{name} = {val!r} is not allowed; allowed: a number > 0 (a fraction of the "
@@ -227,24 +235,17 @@ class PlateSystem:
     def forces(self, q, v, t, want_tangent, load_factor=None):
         """``(f_int + convective + damping - lam f_ext, tangent, velocity tangent)`` at time t;
         ``load_factor`` overrides the factor ``lam = load_factor(t)`` of the loads (statics)."""
-        model, el = self.model, self.el
+        model = self.model
         fe, Ke = evaluate_loads(model, self.terms, q) if self.terms else (np.zeros_like(q), None)
         lt = self.lam_t(t) if load_factor is None else float(load_factor)
-        if want_tangent:
-            fi_e, Ki_e = el.force_and_tangent(q)
-            K = model.assembler.matrix(Ki_e)
-            if Ke is not None:
-                K = K - lt * Ke
-        else:
-            fi_e, K = el.internal_force(q), None
-        f = model.assembler.vector(fi_e) - lt * fe
-        hv = model.assembler.vector(el.convective_force(q, v))
-        Ct = el.convective_tangent(q, v) if want_tangent else None
-        Ct = None if Ct is None else model.assembler.matrix(Ct)
+        f, K, Ct = model.motion_forces(q, v, want_tangent)
+        f = f - lt * fe
+        if K is not None and Ke is not None:
+            K = K - lt * Ke
         if self.C0 is not None:
             f = f + self.C0 @ v
             Ct = self.C0 if Ct is None else Ct + self.C0
-        return f + hv, K, Ct
+        return f, K, Ct
 
     def constraints(self, q, t):
         """Holonomic constraints ``Phi(q, t) = 0`` solved with multipliers:
@@ -264,10 +265,11 @@ class PlateSystem:
 
     # invariants
     def strain_energy(self, q) -> float:
-        return float(self.el.strain_energy(q).sum())
+        return self.model.sum_cells(q, lambda el, qc: el.strain_energy(qc))
 
     def gravity_potential(self, q) -> float:
-        return self.el.gravity_potential(q, self.gravity) if self.gravity is not None else 0.0
+        g = self.gravity
+        return self.model.sum_cells(q, lambda el, qc: el.gravity_potential(qc, g)) if g is not None else 0.0
 
     def momenta(self, q, v, M):
         return momenta(self.model, q, v, M)
@@ -407,6 +409,8 @@ def integrate(
         while t < t_target - 1e-12 * dt:
             h = min(h, t_target - t)
             out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings)
+            if out is not None:
+                out = _on_velocity_constraint(sysm, red, out, t + h, settings.velocity_tol)
             why = None
             if out is None:
                 why = sysm.last_failure or "Newton did not converge"
@@ -521,6 +525,24 @@ def _project_velocity(M, con, v, red):
     rhs_c = -(Phi_t + G @ v) + Gf @ vf
     dv, _ = _kkt_solve(Mf, Gf, Mf @ vf, rhs_c)
     return dv
+
+
+def _on_velocity_constraint(sysm, red, out, t1, tol):
+    """The step's result with its velocity projected onto the velocity constraint when it has
+    left it by more than ``tol |v|`` (systems with joints; the others unchanged)."""
+    qn, vn, *rest = out
+    con = sysm.constraints(qn, t1)
+    if con is None:
+        return out
+    _, G, _, Phi_t, _ = con
+    if np.linalg.norm(G @ vn + Phi_t) <= tol * max(np.linalg.norm(vn), 1e-300):
+        return out
+    try:
+        vf = _project_velocity(rest[3], con, vn, red)
+    except DynamicsError:
+        return out
+    vn = vn + red.expand(vf - red.vector(vn))
+    return (qn, vn, *rest)
 
 
 def _initial_acceleration(M, f, con, v, a, red):

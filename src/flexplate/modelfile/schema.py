@@ -464,6 +464,7 @@ def _dynamic_schema():
         "solver": (Solver(), d["solver"]),
         "energy_tol": (POSITIVE, d["energy_tol"]),
         "energy_step_tol": (POSITIVE, d["energy_step_tol"]),
+        "velocity_tol": (POSITIVE, d["velocity_tol"]),
         "gravity": (Vec3(), None),
         "initial_velocity": (RigidVelocityTable(), None),
         "pin": (Points(single=True), ()),
