@@ -815,3 +815,46 @@ def test_modal_initial_velocity_with_bodies_takes_no_kind(tmp_path, capsys):
     text = TIP_MASS.format(dt=0.1, t_end=0.1).replace("mode = 1,", "mode = 400,")
     err = model_file_error(tmp_path, capsys, text)
     assert "initial_velocity.mode: 400 is not allowed; the block's system (plate, bodies and joints) has only" in err
+
+
+@pytest.mark.slow
+def test_free_hub_runs_undamped_to_twelve_seconds(tmp_path):
+    """The audit's case: with rho_inf = 1 the velocity-constraint error of index-3 generalized-alpha
+    grew x2.7 per 0.5 s and Newton failed at t = 10.2 s. With the velocity projected back onto the
+    constraint the run completes, conserving the energy and the angular momentum about the axis
+    (a free rotation: both exact invariants of the motion)."""
+    f = _example(tmp_path, "free_hub", [("t_end = 1.0", "t_end = 12.0")])
+    out = tmp_path / "out"
+    assert _run(f, out) == 0
+    d = _csv(out / "free_hub.csv")
+    assert d["t"][-1] == pytest.approx(12.0)
+    E = d["energy"]
+    assert np.abs(E - E[0]).max() < 1e-4 * E[0]
+    c = np.array([-0.1, 0.05, 0.0])
+    Lz = d["Lz"] - (c[0] * d["py"] - c[1] * d["px"])
+    assert np.abs(Lz - Lz[0]).max() < 1e-3 * abs(Lz[0])
+    assert d["joint_residual"].max() < 1e-10
+
+
+def test_joint_velocities_stay_on_the_velocity_constraint():
+    """Every step ends with |G v + Phi_t| <= velocity_tol |v| (the projection's bound)."""
+    from flexplate.analysis.dynamic import DynamicSettings, integrate, rigid_velocity
+    from flexplate.material import Material, Section
+    from flexplate.mesh import rectangle_quads
+    from flexplate.model import Model
+    from flexplate.multibody import Fixed, Multibody, Revolute, RigidBody
+
+    mesh = rectangle_quads(4, 1, 1.0, 0.1)
+    plate = Model(mesh, "ancf-tp", Section(Material(1.0e5, 0.0, 1.0), 0.01), "FFFF", "full")
+    hub = RigidBody(1.0, (0.05, 0.05, 0.1), position=(-0.1, 0.05, 0.0))
+    mb = Multibody(plate, bodies=[hub], joints=[Revolute(0, (0, 0, 0), (0, 0, 1))]
+                   + [Fixed(int(n), 0) for n in mesh.node_set("x0")])
+    c = (-0.1, 0.05, 0.0)
+    v0 = np.zeros(mb.n)
+    v0[: plate.kernel.n_dofs] = rigid_velocity(plate, plate.q0, [0, 0, 2.0], origin=c)
+    v0[mb.body_slice(0)] = mb.body_motion(0, c, np.eye(3), omega=(0, 0, 2.0))[1]
+    tol = 1e-12
+    r = integrate(mb, DynamicSettings(dt=0.01, t_end=0.5, velocity_tol=tol), v0=v0)
+    for k, (q, v) in enumerate(zip(r.q, r.v)):
+        _, G, _, Phi_t, _ = mb.constraints(q, r.t[k])
+        assert np.linalg.norm(G @ v + Phi_t) <= 1.01 * tol * np.linalg.norm(v) + 1e-15
