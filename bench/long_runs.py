@@ -27,9 +27,13 @@ from flexplate.errors import FlexplateError  # noqa: E402
 
 RHOS = (0.5, 0.8, 1.0)
 
-#: further runs the audit named: (example, t_end, rho_inf values); free_hub's joints make it an
-#: index-3 system, on which the undamped trapezoidal rule is not stable (Cardona and Geradin 1989)
-EXTRA = (("examples/multibody/free_hub.toml", 12.0, (1.0, 0.99)),)
+#: further runs: (example, t_end (None: factor x its own), rho_inf values, settings of its dynamic
+#: block). free_hub to 12 s is the audit's case; its joints make it an index-3 system, on which the
+#: undamped trapezoidal rule is unstable (Cardona and Geradin 1989) without the velocity projection
+#: (velocity_tol = 1e30 turns it off); the pendulum with the earlier energy_step_tol = 0.1
+EXTRA = (("examples/multibody/free_hub.toml", 12.0, (1.0,), {}),
+         ("examples/multibody/free_hub.toml", 12.0, (1.0,), {"velocity_tol": 1e30}),
+         ("examples/pendulum.toml", None, (1.0,), {"energy_step_tol": 0.1}))
 
 
 def dynamic_examples() -> list[Path]:
@@ -38,20 +42,21 @@ def dynamic_examples() -> list[Path]:
     return [f for f in files if 'type = "dynamic"' in f.read_text()]
 
 
-def variant(text: str, factor: float, rho: float, t_end: float | None = None) -> str:
+def variant(text: str, factor: float, rho: float, t_end: float | None = None, settings=None) -> str:
     """The model text with ``t_end`` times ``factor`` (or ``t_end`` itself) and ``rho_inf = rho``
     in its dynamic block."""
     t0 = float(re.search(r"^t_end\s*=\s*([0-9.eE+-]+)", text, re.M).group(1))
     t1 = factor * t0 if t_end is None else t_end
-    text = re.sub(r"^t_end\s*=.*$", f"t_end = {t1!r}", text, count=1, flags=re.M)
+    text = re.sub(r"^t_end\s*=.*$", f"t_end = {t1!r}" + "".join(f"\n{k} = {v!r}" for k, v in (settings or {}).items()),
+                  text, count=1, flags=re.M)
     if re.search(r"^rho_inf\s*=", text, re.M):
         return re.sub(r"^rho_inf\s*=.*$", f"rho_inf = {rho!r}", text, count=1, flags=re.M)
     return text.replace('type = "dynamic"', f'type = "dynamic"\nrho_inf = {rho!r}', 1)
 
 
-def run_one(path: Path, factor: float, rho: float, t_end: float | None = None) -> dict:
+def run_one(path: Path, factor: float, rho: float, t_end: float | None = None, settings=None) -> dict:
     """One long run: its outcome and energy figures."""
-    text = variant(path.read_text(), factor, rho, t_end)
+    text = variant(path.read_text(), factor, rho, t_end, settings)
     t0 = time.process_time()
     with tempfile.TemporaryDirectory() as tmp:
         model = Path(tmp) / path.name
@@ -67,7 +72,8 @@ def run_one(path: Path, factor: float, rho: float, t_end: float | None = None) -
         a = summary["analyses"][0]
         doc = json.loads((Path(tmp) / "out" / f"{a['name']}.json").read_text()) if a.get("files") else {}
     t_end = float(re.search(r"^t_end\s*=\s*([0-9.eE+-]+)", text, re.M).group(1))
-    return {"example": str(path.relative_to(ROOT)), "rho_inf": rho, "t_end": t_end, "status": status,
+    return {"example": str(path.relative_to(ROOT)), "rho_inf": rho, "t_end": t_end, "settings": settings or {},
+            "status": status,
             "error": error, "t_reached": a.get("t_end"), "steps": a.get("steps"),
             "created_max": doc.get("energy", {}).get("created_max"),
             "energy_drift": a.get("energy_drift"), "cpu_seconds": round(time.process_time() - t0, 1)}
@@ -97,11 +103,13 @@ def table(runs: list[dict]) -> str:
 
 def extra_table(runs: list[dict]) -> str:
     """Markdown: one row per further run."""
-    out = ["| example | t_end | rho_inf | outcome | energy created at most |", "|---|---:|---:|---|---:|"]
+    out = ["| example | t_end | rho_inf | settings | outcome | energy created at most |",
+           "|---|---:|---:|---|---|---:|"]
     for r in runs:
         what = "completed" if r["status"] == "completed" else f"**{r['status']}** at t = {r['t_reached']:.4g} s"
         created = "-" if r["created_max"] is None else f"{r['created_max']:.2g}"
-        out.append(f"| `{r['example']}` | {r['t_end']:g} s | {r['rho_inf']:g} | {what} | {created} |")
+        kw = ", ".join(f"{k} = {v:g}" for k, v in r["settings"].items()) or "defaults"
+        out.append(f"| `{r['example']}` | {r['t_end']:g} s | {r['rho_inf']:g} | {kw} | {what} | {created} |")
     return "\n".join(out)
 
 
@@ -110,19 +118,34 @@ def main(argv=None) -> int:
     ap.add_argument("names", nargs="*", help="example file names (default: every dynamic example)")
     ap.add_argument("--factor", type=float, default=4.0, help="multiple of each example's t_end (default 4)")
     ap.add_argument("--json", default=None, help="write the runs to this file")
+    ap.add_argument("--docs", action="store_true", help="render docs/dynamics.md#long-runs from --json and stop")
+    ap.add_argument("--extra", action="store_true", help="only the further runs (EXTRA), merged into --json")
     args = ap.parse_args(argv)
+    if args.docs:
+        data = json.loads(Path(args.json or ROOT / "bench" / "long_runs.json").read_text())
+        doc = ROOT / "docs" / "dynamics.md"
+        text = doc.read_text()
+        for key, body in (("long-runs", table(data["runs"])), ("long-runs:extra", extra_table(data["extra"]))):
+            head, rest = text.split(f"<!-- {key}:begin -->\n", 1)
+            text = head + f"<!-- {key}:begin -->\n" + body + f"\n<!-- {key}:end -->" + rest.split(
+                f"\n<!-- {key}:end -->", 1)[1]
+        doc.write_text(text)
+        return 0
     files = [f for f in dynamic_examples() if not args.names or f.stem in args.names]
     runs, extra = [], []
-    cases = [(f, None, RHOS, runs) for f in files]
-    if not args.names:
-        cases += [(ROOT / name, t_end, rhos, extra) for name, t_end, rhos in EXTRA]
-    for f, t_end, rhos, into in cases:
+    cases = [(f, None, RHOS, {}, runs) for f in files]
+    if not args.names or args.extra:
+        cases = [] if args.extra else cases
+        cases += [(ROOT / name, t_end, rhos, kw, extra) for name, t_end, rhos, kw in EXTRA]
+    for f, t_end, rhos, kw, into in cases:
         for rho in rhos:
-            r = run_one(f, args.factor, rho, t_end)
+            r = run_one(f, args.factor, rho, t_end, kw)
             print(f"{r['example']} rho_inf = {rho:g}: {r['status']} to t = {r['t_reached']} s "
                   f"({r['cpu_seconds']} s CPU){'; ' + r['error'] if r['error'] else ''}", flush=True)
             into.append(r)
     if args.json:
+        if args.extra and Path(args.json).exists():
+            runs = json.loads(Path(args.json).read_text())["runs"]
         Path(args.json).write_text(json.dumps({"factor": args.factor, "runs": runs, "extra": extra}, indent=1) + "\n")
     print(table(runs))
     print(extra_table(extra))

@@ -85,3 +85,27 @@ def test_the_examples_benchmark_matches_the_code(name, element):
                                           ("elastica", "ancf-fp"), ("rollup", "dkt-spacar")])
 def test_the_slower_examples_match_the_benchmark(name, element):
     _rerun(name, element)
+
+
+def test_the_long_runs_in_the_docs_are_the_benchmark():
+    """docs/dynamics.md#long-runs: every shipped dynamic example to 4 x its t_end for rho_inf = 0.5,
+    0.8, 1 (the trust issue's bar: all completed), and the further runs."""
+    lr = _bench("long_runs")
+    data = json.loads((ROOT / "bench" / "long_runs.json").read_text())
+    assert _block("dynamics.md", "long-runs") == lr.table(data["runs"])
+    assert _block("dynamics.md", "long-runs:extra") == lr.extra_table(data["extra"])
+    shipped = {str(p.relative_to(ROOT)) for p in lr.dynamic_examples()}
+    assert {r["example"] for r in data["runs"]} == shipped and data["factor"] == 4.0
+    assert {r["rho_inf"] for r in data["runs"]} == {0.5, 0.8, 1.0}
+    assert all(r["status"] == "completed" for r in data["runs"]), [r for r in data["runs"] if r["error"]]
+
+
+@pytest.mark.slow
+def test_the_undamped_pendulum_runs_to_four_times_its_t_end():
+    """The long run that failed at the earlier energy_step_tol = 0.1 (bench/long_runs.json), re-run."""
+    lr = _bench("long_runs")
+    data = json.loads((ROOT / "bench" / "long_runs.json").read_text())
+    (rec,) = [r for r in data["runs"] if r["example"] == "examples/pendulum.toml" and r["rho_inf"] == 1.0]
+    r = lr.run_one(ROOT / "examples" / "pendulum.toml", 4.0, 1.0)
+    assert r["status"] == "completed" and r["steps"] == rec["steps"]
+    assert r["created_max"] == pytest.approx(rec["created_max"], rel=1e-6, abs=1e-9)

@@ -340,14 +340,37 @@ def register(cls: type[Element]) -> type[Element]:
     return cls
 
 
-def element_class(name: str) -> type[Element]:
-    """Element class by its command-line name."""
-    from . import dkt_batoz, dkt_spacar  # noqa: F401  (registers)
+#: the entry-point group of third-party elements
+ENTRY_POINTS = "flexplate.elements"
+_plugins_loaded = False
 
-    try:
-        from . import ancf_full, ancf_thin  # noqa: F401
-    except ImportError:
-        pass
+
+def _load_plugins() -> None:
+    """Register the elements of the ``flexplate.elements`` entry points (once)."""
+    global _plugins_loaded
+    if _plugins_loaded:
+        return
+    _plugins_loaded = True
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=ENTRY_POINTS):
+        try:
+            cls = ep.load()
+        except Exception as exc:  # a broken plugin must not hide the built-in elements
+            raise InputError(f"the element plugin {ep.name!r} ({ep.value}) cannot be loaded: "
+                             f"{type(exc).__name__}: {exc}") from None
+        if not (isinstance(cls, type) and issubclass(cls, Element)):
+            raise InputError(f"the element plugin {ep.name!r} ({ep.value}) is not an Element subclass")
+        if cls.name not in ELEMENTS:
+            register(cls)
+
+
+def element_class(name: str) -> type[Element]:
+    """Element class by its command-line name (built-in, registered, or an entry point's)."""
+    from .. import elements  # noqa: F401  (the package registers the built-in elements)
+
+    if name not in ELEMENTS:
+        _load_plugins()
     try:
         return ELEMENTS[name]
     except KeyError:
