@@ -4,11 +4,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parent.parent
 
 RUN_A_MODEL = """
 import sys
 from pathlib import Path
+
+import numpy as np
 import tempfile
 from flexplate import modelfile
 text = (Path({examples!r}) / "square_ssss_modal.toml").read_text().replace("nx = 16\\nny = 16", "nx = 4\\nny = 4")
@@ -57,3 +61,34 @@ def test_element_features_are_declared_not_probed():
     # the protocol answers for the class and for an instance alike
     assert [isinstance(element_class(n), NodeRotations) for n in ("dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-fp")] \
         == [True, True, False, False]
+
+
+def test_every_factorization_goes_through_the_solvers():
+    """No analysis calls SciPy's factorizations itself: flexplate.solvers (factorize, factorize_lu,
+    factorize_kkt) chooses the backend and reports a singular matrix in one way."""
+    import re
+
+    call = re.compile(r"\b(splu|spsolve|factorized|lu_factor)\(")
+    outside = [p for p in (ROOT / "src" / "flexplate").rglob("*.py")
+               if "solvers" not in p.parts and "paper" not in p.parts]
+    hits = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in outside for m in call.finditer(p.read_text())]
+    assert len(outside) > 40 and hits == []
+
+
+def test_the_kkt_factorization_solves_a_saddle_point():
+    import scipy.sparse as sp
+
+    from flexplate.solvers import factorize_kkt
+
+    rng = np.random.default_rng(1)
+    A = rng.standard_normal((6, 6))
+    S = sp.csr_matrix(A @ A.T + 6 * np.eye(6))
+    G = sp.csr_matrix(rng.standard_normal((2, 6)))
+    b, c = rng.standard_normal(6), rng.standard_normal(2)
+    x, y = factorize_kkt(S, G)(b, c)
+    np.testing.assert_allclose(S @ x + G.T @ y, b, atol=1e-12)
+    np.testing.assert_allclose(G @ x, c, atol=1e-12)
+    # the closed form through the Schur complement
+    Si = np.linalg.inv(S.toarray())
+    y_ref = np.linalg.solve(G.toarray() @ Si @ G.toarray().T, G.toarray() @ Si @ b - c)
+    np.testing.assert_allclose(y, y_ref, rtol=1e-10)

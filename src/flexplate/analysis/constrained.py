@@ -34,6 +34,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import FlexplateError, InputError
+from ..solvers import factorize_lu
 from .nonlinear import NewtonSettings, StaticPath, _load_control
 
 
@@ -101,7 +102,7 @@ class _ConstrainedProblem:
         A = sp.csc_matrix(A)
         nq = self.nq
         try:
-            du = spla.splu(A).solve(r)
+            du = factorize_lu(A)(r)
             # a zero pivot hidden by round-off solves "exactly" with garbage along the neutral
             # direction: a step of ten sizes is that garbage, not a Newton step
             if np.all(np.isfinite(du)) and np.linalg.norm(A @ du - r) <= 1e-8 * np.linalg.norm(r) \
@@ -118,7 +119,7 @@ class _ConstrainedProblem:
         for rel in (1e-10, 1e-7, 1e-4):
             D = sp.block_diag([rel * scale * Mq, sp.csr_matrix((A.shape[0] - nq, A.shape[0] - nq))], format="csc")
             try:
-                du = spla.splu(A + D).solve(r)
+                du = factorize_lu(A + D)(r)
             except RuntimeError:
                 continue
             if np.all(np.isfinite(du)):
@@ -259,13 +260,13 @@ def linear_equilibrium(system, t: float = 0.0):
         Gf = red.columns(con[1])
         A, r = sp.bmat([[K0, Gf.T], [Gf, None]], format="csc"), np.concatenate([red.vector(f), con[0]])
     try:
-        lu = spla.splu(A)
-        x = lu.solve(-r)
+        lu_solve = factorize_lu(A)
+        x = lu_solve(-r)
         ok = bool(np.all(np.isfinite(x))) and np.linalg.norm(A @ x + r) <= 1e-8 * np.linalg.norm(r)
         # a singular A whose round-off hides a zero pivot (a mechanism the load does not move)
         # still solves; a known solution comes back with O(1) garbage along the mechanism
         z = np.random.default_rng(0).standard_normal(A.shape[0])
-        ok = ok and np.linalg.norm(lu.solve(A @ z) - z) <= 1e-3 * np.linalg.norm(z)
+        ok = ok and np.linalg.norm(lu_solve(A @ z) - z) <= 1e-3 * np.linalg.norm(z)
     except RuntimeError:
         ok = False
     if not ok:
@@ -450,13 +451,13 @@ def _sparse_modes(Kf, Mf, Gf, settings, scale, tol):
     sigma = -1e-3 * scale if settings.shift is None else float(settings.shift)
     A = sp.bmat([[Kf - sigma * Mf, Gf.T], [Gf, None]], format="csc") if m else sp.csc_matrix(Kf - sigma * Mf)
     try:
-        lu = spla.splu(A)
+        lu_solve = factorize_lu(A)
     except RuntimeError:
         raise SingularSystemError("the constrained stiffness K + H - sigma M is singular on the constraint "
                                   "surface: redundant joints, or choose another shift") from None
 
     def opinv(b):
-        return lu.solve(np.concatenate([b, np.zeros(m)]))[:n]
+        return lu_solve(np.concatenate([b, np.zeros(m)]))[:n]
 
     op = spla.LinearOperator((n, n), matvec=opinv, dtype=float)
     rng = np.random.default_rng(0)

@@ -29,7 +29,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..elements.base import NodeRotations
 from ..errors import AnalysisFailure, InputError
@@ -503,16 +502,13 @@ class _EnergyMonitor:
 
 
 def _kkt_solve(S, G, rhs_dyn, rhs_con):
-    """Solve [[S, G^T], [G, 0]] [x; y] = [rhs_dyn; rhs_con] (sparse LU with pivoting)."""
-    import scipy.sparse.linalg as spla
+    """Solve [[S, G^T], [G, 0]] [x; y] = [rhs_dyn; rhs_con] (``solvers.factorize_kkt``)."""
+    from ..solvers import factorize_kkt
 
-    n = S.shape[0]
-    A = sp.bmat([[S, G.T], [G, None]], format="csc")
     try:
-        sol = spla.splu(A).solve(np.concatenate([rhs_dyn, rhs_con]))
+        return factorize_kkt(S, G)(rhs_dyn, rhs_con)
     except RuntimeError:
         raise DynamicsError("the constraint equations are singular: redundant or conflicting joints") from None
-    return sol[:n], sol[n:]
 
 
 def _project_velocity(M, con, v, red):

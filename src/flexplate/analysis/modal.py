@@ -20,7 +20,7 @@ import scipy.sparse.linalg as spla
 
 from ..errors import InputError
 from ..model import Model
-from ..solvers import as_operator, eig_dense, factorize, resolve
+from ..solvers import as_operator, eig_dense, factorize, factorize_lu, resolve
 from .static import plate_axes_rigid_motions, rigid_null_combinations
 
 KINDS = ("transverse", "inplane")
@@ -368,12 +368,12 @@ def gyroscopic_modal(model: Model, omega_frame, n_modes: int = 10, q=None, extra
         lam, vec = quadratic_eig_dense(K.toarray(), G.toarray(), M.toarray())
     else:
         sigma = -0.5 * w_ref if shift is None else float(shift)
-        lu = spla.splu((K + sigma * G + sigma**2 * M).tocsc())
+        lu_solve = factorize_lu(K + sigma * G + sigma**2 * M)
         GsM = (G + sigma * M).tocsr()
 
         def op(y):
             y1, y2 = y[:n], y[n:]
-            z1 = -lu.solve(M @ y2 + GsM @ y1)
+            z1 = -lu_solve(M @ y2 + GsM @ y1)
             return np.concatenate([z1, y1 + sigma * z1])
 
         k = min(2 * n - 2, 2 * (n_modes + 8))

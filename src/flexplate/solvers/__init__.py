@@ -307,6 +307,35 @@ _FACTORIZERS = {"cholmod": _cholmod, "cholespy": _cholespy, "pardiso": _pardiso,
 
 
 # -- helpers -------------------------------------------------------------------
+def factorize_lu(A):
+    """LU with partial pivoting of a sparse square matrix that need not be symmetric or definite:
+    a saddle point (zero diagonal block), a gyroscopic pencil, a shifted indefinite stiffness;
+    return ``solve(b)``. ``RuntimeError`` when the matrix is exactly singular.
+
+    The symmetric backends of :func:`factorize` (Cholesky, SuperLU in symmetric mode with
+    diagonal pivots) would fail on a zero diagonal or solve another system; these matrices go
+    through here.
+    """
+    return spla.splu(sp.csc_matrix(A)).solve
+
+
+def factorize_kkt(S, G):
+    """Factorize the saddle-point matrix ``[[S, G^T], [G, 0]]`` (``S`` (n, n), ``G`` (m, n)
+    sparse); return ``solve(rhs_dyn, rhs_con) -> (x, y)`` with ``S x + G^T y = rhs_dyn`` and
+    ``G x = rhs_con``. ``RuntimeError`` when it is singular (redundant or conflicting
+    constraints, a mechanism). The matrix is ``solve.matrix``."""
+    n = S.shape[0]
+    A = sp.bmat([[S, G.T], [G, None]], format="csc")
+    lu = factorize_lu(A)
+
+    def solve(rhs_dyn, rhs_con):
+        sol = lu(np.concatenate([rhs_dyn, rhs_con]))
+        return sol[:n], sol[n:]
+
+    solve.matrix = A  # type: ignore[attr-defined]
+    return solve
+
+
 def as_operator(solve, n: int) -> spla.LinearOperator:
     return spla.LinearOperator((n, n), matvec=solve, matmat=solve, dtype=float)
 
