@@ -15,7 +15,7 @@ from flexplate.analysis.static import linear_static
 from flexplate.elements import ELEMENTS, Element, element_class, register
 from flexplate.loads import EdgeLoad, evaluate_loads
 from flexplate.material import Material, Section
-from flexplate.mesh import rectangle_triangles
+from flexplate.mesh import rectangle_quads, rectangle_triangles
 from flexplate.model import Model
 
 
@@ -150,3 +150,60 @@ def test_a_free_toy_plate_has_three_inplane_rigid_modes():
     model = Model(rectangle_triangles(3, pattern="diamond"), "toy-cst", SEC, "FFFF", "inplane")
     res = modal(model, ModalSettings(n_modes=2, kind="inplane"))
     assert res.rigid_modes == 3 and np.all(res.omega > 0)
+
+
+# -- adding a joint --------------------------------------------------------------------
+from dataclasses import dataclass  # noqa: E402
+
+import scipy.sparse as sp  # noqa: E402
+
+from flexplate.multibody import Joint, Multibody  # noqa: E402
+
+
+@dataclass(frozen=True)
+class Rod(Joint):
+    """A rigid rod from a plate node to a fixed anchor: ``|x - p|^2 - L^2 = 0`` with L the
+    reference distance, one quadratic row ``1/2 q^T H q + c . q + e``."""
+
+    node: int
+    anchor: tuple
+
+    def add_rows(self, system, rows):
+        el = system.model.kernel
+        k = system.node_index(self.node)
+        idx = [k * el.n_dofs_per_node + d for d in el.position_dofs]
+        p = np.asarray(self.anchor, float)
+        x0 = system.model.q0[idx]
+        H = sp.csr_matrix((np.full(3, 2.0), (idx, idx)), shape=(system.n, system.n))
+        rows.add({i: -2.0 * p[c] for c, i in enumerate(idx)}, e=float(p @ p - (x0 - p) @ (x0 - p)), H=H)
+
+
+@pytest.mark.parametrize("element", ["ancf-tp", "dkt-batoz"])
+def test_a_toy_joint_supports_like_the_support_it_linearizes_to(element):
+    """Vertical rods at the tip of a cantilever strip: in the linear problem they fix the tips'
+    transverse displacement exactly, like ``extra_fixed``; in the nonlinear one the tips stay
+    on their circles."""
+    from flexplate.analysis.constrained import equilibrium, linear_equilibrium
+    from flexplate.analysis.nonlinear import NewtonSettings
+    from flexplate.loads import NodalForce
+
+    mesh = rectangle_quads(8, 1, 1.0, 0.1) if element.startswith("ancf") else \
+        rectangle_triangles(8, 1, 1.0, 0.1, pattern="diamond")
+    sec = Section(Material(1.0e5, 0.0, 1.0), 0.01)
+    tips = [int(n) for n in mesh.node_set("x1")]
+    mid = int(np.argmin(np.linalg.norm(mesh.points - [0.5, 0.0, 0.0], axis=1)))
+    load = [NodalForce(np.array([mid]), (0.0, 0.0, -1e-4))]
+    plate = Model(mesh, element, sec, "CFFF", "full")
+    rods = [Rod(n, tuple(mesh.points[n] + [0.0, 0.0, 1.0])) for n in tips]
+    system = Multibody(plate, joints=rods, loads=load)
+    u_all, _ = linear_equilibrium(system)
+    ref = Model(mesh, element, sec, "CFFF", "full", extra_fixed=tuple((n, "z") for n in tips))
+    f, _ = evaluate_loads(ref, load, ref.q0)
+    u_ref = linear_static(ref, f)
+    u = u_all[: plate.n_dofs]
+    assert np.abs(u - u_ref).max() <= 1e-9 * np.abs(u_ref).max() and np.abs(u_ref).max() > 0
+    big = Multibody(plate, joints=rods, loads=[NodalForce(np.array([mid]), (0.0, 0.0, -2e-2))])
+    qn = equilibrium(big, NewtonSettings(n_steps=4)).q
+    x = plate.kernel.node_translations(qn[: plate.n_dofs])
+    for rod in rods:
+        assert np.linalg.norm(x[rod.node] - rod.anchor) == pytest.approx(1.0, abs=1e-10)

@@ -1,31 +1,4 @@
-"""Rigid bodies and joints: plates in multibody systems.
-
-A rigid body carries natural (fully Cartesian) coordinates: the position
-``x`` of its centre of mass and its three body axes ``d1, d2, d3`` (12
-coordinates). Its mass matrix is then constant, like the ANCF plates',
-``M = diag(m I, T1 I, T2 I, T3 I)`` with the second moments
-``T_i = (J_j + J_k - J_i) / 2`` of the principal inertias ``J``; the axes stay
-orthonormal through six quadratic constraints ``d_i . d_j = delta_ij``.
-
-Joints are constraints with Lagrange multipliers, linear or quadratic in the
-coordinates (so their Jacobians and Hessians are exact and cheap):
-
-- ``Spherical(a, b)``: two points coincide; a point is a plate node
-  ``PlateNode(k)``, a body point ``BodyPoint(body, s)`` (``s`` in body axes)
-  or a fixed point ``Ground(p)``;
-- ``Revolute(body, point, axis, other=None)``: a spherical joint plus the body
-  axis ``axis`` (body frame) kept perpendicular to two directions fixed in the
-  other body (or the ground): rotation about the axis only;
-- ``Fixed(node, body)``: a plate node welded to a body: its position and
-  both in-plane gradients (ANCF: 9 linear equations) or its triad (DKT:
-  three orthogonality conditions ``e_a . u_k = 0`` between the node's axes and
-  their body-fixed images, nonlinear in the rotation vector) follow the body.
-
-Prescribed motion of a body is by elimination: ``Multibody(...,
-prescribed_bodies={k})`` marks its coordinates fixed, and the integrator's
-``prescribed`` callable supplies them (``Multibody.body_motion`` builds them
-from a rigid motion).
-"""
+"""The multibody system: a plate model with rigid bodies and joints (``Multibody``)."""
 
 from __future__ import annotations
 
@@ -34,9 +7,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from .analysis.dynamic import PlateSystem
-from .elements.base import NodeRotations
-from .errors import InputError
+from ..analysis.dynamic import PlateSystem
+from ..errors import InputError
+from .joints import ConstraintRows, Joint
 
 
 @dataclass(frozen=True)
@@ -81,98 +54,6 @@ class RigidBody:
     def coordinates(self) -> np.ndarray:
         R = np.asarray(self.orientation, float)
         return np.concatenate([np.asarray(self.position, float), R[:, 0], R[:, 1], R[:, 2]])
-
-
-@dataclass(frozen=True)
-class PlateNode:
-    node: int
-
-
-@dataclass(frozen=True)
-class BodyPoint:
-    body: int
-    s: tuple = (0.0, 0.0, 0.0)
-
-
-@dataclass(frozen=True)
-class Ground:
-    p: tuple
-
-
-@dataclass(frozen=True)
-class Spherical:
-    a: object
-    b: object
-
-
-@dataclass(frozen=True)
-class Revolute:
-    body: int
-    point: tuple
-    axis: tuple
-    other: int | None = None
-    other_point: tuple | None = None
-
-
-@dataclass(frozen=True)
-class Fixed:
-    node: int
-    body: int
-
-
-@dataclass(frozen=True)
-class Hinge:
-    """A plate node hinged to a body: the node moves with the body's point where it starts,
-    and its triad may turn relative to the body only about ``axis`` (global components in
-    the initial configuration). The DKT needs its drilling rotation free (the full problem).
-    ANCF nodes carry gradients instead of a triad: their material fibre along the axis stays
-    along the body's image of it (ancf-tp: an axis in the plate plane)."""
-
-    node: int
-    body: int
-    axis: tuple
-
-
-def _hinge_axis(axis) -> np.ndarray:
-    """The unit hinge axis, or a clear error."""
-    w = np.asarray(axis, float)
-    if w.shape != (3,) or not np.all(np.isfinite(w)) or np.linalg.norm(w) == 0:
-        raise InputError(f"hinge axis = {axis!r} is not allowed; allowed: 3 numbers, not all zero")
-    return w / np.linalg.norm(w)
-
-
-def _normal_pair(w: np.ndarray):
-    """Two unit directions normal to the unit vector ``w`` and to each other."""
-    p1 = np.cross(w, [1.0, 0, 0]) if abs(w[0]) < 0.9 else np.cross(w, [0, 1.0, 0])
-    p1 /= np.linalg.norm(p1)
-    return p1, np.cross(w, p1)
-
-
-class _Quadratic:
-    """Rows ``Phi_k = 1/2 q^T H_k q + c_k . q + e_k`` collected sparsely."""
-
-    def __init__(self, n):
-        self.n = n
-        self.rows_c = []  # (dict index -> coef)
-        self.H = []  # list of sparse or None
-        self.e = []  # constant offsets e_k
-
-    def add(self, c: dict, e=0.0, H=None):
-        self.rows_c.append(c)
-        self.H.append(H)
-        self.e.append(float(e))
-
-    def build(self):
-        m = len(self.rows_c)
-        rows, cols, vals = [], [], []
-        for k, c in enumerate(self.rows_c):
-            for j, val in c.items():
-                rows.append(k)
-                cols.append(j)
-                vals.append(val)
-        self.C = sp.csr_matrix((vals, (rows, cols)), shape=(m, self.n))
-        self.m = m
-        self.offset = np.array(self.e, dtype=float)
 
 
 class _Hessian:
@@ -229,7 +110,7 @@ class Multibody(PlateSystem):
         """``spin = (Omega, axis)``: seen in a frame turning steadily at Omega [rad/s] about
         ``axis`` through the origin, the centrifugal load on the plate (``loads.Centrifugal``)
         and on the bodies, scaled by the load factor; ``gyroscopic`` gives the Coriolis matrix."""
-        from .loads import Centrifugal
+        from ..loads import Centrifugal
 
         self.spin = None
         if spin is not None:
@@ -275,7 +156,7 @@ class Multibody(PlateSystem):
     @property
     def reduction(self):
         """The plate's free coordinates (plate axes) followed by the bodies' (global)."""
-        from .reduction import Reduction
+        from ..reduction import Reduction
 
         if getattr(self, "_reduction", None) is None:
             self._reduction = self.model.reduction.stacked(Reduction(self.fixed[self.n_plate:]))
@@ -331,7 +212,7 @@ class Multibody(PlateSystem):
     def gyroscopic(self, q=None):
         """The Coriolis matrix of plate and bodies in the frame of ``spin`` (antisymmetric):
         the plate's ``Model.gyroscopic``, each body's ``2 diag(m, T1, T2, T3) (x) [Omega x]``."""
-        from .rotations import skew
+        from ..rotations import skew
 
         if self.spin is None:
             raise InputError("gyroscopic() needs a turning frame: Multibody(..., spin=(Omega, axis))")
@@ -358,7 +239,7 @@ class Multibody(PlateSystem):
         return Vp - sum(b.mass * g @ q[self.body_slice(k)][:3] for k, b in enumerate(self.bodies))
 
     def momenta(self, q, v, M):
-        from .analysis.dynamic import momenta
+        from ..analysis.dynamic import momenta
 
         Mp = M[: self.n_plate][:, : self.n_plate]
         p, L = momenta(self.model, q[: self.n_plate], v[: self.n_plate], Mp)
@@ -378,209 +259,44 @@ class Multibody(PlateSystem):
                 np.concatenate([abp, abar[n:]]))
 
     # -- constraints -----------------------------------------------------------
-    def _point(self, P):
-        """Linear map of a point: (dict index -> 3-vector coefficient, constant)."""
-        el = self.model.kernel
-        if isinstance(P, PlateNode):
-            nd = el.n_dofs_per_node
-            if not 0 <= P.node < self.model.mesh.n_nodes:
-                raise InputError(f"plate node {P.node} does not exist")
-            return {P.node * nd + el.position_dofs[c]: c for c in range(3)}, None
-        if isinstance(P, BodyPoint):
-            s0 = self.body_slice(self._body(P.body)).start
-            m = {}
-            for c in range(3):
-                m.setdefault(c, []).append((s0 + c, 1.0))
-                for i in range(3):
-                    m[c].append((s0 + 3 + 3 * i + c, float(P.s[i])))
-            return m, "body"
-        if isinstance(P, Ground):
-            return None, np.asarray(P.p, float)
-        raise InputError(f"joint end {P!r} is not a PlateNode, BodyPoint or Ground")
-
-    def _body(self, k):
+    def body_index(self, k) -> int:
+        """``k`` as a body's index, or an error naming it."""
         if not isinstance(k, (int, np.integer)) or not 0 <= k < len(self.bodies):
             raise InputError(f"body {k!r} does not exist (there are {len(self.bodies)})")
         return int(k)
 
-    def _point_rows(self, P):
-        """Per component c: list of (index, coef) and constant."""
-        rows = [[] for _ in range(3)]
-        const = np.zeros(3)
-        m, kind = self._point(P)
-        if m is None:
-            const = kind
-        elif kind is None:
-            for idx, c in m.items():
-                rows[c].append((idx, 1.0))
-        else:
-            for c in range(3):
-                rows[c].extend(m[c])
-        return rows, const
-
-    def _gradient_hinge_rows(self, Q, J, b, R0, q0n, nd):
-        """A hinge at a node of an element without rotations (ANCF): the material fibre along the
-        axis, r_w = sum_g alpha_g r_g (r_g the nodal gradients), stays normal to the body images of
-        two directions normal to the axis, ``r_w . (R p_k) = 0``: bilinear rows, a constant Hessian
-        coupling the node's gradients and the body's axes. The fibre may stretch; the node turns
-        relative to the body about the axis only."""
-        el = self.model.kernel
-        w = _hinge_axis(J.axis)
-        slots = [g for g in "xyz" if f"x_{g}" in el.dof_names]
-        idx = {g: [J.node * nd + el.dof_index(f"{c}_{g}") for c in "xyz"] for g in slots}
-        g0 = np.array([q0n[[el.dof_index(f"{c}_{g}") for c in "xyz"]] for g in slots])  # (slots, 3)
-        alpha = np.linalg.lstsq(g0.T, w, rcond=None)[0]
-        if np.linalg.norm(g0.T @ alpha - w) > 1e-9:
-            raise InputError(f"hinge axis = {J.axis!r} is not allowed for element {el.name!r} at node {J.node}: "
-                             "its nodal gradients span the plate plane only; allowed: an axis in the plate plane")
-        sb = self.body_slice(b).start
-        n = self.n
-        for p in _normal_pair(w):
-            p_loc = R0.T @ p  # in the body's axes
-            rows, cols, vals = [], [], []
-            for gi, g in enumerate(slots):
-                for i in range(3):
-                    for c in range(3):
-                        a_, b_ = idx[g][c], sb + 3 + 3 * i + c
-                        rows += [a_, b_]
-                        cols += [b_, a_]
-                        vals += [alpha[gi] * p_loc[i]] * 2
-            Q.add({}, H=sp.csr_matrix((vals, (rows, cols)), shape=(n, n)))
+    def node_index(self, k) -> int:
+        """``k`` as a plate node's index, or an error naming it."""
+        if not isinstance(k, (int, np.integer)) or not 0 <= k < self.model.mesh.n_nodes:
+            raise InputError(f"plate node {k} does not exist")
+        return int(k)
 
     def _build_constraints(self):
-        self._triad_rows = []  # (node, body start, weights of the node axes, body coefficients): nonlinear rows
-        Q = _Quadratic(self.n)
-        n = self.n
+        rows = ConstraintRows(self.n)
         for k in range(len(self.bodies)):
-            if k in self.prescribed_bodies:
-                continue
-            s0 = self.body_slice(k).start
-            for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)):
-                # d_i . d_j - delta_ij: Hessian couples the two axes
-                rows, cols, vals = [], [], []
-                for c in range(3):
-                    a, b = s0 + 3 + 3 * i + c, s0 + 3 + 3 * j + c
-                    rows += [a, b]
-                    cols += [b, a]
-                    vals += [1.0, 1.0]
-                H = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
-                Q.add({}, e=-1.0 if i == j else 0.0, H=H)
-        el = self.model.kernel
-        nd = el.n_dofs_per_node
+            if k not in self.prescribed_bodies:
+                rows.add_axes_orthonormal(self, k)
         marks = []  # (first linear/quadratic row, first triad row) of each joint
         for J in self.joints:
-            marks.append((len(Q.rows_c), len(self._triad_rows)))
-            if isinstance(J, Spherical):
-                ra, ca = self._point_rows(J.a)
-                rb, cb = self._point_rows(J.b)
-                for c in range(3):
-                    coef = {}
-                    for idx, v in ra[c]:
-                        coef[idx] = coef.get(idx, 0.0) + v
-                    for idx, v in rb[c]:
-                        coef[idx] = coef.get(idx, 0.0) - v
-                    Q.add(coef, e=ca[c] - cb[c])
-            elif isinstance(J, Revolute):
-                b = self._body(J.body)
-                other = Ground(self._body_point_world(b, J.point)) if J.other is None else \
-                    BodyPoint(self._body(J.other), J.other_point or (0.0, 0.0, 0.0))
-                self.joints_expanded = True
-                ra, ca = self._point_rows(BodyPoint(b, J.point))
-                rb, cb = self._point_rows(other)
-                for c in range(3):
-                    coef = {}
-                    for idx, v in ra[c]:
-                        coef[idx] = coef.get(idx, 0.0) + v
-                    for idx, v in rb[c]:
-                        coef[idx] = coef.get(idx, 0.0) - v
-                    Q.add(coef, e=ca[c] - cb[c])
-                # axis (in body b) perpendicular to two directions p1, p2 perpendicular to it
-                R0 = np.asarray(self.bodies[b].orientation, float)
-                u = np.asarray(J.axis, float) / np.linalg.norm(J.axis)
-                w = R0 @ u
-                sb = self.body_slice(b).start
-                for p in _normal_pair(w):
-                    if J.other is None:
-                        coef = {sb + 3 + 3 * i + c: u[i] * p[c] for i in range(3) for c in range(3)}
-                        Q.add(coef)
-                    else:
-                        o = self._body(J.other)
-                        so = self.body_slice(o).start
-                        Ro = np.asarray(self.bodies[o].orientation, float)
-                        pb = Ro.T @ p  # in the other body's axes
-                        rows, cols, vals = [], [], []
-                        for i in range(3):
-                            for j in range(3):
-                                for c in range(3):
-                                    a_, b_ = sb + 3 + 3 * i + c, so + 3 + 3 * j + c
-                                    rows += [a_, b_]
-                                    cols += [b_, a_]
-                                    vals += [u[i] * pb[j]] * 2
-                        Q.add({}, H=sp.csr_matrix((vals, (rows, cols)), shape=(n, n)))
-            elif isinstance(J, (Fixed, Hinge)):
-                b = self._body(J.body)
-                if not 0 <= J.node < self.model.mesh.n_nodes:
-                    raise InputError(f"plate node {J.node} does not exist")
-                R0 = np.asarray(self.bodies[b].orientation, float)
-                q0n = self.model.q0.reshape(-1, nd)[J.node]
-                x0 = np.asarray(self.bodies[b].position, float)
-                s_local = R0.T @ (q0n[list(el.position_dofs)] - x0)
-                # position: node = x + sum s_i d_i
-                ra, _ = self._point_rows(PlateNode(J.node))
-                rb, _ = self._point_rows(BodyPoint(b, tuple(s_local)))
-                for c in range(3):
-                    coef = {idx: 1.0 for idx, _ in ra[c]}
-                    for idx, v in rb[c]:
-                        coef[idx] = coef.get(idx, 0.0) - v
-                    Q.add(coef)
-                sb = self.body_slice(b).start
-                what = "a fixed joint" if isinstance(J, Fixed) else "a hinge"
-                if not isinstance(el, NodeRotations) and isinstance(J, Hinge):
-                    self._gradient_hinge_rows(Q, J, b, R0, q0n, nd)
-                    continue
-                if isinstance(el, NodeRotations):
-                    if "rz" in self.model.element.fixed_names(self.model.subproblem, self.model.element_options):
-                        raise InputError(f"{what} turns node {J.node} about the plate normal, but element "
-                                         f"{el.name!r} has its drilling rotation rz fixed here; use drilling > 0 in "
-                                         "the full problem")
-                    T0 = el.frames0[J.node]
-                    if isinstance(J, Fixed):
-                        # the node triad keeps its initial orientation in the body: ex.u_y = ex.u_z = ey.u_z = 0,
-                        # u_k = sum_i c_ki d_i the body-fixed images of the node's initial axes
-                        c = R0.T @ T0  # columns: the node axes in body components
-                        for a, k in ((0, 1), (0, 2), (1, 2)):
-                            self._triad_rows.append((J.node, sb, np.eye(3)[a], c[:, k]))
-                        continue
-                    # hinge: two node-fixed directions normal to the axis stay normal to its body image
-                    w = _hinge_axis(J.axis)
-                    for pk in _normal_pair(w):
-                        self._triad_rows.append((J.node, sb, T0.T @ pk, R0.T @ w))
-                    continue
-                for grad in ("x", "y"):
-                    names = [f"{comp}_{grad}" for comp in "xyz"]
-                    idx = [J.node * nd + el.dof_index(nm) for nm in names]
-                    g0 = q0n[[el.dof_index(nm) for nm in names]]
-                    cvec = R0.T @ g0
-                    for c in range(3):
-                        coef = {idx[c]: 1.0}
-                        for i in range(3):
-                            coef[sb + 3 + 3 * i + c] = coef.get(sb + 3 + 3 * i + c, 0.0) - cvec[i]
-                        Q.add(coef)
-            else:
-                raise InputError(f"unknown joint {J!r}; allowed: Spherical, Revolute, Fixed, Hinge")
-        marks.append((len(Q.rows_c), len(self._triad_rows)))
-        Q.build()
-        self._Q = Q
+            if not isinstance(J, Joint):
+                raise InputError(f"unknown joint {J!r}; allowed: Spherical, Revolute, Fixed, Hinge (flexplate.multibody"
+                                 ".Joint)")
+            marks.append((len(rows.rows_c), len(rows.triad)))
+            J.add_rows(self, rows)
+        marks.append((len(rows.rows_c), len(rows.triad)))
+        rows.build()
+        self._Q = rows
+        self._triad_rows = tr = rows.triad
         # the triad rows follow all the others in constraints()
-        self._joint_rows = [np.concatenate([np.arange(a0, a1), Q.m + np.arange(t0, t1)]).astype(np.int64)
+        self._joint_rows = [np.concatenate([np.arange(a0, a1), rows.m + np.arange(t0, t1)]).astype(np.int64)
                             for (a0, t0), (a1, t1) in zip(marks[:-1], marks[1:])]
-        self._hess = _Hessian.from_blocks(Q.H, n)
-        tr = self._triad_rows
+        self._hess = _Hessian.from_blocks(rows.H, self.n)
         self._triad_arrays = (np.array([r[0] for r in tr], dtype=np.int64), np.array([r[1] for r in tr], dtype=np.int64),
                               np.array([r[2] for r in tr], dtype=float).reshape(len(tr), 3),
                               np.array([r[3] for r in tr], dtype=float).reshape(len(tr), 3))
 
-    def _body_point_world(self, b, s):
+    def body_point_world(self, b, s):
+        """The point ``s`` (body axes) of body ``b`` in the reference configuration [m]."""
         B = self.bodies[b]
         return tuple(np.asarray(B.position, float) + np.asarray(B.orientation, float) @ np.asarray(s, float))
 
