@@ -271,13 +271,15 @@ def test_cli_solver_option(tmp_path, capsys):
 def test_the_reproduction_limits_the_blas_of_the_solver_backend_too():
     """limit_blas_threads (flexplate reproduce) loads the backend auto picks first: CHOLMOD brings the
     system's OpenBLAS, which a later import left at its default threads (8 s of spinning per run)."""
-    from flexplate.paper.report import _openblas_handles, limit_blas_threads
+    from threadpoolctl import threadpool_info
+
+    from flexplate.solvers.threads import limit_blas_threads
 
     n = 40
     A = sp.diags([-1.0, 2.5, -1.0], [-1, 0, 1], shape=(n, n)).tocsc()
     with limit_blas_threads(1):
         x = solvers.factorize(A, "auto")(np.ones(n))
-        counts = [get() for get, _ in _openblas_handles()]
+        counts = [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
     np.testing.assert_allclose(A @ x, np.ones(n), rtol=1e-12)
     if not counts:
         pytest.skip("no OpenBLAS loaded (nothing to limit)")

@@ -9,7 +9,6 @@ documents it (:data:`REASONS`, :func:`deviation_reason`).
 from __future__ import annotations
 
 import base64
-import contextlib
 import html
 import json
 import math
@@ -20,6 +19,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..io import write_json, write_text
+from ..solvers.threads import limit_blas_threads
 from . import load_tables
 from .reproduce import (
     ALL_TABLES,
@@ -609,70 +609,6 @@ def render_html(ours: dict, paper: dict, tables, extras: dict | None = None, fig
 # ---------------------------------------------------------------------------
 # the command
 # ---------------------------------------------------------------------------
-def _openblas_handles():
-    """(get, set) of every OpenBLAS loaded in this process (Linux: from /proc/self/maps)."""
-    import ctypes
-
-    try:
-        with open("/proc/self/maps") as fh:
-            paths = sorted({ln.split()[-1] for ln in fh if "openblas" in ln.lower() and ln.split()[-1].startswith("/")})
-    except OSError:
-        return []
-    out = []
-    for path in paths:
-        try:
-            lib = ctypes.CDLL(path)
-        except OSError:
-            continue
-        for suffix in ("", "64_"):
-            for prefix in ("openblas", "scipy_openblas"):
-                g, st = f"{prefix}_get_num_threads{suffix}", f"{prefix}_set_num_threads{suffix}"
-                if hasattr(lib, g) and hasattr(lib, st):
-                    get, set_ = getattr(lib, g), getattr(lib, st)
-                    get.restype, set_.argtypes = ctypes.c_int, [ctypes.c_int]
-                    out.append((get, set_))
-    return out
-
-
-@contextlib.contextmanager
-def limit_blas_threads(n: int | None):
-    """Run with at most ``n`` BLAS threads, restored afterwards (``None``: unchanged).
-
-    The reproduction's dense problems are small (at most a few hundred
-    unknowns); threaded BLAS gains little on them and, on a machine whose
-    cores are busy, spinning BLAS threads made the run 2-3x slower
-    (docs/performance.md). Uses threadpoolctl when installed, else the
-    OpenBLAS libraries loaded by NumPy and SciPy; a no-op elsewhere.
-    """
-    if n is None:
-        yield
-        return
-    import numpy  # noqa: F401  -- load the BLAS libraries first
-    import scipy.linalg  # noqa: F401
-
-    from ..solvers import preload
-
-    preload()  # e.g. CHOLMOD brings the system's OpenBLAS, which a later import would leave unlimited
-
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        threadpool_limits = None
-    if threadpool_limits is not None:
-        with threadpool_limits(limits=n, user_api="blas"):
-            yield
-        return
-    handles = _openblas_handles()
-    old = [get() for get, _ in handles]
-    for _, set_ in handles:
-        set_(n)
-    try:
-        yield
-    finally:
-        for (_, set_), k in zip(handles, old):
-            set_(k)
-
-
 def _figure_steps() -> int:
     from .figures import CONVERGENCE_ELEMENTS
 
@@ -687,7 +623,7 @@ def run_reproduce(out_dir="flexplate-report", tables=None, quick=False, quiet=Fa
     columns), ``report.md`` (figures linked), ``report.html`` (self-contained),
     and, with ``figures``, ``fig4_chladni.png``, ``fig5_inplane.png``,
     ``convergence.png``, ``figures.json``. ``blas_threads`` limits the BLAS
-    threads during the run (:func:`limit_blas_threads`; ``None``: unchanged).
+    threads during the run (``solvers.threads.limit_blas_threads``; ``None``: unchanged).
     """
     with limit_blas_threads(blas_threads):
         return _run_reproduce(out_dir, tables, quick, quiet, figures)
