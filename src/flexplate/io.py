@@ -55,20 +55,29 @@ def _special(path: Path) -> bool:
     return not stat.S_ISREG(mode)
 
 
-def check_readable(path, what: str = "file") -> Path:
-    """A path to read: an existing regular file, else an InputError that says what it is
-    (missing, a folder, a device or FIFO, which would block or never end)."""
-    p = Path(path)
+def unreadable(path) -> str | None:
+    """Why ``path`` is not a file to read (missing, unreadable, a folder, a device or FIFO, which
+    would block or never end), or None for an existing regular file."""
     try:
-        mode = os.stat(p).st_mode
+        mode = os.stat(path).st_mode
     except FileNotFoundError:
-        raise InputError(f"{what} {str(p)!r} does not exist") from None
+        return "does not exist"
     except OSError as exc:
-        raise InputError(f"{what} {str(p)!r} cannot be read ({exc.strerror})") from None
+        return f"cannot be read ({exc.strerror})"
     if stat.S_ISDIR(mode):
-        raise InputError(f"{what} {str(p)!r} is a folder; allowed: a file")
+        return "is a folder"
     if not stat.S_ISREG(mode):
-        raise InputError(f"{what} {str(p)!r} is not a regular file (a device, FIFO or socket); allowed: a file")
+        return "is not a regular file (a device, FIFO or socket)"
+    return None
+
+
+def check_readable(path, what: str = "file") -> Path:
+    """A path to read: an existing regular file, else an InputError that says what it is."""
+    p = Path(path)
+    why = unreadable(p)
+    if why is not None:
+        allowed = "" if why == "does not exist" or why.startswith("cannot") else "; allowed: a file"
+        raise InputError(f"{what} {str(p)!r} {why}{allowed}")
     return p
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -159,19 +158,15 @@ def parse(path) -> tuple[dict, Source]:
     """Read and parse a model file: (document, source). Only a regular file of at most
     ``MAX_MODEL_BYTES`` is read (a device such as /dev/zero would be read forever, a FIFO
     would hang); a UTF-8 byte-order mark is skipped."""
-    import stat
+
+    from ..io import unreadable
 
     path = Path(path)
-    try:
-        mode = os.stat(path).st_mode
-    except FileNotFoundError:
-        raise ModelFileError(f"{path}: model file does not exist") from None
-    except OSError as exc:
-        raise ModelFileError(f"{path}: model file cannot be read ({exc.strerror})") from None
-    if stat.S_ISDIR(mode):
-        raise ModelFileError(f"{path}: is a folder; allowed: a TOML model file")
-    if not stat.S_ISREG(mode):
-        raise ModelFileError(f"{path}: is not a regular file (a device, FIFO or socket); allowed: a TOML model file")
+    why = unreadable(path)
+    if why is not None:
+        what = "model file " if why == "does not exist" or why.startswith("cannot") else ""
+        allowed = "" if what else "; allowed: a TOML model file"
+        raise ModelFileError(f"{path}: {what}{why}{allowed}")
     try:
         with open(path, "rb") as fh:
             data = fh.read(MAX_MODEL_BYTES + 1)
