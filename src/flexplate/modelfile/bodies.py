@@ -159,7 +159,69 @@ def _rigid_bodies(doc, src) -> list:
     return bodies
 
 
+def _joint_bodies(src, p, kind, d, names) -> None:
+    """The joint's bodies exist, differ, and own the points given for them."""
+    for key in ("body", "other_body"):
+        if d.get(key) is not None and d[key] not in names:
+            allowed = f"the [[rigid_body]] names {', '.join(map(repr, names))}" if names else \
+                "a [[rigid_body]] name (this file has none)"
+            raise src.error(f"{p}.{key}", f"unknown body {d[key]!r}; allowed: {allowed}")
+    if d.get("other_body") is not None and d["other_body"] == d.get("body"):
+        raise src.error(f"{p}.other_body", f"{d['other_body']!r} is the joint's first body too; a joint "
+                        "joins two different ends")
+    if d.get("other_body") is not None and d.get("body") is None:
+        raise src.error(f"{p}.other_body", "other_body needs body (the first body of the joint)")
+    for pt, owner in (("point", "body"), ("other_point", "other_body")):
+        if d.get(pt) is not None and d.get(owner) is None and kind != "revolute":
+            raise src.error(f"{p}.{pt}", f"{pt} is a point of {owner} (in its body axes); this joint has no "
+                            f"{owner}")
+
+
+def _spherical_ends(src, p, kind, d) -> None:
+    ends = [k for k in ("node", "body", "ground", "other_body") if d[k] is not None]
+    if len(ends) != 2:
+        raise src.error(p, f"a spherical joint joins two ends; this one names {len(ends)} "
+                        f"({', '.join(ends) or 'none'}); allowed: two of node = [x, y], body = \"name\" "
+                        "(with point = [sx, sy, sz] in body axes), ground = [x, y, z], other_body")
+    if d["body"] is not None and d["other_body"] is not None and d["point"] is None:
+        raise src.error(p, "a spherical joint between two bodies needs point (on body, in its axes)")
+    if d["node"] is not None and len(d["node"]) != 1:
+        raise src.error(f"{p}.node", "a joint end is one node: [x, y]")
+
+
+def _revolute_ends(src, p, kind, d) -> None:
+    if d["ground"] is not None and d["other_body"] is not None:
+        raise src.error(f"{p}.other_body", "a revolute joint joins body to the ground or to other_body, "
+                        "not both")
+    if d["other_point"] is not None and d["other_body"] is None:
+        raise src.error(f"{p}.other_point", "other_point is a point of other_body; this joint has none")
+
+
+def _welded_nodes(src, p, kind, d) -> None:
+    if (d["node"] is None) == (d["node_set"] is None):
+        verb = "welds" if kind == "fixed" else "hinges"
+        raise src.error(p, f"a {kind} joint {verb} plate nodes to body: give node = [x, y] or node_set = "
+                        "\"name\" (e.g. \"x0\": every node of an edge), one of them")
+    if d["node"] is not None and len(d["node"]) != 1:
+        raise src.error(f"{p}.node", "node is one point [x, y]; use node_set for several nodes")
+
+
+_JOINT_ENDS = {"spherical": _spherical_ends, "revolute": _revolute_ends, "fixed": _welded_nodes,
+               "hinge": _welded_nodes}
+
+
+def _joint_holds(src, p, kind, d, prescribed) -> None:
+    """A joint needs a free end: between prescribed bodies and the ground it holds nothing."""
+    if kind in ("fixed", "hinge"):
+        return
+    other = (d.get("other_body") in prescribed) if d.get("other_body") else d.get("node") is None
+    if d.get("body") in prescribed and other:
+        raise src.error(f"{p}.body", f"both ends of the joint are prescribed or ground (body "
+                        f"{d['body']!r} is prescribed); the joint holds nothing: remove it")
+
+
 def _joints(doc, src, bodies) -> list:
+    """The [[joint]] tables, validated against the bodies (file:line:key errors)."""
     names = [b["name"] for b in bodies]
     prescribed = {b["name"] for b in bodies if b["prescribed"] is not None}
     out = []
@@ -167,49 +229,9 @@ def _joints(doc, src, bodies) -> list:
         p = f"joint[{j}]"
         kind, schema = _typed(src, p, t, JOINTS, JOINT_TYPES, "joint")
         d = {"type": kind, "path": p, **_fields(src, p, t, schema, also=("type",))}
-        for key in ("body", "other_body"):
-            if d.get(key) is not None and d[key] not in names:
-                allowed = f"the [[rigid_body]] names {', '.join(map(repr, names))}" if names else \
-                    "a [[rigid_body]] name (this file has none)"
-                raise src.error(f"{p}.{key}", f"unknown body {d[key]!r}; allowed: {allowed}")
-        if d.get("other_body") is not None and d["other_body"] == d.get("body"):
-            raise src.error(f"{p}.other_body", f"{d['other_body']!r} is the joint's first body too; a joint "
-                            "joins two different ends")
-        if d.get("other_body") is not None and d.get("body") is None:
-            raise src.error(f"{p}.other_body", "other_body needs body (the first body of the joint)")
-        for pt, owner in (("point", "body"), ("other_point", "other_body")):
-            if d.get(pt) is not None and d.get(owner) is None and kind != "revolute":
-                raise src.error(f"{p}.{pt}", f"{pt} is a point of {owner} (in its body axes); this joint has no "
-                                f"{owner}")
-        if kind == "spherical":
-            ends = [k for k in ("node", "body", "ground", "other_body") if d[k] is not None]
-            if len(ends) != 2:
-                raise src.error(p, f"a spherical joint joins two ends; this one names {len(ends)} "
-                                f"({', '.join(ends) or 'none'}); allowed: two of node = [x, y], body = \"name\" "
-                                "(with point = [sx, sy, sz] in body axes), ground = [x, y, z], other_body")
-            if d["body"] is not None and d["other_body"] is not None and d["point"] is None:
-                raise src.error(p, "a spherical joint between two bodies needs point (on body, in its axes)")
-            if d["node"] is not None and len(d["node"]) != 1:
-                raise src.error(f"{p}.node", "a joint end is one node: [x, y]")
-        elif kind == "revolute":
-            if d["ground"] is not None and d["other_body"] is not None:
-                raise src.error(f"{p}.other_body", "a revolute joint joins body to the ground or to other_body, "
-                                "not both")
-            if d["other_point"] is not None and d["other_body"] is None:
-                raise src.error(f"{p}.other_point", "other_point is a point of other_body; this joint has none")
-        else:
-            if (d["node"] is None) == (d["node_set"] is None):
-                verb = "welds" if kind == "fixed" else "hinges"
-                raise src.error(p, f"a {kind} joint {verb} plate nodes to body: give node = [x, y] or node_set = "
-                                "\"name\" (e.g. \"x0\": every node of an edge), one of them")
-            if d["node"] is not None and len(d["node"]) != 1:
-                raise src.error(f"{p}.node", "node is one point [x, y]; use node_set for several nodes")
-        # a joint needs a free end: between prescribed bodies and the ground it holds nothing
-        fixed_ends = [d.get("body") in prescribed, (d.get("other_body") in prescribed) if d.get("other_body")
-                      else (kind not in ("fixed", "hinge") and d.get("node") is None)]
-        if kind not in ("fixed", "hinge") and all(fixed_ends):
-            raise src.error(f"{p}.body", f"both ends of the joint are prescribed or ground (body "
-                            f"{d['body']!r} is prescribed); the joint holds nothing: remove it")
+        _joint_bodies(src, p, kind, d, names)
+        _JOINT_ENDS[kind](src, p, kind, d)
+        _joint_holds(src, p, kind, d, prescribed)
         out.append(d)
     return out
 
