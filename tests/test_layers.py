@@ -92,3 +92,11 @@ def test_the_kkt_factorization_solves_a_saddle_point():
     Si = np.linalg.inv(S.toarray())
     y_ref = np.linalg.solve(G.toarray() @ Si @ G.toarray().T, G.toarray() @ Si @ b - c)
     np.testing.assert_allclose(y, y_ref, rtol=1e-10)
+
+
+def test_the_system_layer_does_not_import_the_analyses():
+    """flexplate.system (PlateSystem) and flexplate.multibody sit below flexplate.analysis."""
+    code = ("import sys, flexplate.system, flexplate.multibody; "
+            "print(sorted(k for k in sys.modules if k.startswith('flexplate.analysis')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout

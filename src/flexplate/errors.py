@@ -29,3 +29,18 @@ class MeshError(FlexplateError):
 
 class SingularModelError(FlexplateError):
     """A static problem whose constraints leave rigid motions free."""
+
+
+class DynamicsError(AnalysisFailure):
+    """A time step failed even after cutting it, or the run left its energy bound; names the
+    time and what failed. ``result`` holds every step computed before (an ``analysis.dynamic.DynamicResult``).
+    Without it (an inconsistent initial state, a singular mass, an unreadable checkpoint) the
+    model is at fault: exit status 2."""
+
+    def __init__(self, message: str, result=None):
+        super().__init__(message, result)
+        self.result = result
+
+    @property
+    def exit_code(self) -> int:  # type: ignore[override]
+        return 1 if self.result is not None else 2

@@ -30,26 +30,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..elements.base import NodeRotations
-from ..errors import AnalysisFailure, InputError
-from ..loads import evaluate_loads
-from ..model import Model
+from ..errors import DynamicsError, InputError
 from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
-
-
-class DynamicsError(AnalysisFailure):
-    """A time step failed even after cutting it, or the run left its energy bound; names the
-    time and what failed. ``result`` holds every step computed before (a DynamicResult).
-    Without it (an inconsistent initial state, a singular mass, an unreadable checkpoint) the
-    model is at fault: exit status 2."""
-
-    def __init__(self, message: str, result: DynamicResult | None = None):
-        super().__init__(message, result)
-        self.result = result
-
-    @property
-    def exit_code(self) -> int:  # type: ignore[override]
-        return 1 if self.result is not None else 2
+from ..system import PlateSystem, _rebase, momenta, rigid_velocity  # noqa: F401  (re-exported)
+from .checkpoint import _load_checkpoint, _save_checkpoint
 
 
 @dataclass(frozen=True)
@@ -167,126 +151,6 @@ class DynamicResult:
         dissipated (< 0), W the work of loads, supports and damping since the start."""
         E = self.energy
         return (E - E[0] - np.array(self.work)) / max(self.energy_scale, 1e-300)
-
-
-def rigid_velocity(model: Model, q, omega, v_origin=(0.0, 0.0, 0.0), origin=(0.0, 0.0, 0.0)):
-    """Coordinate velocity of the rigid motion ``v = v_origin + omega x (x - origin)`` at ``q``."""
-    return model.kernel.rigid_rates(q, omega, v_origin, origin)
-
-
-def momenta(model: Model, q, v, M=None):
-    """Linear and angular momentum (about the origin) of the state, global axes."""
-    M = model.mass(q) if M is None else M
-    Mv = M @ v
-    p = np.array([rigid_velocity(model, q, np.zeros(3), e) @ Mv for e in np.eye(3)])
-    L = np.array([rigid_velocity(model, q, e) @ Mv for e in np.eye(3)])
-    return p, L
-
-
-class PlateSystem:
-    """The equations of motion of a model: what the integrator needs.
-
-    ``Multibody`` (flexplate.multibody) extends it with rigid bodies and
-    joints; the integrator only uses this interface.
-    """
-
-    def __init__(self, model: Model, loads=(), gravity=None, load_factor=None, rayleigh=(0.0, 0.0)):
-        from ..loads import Gravity
-
-        self.model = model
-        self.el = model.kernel
-        self.gravity = None if gravity is None else tuple(gravity)
-        self.terms = list(loads) + ([Gravity(self.gravity)] if self.gravity is not None else [])
-        #: why the last step's Newton failed, when it knows better than "did not converge"
-        self.last_failure: str | None = None
-        self.loads = list(loads)
-        self.lam_t = load_factor or (lambda t: 1.0)
-        alpha_r, beta_r = rayleigh
-        self.C0 = None
-        if alpha_r or beta_r:
-            self.C0 = (alpha_r * model.mass() + beta_r * model.stiffness()).tocsr()
-        self._M = model.mass() if self.el.constant_mass else None
-
-    # layout
-    @property
-    def n(self) -> int:
-        return self.model.kernel.n_dofs
-
-    @property
-    def fixed(self) -> np.ndarray:
-        """Fixed coordinates, as components in the plate's axes (``reduction``)."""
-        return self.model.fixed_mask
-
-    @property
-    def reduction(self):
-        """The free coordinates (``flexplate.reduction.Reduction``): every reduction and
-        expansion of the integrator goes through it."""
-        return self.model.reduction
-
-    @property
-    def q0(self) -> np.ndarray:
-        return self.model.q0
-
-    # dynamics
-    def mass(self, q):
-        return self._M if self._M is not None else self.model.mass(q)
-
-    def forces(self, q, v, t, want_tangent, load_factor=None):
-        """``(f_int + convective + damping - lam f_ext, tangent, velocity tangent)`` at time t;
-        ``load_factor`` overrides the factor ``lam = load_factor(t)`` of the loads (statics)."""
-        model = self.model
-        fe, Ke = evaluate_loads(model, self.terms, q) if self.terms else (np.zeros_like(q), None)
-        lt = self.lam_t(t) if load_factor is None else float(load_factor)
-        f, K, Ct = model.motion_forces(q, v, want_tangent)
-        f = f - lt * fe
-        if K is not None and Ke is not None:
-            K = K - lt * Ke
-        if self.C0 is not None:
-            f = f + self.C0 @ v
-            Ct = self.C0 if Ct is None else Ct + self.C0
-        return f, K, Ct
-
-    def constraints(self, q, t):
-        """Holonomic constraints ``Phi(q, t) = 0`` solved with multipliers:
-        ``(Phi, G = dPhi/dq, Hessian(lam) -> sparse, Phi_t, Phi_tt)``, or None."""
-        return None
-
-    def load_power(self, q, v, t) -> float:
-        """Power of the loads (gravity excluded: its potential is in the energy) minus the
-        damping's dissipation at the state ``(q, v)`` [W]."""
-        P = 0.0
-        if self.loads:
-            fe, _ = evaluate_loads(self.model, self.loads, q)
-            P += self.lam_t(t) * float(fe @ v)
-        if self.C0 is not None:
-            P -= float(v @ (self.C0 @ v))
-        return P
-
-    # invariants
-    def strain_energy(self, q) -> float:
-        return self.model.sum_cells(q, lambda el, qc: el.strain_energy(qc))
-
-    def gravity_potential(self, q) -> float:
-        g = self.gravity
-        return self.model.sum_cells(q, lambda el, qc: el.gravity_potential(qc, g)) if g is not None else 0.0
-
-    def momenta(self, q, v, M):
-        return momenta(self.model, q, v, M)
-
-    # rotations
-    def rebase(self, q, v, a, abar):
-        if not isinstance(self.el, NodeRotations):
-            return q, v, a, abar
-        return _rebase(self.el, q, v, a, abar, self.el.rotation_dofs)
-
-    def state(self):
-        return self.el.state()
-
-    def reference_state(self):
-        return self.el.reference_state()
-
-    def set_state(self, state):
-        self.el.set_state(state)
 
 
 def integrate(
@@ -552,68 +416,6 @@ def _initial_acceleration(M, f, con, v, a, red):
     return af_, lam
 
 
-_HISTORY = ("t", "kinetic", "strain", "gravity", "momentum", "angular_momentum", "iterations", "work")
-
-
-def _save_checkpoint(path, t, step, q, v, a, abar, el, res, monitor=None, tag=None):
-    # el: anything with state()/set_state() (an element or a PlateSystem)
-    import io as _io
-
-    from ..io import write_text
-
-    buf = _io.BytesIO()
-    state = el.state()
-    arrays = {f"h_{k}": np.asarray(getattr(res, k), dtype=float) for k in _HISTORY}
-    arrays.update({f"s_{k}": np.asarray(getattr(res, k)) for k in ("q", "v")})
-    if state is not None:
-        arrays["frames"] = state
-        arrays["s_frames"] = np.asarray([f for f in res.frames])
-    if monitor is not None:
-        arrays["monitor"] = monitor
-    if tag is not None:
-        arrays["tag"] = np.array(str(tag))
-    np.savez(buf, t=t, step=step, q=q, v=v, a=a, abar=abar, **arrays)
-    write_text(path, buf.getvalue())
-
-
-def _load_checkpoint(path, el, res, tag=None, n=None):
-    import os
-    import zipfile
-
-    if not os.path.exists(path):
-        return None
-    try:
-        d = np.load(path)
-        stored = str(d["tag"]) if "tag" in d else None
-        if tag is not None and stored != str(tag):
-            raise DynamicsError(f"checkpoint {path} was written by another model or analysis (its fingerprint "
-                                "differs); run without resume to start over")
-        if n is not None and d["q"].shape != (n,):
-            raise DynamicsError(f"checkpoint {path} holds {d['q'].shape[0]} coordinates, the model {n}: another "
-                                "model's; run without resume to start over")
-        for k in _HISTORY:
-            vals = d[f"h_{k}"]
-            setattr(res, k, [x if np.ndim(x) else float(x) for x in vals] if k != "iterations"
-                    else [int(x) for x in vals])
-        res.q = list(d["s_q"])
-        res.v = list(d["s_v"])
-        if "frames" in d:
-            el.set_state(d["frames"])
-            res.frames = list(d["s_frames"])
-        else:
-            res.frames = [None] * len(res.q)
-        monitor = d["monitor"].copy() if "monitor" in d else None
-        if len(res.work) != len(res.t):  # a checkpoint without the work history
-            res.work = [0.0] * len(res.t)
-        return (float(d["t"]), int(d["step"]), d["q"].copy(), d["v"].copy(), d["a"].copy(), d["abar"].copy(),
-                monitor)
-    except DynamicsError:
-        raise
-    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise DynamicsError(f"checkpoint {path} cannot be read ({type(exc).__name__}: {' '.join(str(exc).split())}); "
-                            "delete it to start over") from None
-
-
 def _non_finite_report(sysm, q, t) -> str:
     """Which cell produced NaN or Inf, for the error message."""
     el = getattr(sysm, "el", None)
@@ -709,28 +511,3 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
         ab1 = update(a1)
         prescribe(t1, q1, v1, a1)
     return None
-
-
-def _rebase(el, q, v, a, abar, rot):
-    """Absorb the rotations into the frames; carry rates over with ``J_r(psi)``."""
-    from ..rotations import moment_to_generalized
-
-    nd = el.n_dofs_per_node
-    Q = q.reshape(-1, nd)
-    psi = Q[:, list(rot)].copy()
-    out = []
-    for vec in (v, a, abar):
-        V = vec.reshape(-1, nd).copy()
-        w = V[:, list(rot)]
-        out.append((V, w))
-    vv = out[0][1]
-    # body angular velocity omega_b = J_r(psi) psi_dot; its rate adds dJ_r/dt psi_dot
-    g_v, dg_v = moment_to_generalized(psi, vv, follower=False)
-    corr = np.einsum("nki,ni->nk", dg_v, vv)
-    new = []
-    for k, (V, w) in enumerate(out):
-        g, _ = moment_to_generalized(psi, w, follower=False)
-        V[:, list(rot)] = g + (corr if k > 0 else 0.0)
-        new.append(V.ravel())
-    q = el.rebase(q)
-    return q, new[0], new[1], new[2]

@@ -7,8 +7,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from ..analysis.dynamic import PlateSystem
 from ..errors import InputError
+from ..system import PlateSystem
 from .joints import ConstraintRows, Joint
 
 
@@ -239,7 +239,7 @@ class Multibody(PlateSystem):
         return Vp - sum(b.mass * g @ q[self.body_slice(k)][:3] for k, b in enumerate(self.bodies))
 
     def momenta(self, q, v, M):
-        from ..analysis.dynamic import momenta
+        from ..system import momenta
 
         Mp = M[: self.n_plate][:, : self.n_plate]
         p, L = momenta(self.model, q[: self.n_plate], v[: self.n_plate], Mp)

@@ -1,0 +1,160 @@
+"""The system an analysis runs: a plate model with its loads, gravity and damping.
+
+``PlateSystem`` is the interface every time integration and constrained analysis uses (``mass``,
+``forces``, ``constraints``, ``reduction``, the energies and momenta, ``rebase``, ``state``);
+``flexplate.multibody.Multibody`` extends it with rigid bodies and joints. Neither imports
+``flexplate.analysis``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .elements.base import NodeRotations
+from .loads import evaluate_loads
+from .model import Model
+
+
+def rigid_velocity(model: Model, q, omega, v_origin=(0.0, 0.0, 0.0), origin=(0.0, 0.0, 0.0)):
+    """Coordinate velocity of the rigid motion ``v = v_origin + omega x (x - origin)`` at ``q``."""
+    return model.kernel.rigid_rates(q, omega, v_origin, origin)
+
+
+def momenta(model: Model, q, v, M=None):
+    """Linear and angular momentum (about the origin) of the state, global axes."""
+    M = model.mass(q) if M is None else M
+    Mv = M @ v
+    p = np.array([rigid_velocity(model, q, np.zeros(3), e) @ Mv for e in np.eye(3)])
+    L = np.array([rigid_velocity(model, q, e) @ Mv for e in np.eye(3)])
+    return p, L
+
+
+class PlateSystem:
+    """The equations of motion of a model: what the integrator needs.
+
+    ``Multibody`` (flexplate.multibody) extends it with rigid bodies and
+    joints; the integrator only uses this interface.
+    """
+
+    def __init__(self, model: Model, loads=(), gravity=None, load_factor=None, rayleigh=(0.0, 0.0)):
+        from .loads import Gravity
+
+        self.model = model
+        self.el = model.kernel
+        self.gravity = None if gravity is None else tuple(gravity)
+        self.terms = list(loads) + ([Gravity(self.gravity)] if self.gravity is not None else [])
+        #: why the last step's Newton failed, when it knows better than "did not converge"
+        self.last_failure: str | None = None
+        self.loads = list(loads)
+        self.lam_t = load_factor or (lambda t: 1.0)
+        alpha_r, beta_r = rayleigh
+        self.C0 = None
+        if alpha_r or beta_r:
+            self.C0 = (alpha_r * model.mass() + beta_r * model.stiffness()).tocsr()
+        self._M = model.mass() if self.el.constant_mass else None
+
+    # layout
+    @property
+    def n(self) -> int:
+        return self.model.kernel.n_dofs
+
+    @property
+    def fixed(self) -> np.ndarray:
+        """Fixed coordinates, as components in the plate's axes (``reduction``)."""
+        return self.model.fixed_mask
+
+    @property
+    def reduction(self):
+        """The free coordinates (``flexplate.reduction.Reduction``): every reduction and
+        expansion of the integrator goes through it."""
+        return self.model.reduction
+
+    @property
+    def q0(self) -> np.ndarray:
+        return self.model.q0
+
+    # dynamics
+    def mass(self, q):
+        return self._M if self._M is not None else self.model.mass(q)
+
+    def forces(self, q, v, t, want_tangent, load_factor=None):
+        """``(f_int + convective + damping - lam f_ext, tangent, velocity tangent)`` at time t;
+        ``load_factor`` overrides the factor ``lam = load_factor(t)`` of the loads (statics)."""
+        model = self.model
+        fe, Ke = evaluate_loads(model, self.terms, q) if self.terms else (np.zeros_like(q), None)
+        lt = self.lam_t(t) if load_factor is None else float(load_factor)
+        f, K, Ct = model.motion_forces(q, v, want_tangent)
+        f = f - lt * fe
+        if K is not None and Ke is not None:
+            K = K - lt * Ke
+        if self.C0 is not None:
+            f = f + self.C0 @ v
+            Ct = self.C0 if Ct is None else Ct + self.C0
+        return f, K, Ct
+
+    def constraints(self, q, t):
+        """Holonomic constraints ``Phi(q, t) = 0`` solved with multipliers:
+        ``(Phi, G = dPhi/dq, Hessian(lam) -> sparse, Phi_t, Phi_tt)``, or None."""
+        return None
+
+    def load_power(self, q, v, t) -> float:
+        """Power of the loads (gravity excluded: its potential is in the energy) minus the
+        damping's dissipation at the state ``(q, v)`` [W]."""
+        P = 0.0
+        if self.loads:
+            fe, _ = evaluate_loads(self.model, self.loads, q)
+            P += self.lam_t(t) * float(fe @ v)
+        if self.C0 is not None:
+            P -= float(v @ (self.C0 @ v))
+        return P
+
+    # invariants
+    def strain_energy(self, q) -> float:
+        return self.model.sum_cells(q, lambda el, qc: el.strain_energy(qc))
+
+    def gravity_potential(self, q) -> float:
+        g = self.gravity
+        return self.model.sum_cells(q, lambda el, qc: el.gravity_potential(qc, g)) if g is not None else 0.0
+
+    def momenta(self, q, v, M):
+        return momenta(self.model, q, v, M)
+
+    # rotations
+    def rebase(self, q, v, a, abar):
+        if not isinstance(self.el, NodeRotations):
+            return q, v, a, abar
+        return _rebase(self.el, q, v, a, abar, self.el.rotation_dofs)
+
+    def state(self):
+        return self.el.state()
+
+    def reference_state(self):
+        return self.el.reference_state()
+
+    def set_state(self, state):
+        self.el.set_state(state)
+
+
+def _rebase(el, q, v, a, abar, rot):
+    """Absorb the rotations into the frames; carry rates over with ``J_r(psi)``."""
+    from .rotations import moment_to_generalized
+
+    nd = el.n_dofs_per_node
+    Q = q.reshape(-1, nd)
+    psi = Q[:, list(rot)].copy()
+    out = []
+    for vec in (v, a, abar):
+        V = vec.reshape(-1, nd).copy()
+        w = V[:, list(rot)]
+        out.append((V, w))
+    vv = out[0][1]
+    # body angular velocity omega_b = J_r(psi) psi_dot; its rate adds dJ_r/dt psi_dot
+    g_v, dg_v = moment_to_generalized(psi, vv, follower=False)
+    corr = np.einsum("nki,ni->nk", dg_v, vv)
+    new = []
+    for k, (V, w) in enumerate(out):
+        g, _ = moment_to_generalized(psi, w, follower=False)
+        V[:, list(rot)] = g + (corr if k > 0 else 0.0)
+        new.append(V.ravel())
+    q = el.rebase(q)
+    return q, new[0], new[1], new[2]
