@@ -81,7 +81,7 @@ def test_static_unrestrained_names_free_motions(section):
 def test_free_dof_counts_of_the_tables(section):
     mesh = rectangle_triangles(16, pattern="diamond")
     for sub, per_node in (("transverse", 3), ("inplane", 2)):
-        assert Model(mesh, "dkt-spacar", section, "FFFF", sub).n_dofs_paper == 289 * per_node
+        assert Model(mesh, "dkt-spacar", section, "FFFF", sub).n_subproblem_dofs == 289 * per_node
 
 
 @pytest.mark.parametrize(

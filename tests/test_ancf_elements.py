@@ -33,8 +33,10 @@ def _one(cls, nodes=((0.0, 0.0), (1.3, 0.0), (1.3, 0.7), (0.0, 0.7)), E=2.0, nu=
 
 # --- layout and registration -------------------------------------------------------------------
 def test_registered_with_paper_columns_and_dof_counts():
-    assert element_class("ancf-tp") is ANCFThinPlate and ANCFThinPlate.paper_column == "ANCFtp"
-    assert element_class("ancf-fp") is ANCFFullPlate and ANCFFullPlate.paper_column == "ANCFfp"
+    from flexplate.paper.reproduce import ELEMENT_OF_COLUMN
+
+    assert element_class("ancf-tp") is ANCFThinPlate and ELEMENT_OF_COLUMN["ANCFtp"] == "ancf-tp"
+    assert element_class("ancf-fp") is ANCFFullPlate and ELEMENT_OF_COLUMN["ANCFfp"] == "ancf-fp"
     assert element_class("ancf-fp-nl") is ANCFFullPlateNL
     assert ANCFThinPlate.dof_names == ("x", "y", "z", "x_x", "y_x", "z_x", "x_y", "y_y", "z_y")
     assert ANCFFullPlate.dof_names[9:] == ("x_z", "y_z", "z_z")

@@ -40,7 +40,7 @@ def test_modal_json(tmp_path, capsys):
     model = Model(rectangle_triangles(4, 4, 1.0, 1.0, pattern="diamond"), "dkt", Section(Material(1.0, 0.3, 1.0), 0.01),
                   "CCCC", "transverse")
     res = modal(model, ModalSettings(n_modes=10, kind="transverse"))
-    assert d["dofs"] == model.n_dofs_paper == 75
+    assert d["dofs"] == model.n_subproblem_dofs == 75
     np.testing.assert_allclose([m["Omega"] for m in d["modes"]], res.Omega, rtol=1e-12)
     np.testing.assert_allclose([m["omega"] for m in d["modes"]], res.omega, rtol=1e-12)
     assert "75 dofs" in capsys.readouterr().out

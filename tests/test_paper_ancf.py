@@ -33,7 +33,7 @@ def reproduced(vals, printed, decimals):
 @lru_cache(maxsize=None)
 def column(element, n, bc, sub, options=(), classified=True):
     vals, model = modal_column(element, n, bc, sub, element_options=dict(options), classified=classified)
-    return tuple(vals), model.n_dofs_paper
+    return tuple(vals), model.n_subproblem_dofs
 
 
 def test_reproduction_uses_the_3x3_mass_for_ancf_fp_and_lists_table5_unclassified():

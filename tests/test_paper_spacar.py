@@ -44,7 +44,7 @@ def test_cantilever_clean_variant_differs_by_the_documented_amount():
 def _modal_case(table, bc, sub, col, n, decimals):
     vals, model = modal_column("dkt-spacar", n, bc, sub)
     spec = load_tables()[str(table)]
-    assert model.n_dofs_paper == spec["columns"][col]["dofs"]
+    assert model.n_subproblem_dofs == spec["columns"][col]["dofs"]
     for m in range(1, 11):
         printed = spec["modes"][str(m)][col]
         if printed is None:

@@ -247,7 +247,7 @@ def cmd_modal(args):
                                      solver=args.solver), extra_stiffness=extra)
     if not root:
         return 0
-    print(f"{cls.name}, {label}, {bc}, {sub}: {model.n_dofs_paper} dofs "
+    print(f"{cls.name}, {label}, {bc}, {sub}: {model.n_subproblem_dofs} dofs "
           f"({model.n_free} free), {res.rigid_modes} rigid modes"
           + ("" if extra is None else f", HOTINT's finite-difference stiffness (numdiffepsi {args.hotint_fd:g})"))
     print(_modes_table(zip(res.Omega, res.omega, res.f, res.kind)))
@@ -257,7 +257,7 @@ def cmd_modal(args):
             "mesh": mesh_json,
             "size": [a, b], "thickness": args.thickness,
             "material": {"E": args.E, "nu": args.nu, "rho": args.rho},
-            "dofs": model.n_dofs_paper, "free_dofs": model.n_free, "rigid_modes": res.rigid_modes,
+            "dofs": model.n_subproblem_dofs, "free_dofs": model.n_free, "rigid_modes": res.rigid_modes,
             "solver": res.timings.get("backend"), "hotint_numdiffepsi": args.hotint_fd,
             "modes": [{"Omega": float(O), "omega": float(o), "f": float(f), "kind": k}
                       for O, o, f, k in zip(res.Omega, res.omega, res.f, res.kind)],

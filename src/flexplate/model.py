@@ -251,12 +251,13 @@ class Model:
 
     @property
     def n_free(self) -> int:
-        """Free coordinates, counted as the paper's tables count them."""
+        """Free coordinates (after the sub-problem and the boundary conditions)."""
         return len(self.free)
 
     @property
-    def n_dofs_paper(self) -> int:
-        """Coordinates of the sub-problem before the edge constraints (the tables' count)."""
+    def n_subproblem_dofs(self) -> int:
+        """Coordinates of the sub-problem before the boundary conditions (what the paper's tables
+        count as an element's degrees of freedom)."""
         el = self.layout
         return self.mesh.n_nodes * (el.n_dofs_per_node - len(self.element_type.fixed_names(self.subproblem,
                                                                                        self.element_options)))

@@ -71,7 +71,6 @@ class ANCFFullPlate(ANCFPlate):
 
     name = "ancf-fp"
     aliases = ("ancffp",)
-    paper_column = "ANCFfp"
     slots = 4
     dof_names = _ALL
     spatial_vectors = ((0, 1, 2), (3, 4, 5), (6, 7, 8), (9, 10, 11))
@@ -152,7 +151,6 @@ class ANCFFullPlateNL(ANCFFullPlate):
 
     name = "ancf-fp-nl"
     aliases = ("ancffp-nl",)
-    paper_column = ""
 
     @staticmethod
     def material_matrix(section) -> np.ndarray:

@@ -70,7 +70,6 @@ class ANCFThinPlate(ANCFPlate):
 
     name = "ancf-tp"
     aliases = ("ancftp",)
-    paper_column = "ANCFtp"
     slots = 3
     dof_names = ("x", "y", "z", "x_x", "y_x", "z_x", "x_y", "y_y", "z_y")
     spatial_vectors = ((0, 1, 2), (3, 4, 5), (6, 7, 8))

@@ -53,8 +53,6 @@ class Element(ABC):
         For each boundary letter (``"S"``, ``"C"``, ``"M"``) and each edge
         direction (``"x"``: an edge along x, ``"y"``: along y): the
         coordinates fixed at the edge's nodes. ``"F"`` fixes nothing.
-    paper_column : str
-        Column label of this element in the paper's tables.
     """
 
     name: ClassVar[str]
@@ -64,7 +62,6 @@ class Element(ABC):
     spatial_vectors: ClassVar[tuple[tuple[int, int, int], ...]] = ((0, 1, 2),)
     subproblems: ClassVar[dict[str, tuple[str, ...]]]
     edge_conditions: ClassVar[dict[str, dict[str, tuple[str, ...]]]]
-    paper_column: ClassVar[str] = ""
     constant_mass: ClassVar[bool] = False
     #: constructor options and their defaults (``Model(element_options=...)``)
     options: ClassVar[dict] = {}

@@ -178,7 +178,6 @@ class DKTBatoz(DKTSpacar):
 
     name = "dkt-batoz"
     aliases = ("dkt-lr", "kirchhoff-tri")
-    paper_column = ""
     quadrature = "bending: 3-point edge-midpoint rule (exact, DKT curvature linear); mass: closed form Eq. (27)"
 
     def __init__(self, mesh, section, frames=None, drilling=None):

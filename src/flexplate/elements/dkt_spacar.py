@@ -130,7 +130,6 @@ class DKTSpacar(Element):
     name = "dkt-spacar"
     aliases = ("dkt", "spacar")
     cell_type = "triangle"
-    paper_column = "SPACAR"
     dof_names = ("x", "y", "z", "rx", "ry", "rz")
     position_dofs = (0, 1, 2)
     rotation_dofs = (3, 4, 5)

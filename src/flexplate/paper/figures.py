@@ -552,7 +552,7 @@ def convergence_data(elements=("dkt-spacar",), meshes=(2, 4, 8, 16), bcs=("FFFF"
     """Omega of the transverse modes 1..10 per boundary condition, element and mesh.
 
     Returns ``results[bc][element] = [(dofs, [Omega_1..Omega_10]), ...]`` (dofs
-    as the paper's tables count them, ``Model.n_dofs_paper``) and
+    as the paper's tables count them, ``Model.n_subproblem_dofs``) and
     ``results[bc]["reference"] = [Omega_1..Omega_10]`` (Rayleigh-Ritz, degree
     17). Elements that are not available are left out. ``progress``, if given,
     is called with a short text after each (boundary condition, element).
@@ -575,7 +575,7 @@ def convergence_data(elements=("dkt-spacar",), meshes=(2, 4, 8, 16), bcs=("FFFF"
             rows = []
             for n in meshes:
                 vals, model = modal_column(el, n, bc, "transverse")
-                rows.append((int(model.n_dofs_paper), vals))
+                rows.append((int(model.n_subproblem_dofs), vals))
             out[bc][el] = rows
             if progress is not None:
                 progress(f"convergence {bc} {el}")

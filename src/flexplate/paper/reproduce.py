@@ -378,7 +378,7 @@ def compute_reproduction(tables=ALL_TABLES, quick: bool = False, quiet: bool = F
             vals, model = modal_column(el, n, bc, sub, element_options=options, classified=classified,
                                        extra_fixed=EXTRA_FIXED[fixed] if fixed else (), numdiffepsi=numdiffepsi,
                                        hotint_gauss=gauss)
-            modal_cache[key] = (vals, int(model.n_dofs_paper))
+            modal_cache[key] = (vals, int(model.n_subproblem_dofs))
         return modal_cache[key]
 
     def ritz_run(bc, sub, degree):
