@@ -33,7 +33,8 @@ RHOS = (0.5, 0.8, 1.0)
 #: (velocity_tol = 1e30 turns it off); the pendulum with the earlier energy_step_tol = 0.1
 EXTRA = (("examples/multibody/free_hub.toml", 12.0, (1.0,), {}),
          ("examples/multibody/free_hub.toml", 12.0, (1.0,), {"velocity_tol": 1e30}),
-         ("examples/pendulum.toml", None, (1.0,), {"energy_step_tol": 0.1}))
+         ("examples/pendulum.toml", None, (1.0,), {"energy_step_tol": 0.1}),
+         ("examples/pendulum.toml", None, (1.0,), {"predictor": "velocity"}))
 
 
 def dynamic_examples() -> list[Path]:
@@ -108,7 +109,8 @@ def extra_table(runs: list[dict]) -> str:
     for r in runs:
         what = "completed" if r["status"] == "completed" else f"**{r['status']}** at t = {r['t_reached']:.4g} s"
         created = "-" if r["created_max"] is None else f"{r['created_max']:.2g}"
-        kw = ", ".join(f"{k} = {v:g}" for k, v in r["settings"].items()) or "defaults"
+        kw = ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}" for k, v in r["settings"].items()) \
+            or "defaults"
         out.append(f"| `{r['example']}` | {r['t_end']:g} s | {r['rho_inf']:g} | {kw} | {what} | {created} |")
     return "\n".join(out)
 

@@ -74,6 +74,15 @@ class DynamicSettings:
         The same test keeps the undamped trapezoidal rule (rho_inf = 1) stable: in a nonlinear
         elastic motion it is not unconditionally stable, and a step that gains energy is where it
         starts to diverge; cutting that step (the default 1 %) bounds the balance (bench/long_runs.py).
+    predictor : str
+        Newton's first guess of a step: ``"acceleration"`` (the previous acceleration, the
+        default) or ``"velocity"`` (the acceleration that keeps the velocity: ``q' = q + dt v``).
+        Without numerical dissipation (rho_inf = 1) the modes the step does not resolve (ANCF
+        slopes of small inertia) can keep accelerations that alternate in sign from step to step;
+        then the previous acceleration is the worst guess (examples/multibody/hub.toml after its
+        spin-up: Newton needs many iterations and cuts). For a large, smooth motion of a very
+        flexible plate the previous acceleration is the better guess (the undamped pendulum
+        example with "velocity" stops: bench/long_runs.py).
     velocity_tol : float
         Systems with joints: when a step's velocity leaves the velocity constraint,
         ``|G v + Phi_t| > velocity_tol |v|``, it is projected back onto it (the M-closest velocity
@@ -96,6 +105,7 @@ class DynamicSettings:
     energy_tol: float = 0.1
     energy_step_tol: float = 0.01
     velocity_tol: float = 1e-8
+    predictor: str = "acceleration"
 
     def __post_init__(self):
         for name in ("energy_tol", "energy_step_tol", "velocity_tol"):
@@ -109,6 +119,8 @@ class DynamicSettings:
             raise InputError(f"t_end = {self.t_end!r} is not allowed; allowed: > 0")
         if not 0.0 <= self.rho_inf <= 1.0:
             raise InputError(f"rho_inf = {self.rho_inf!r} is not allowed; allowed: 0 <= rho_inf <= 1")
+        if self.predictor not in ("acceleration", "velocity"):
+            raise InputError(f"predictor = {self.predictor!r} is not allowed; allowed: acceleration, velocity")
         if self.method not in ("generalized-alpha", "newmark"):
             raise InputError(f"method = {self.method!r} is not allowed; allowed: generalized-alpha, newmark")
 
@@ -444,12 +456,22 @@ def _stagnated(hist) -> bool:
     return max(hist[-3:]) <= 2.0 * min(hist[-3:])
 
 
+def _predicted(s: DynamicSettings, coef, a, abar):
+    """Newton's first guess of the step's acceleration (``DynamicSettings.predictor``)."""
+    am, af, gamma, beta = coef
+    if s.predictor == "acceleration":
+        return a.copy()
+    # q' = q + h v: (1/2 - beta) abar + beta abar' = 0, and abar' = ((1 - af) a' + af a - am abar) / (1 - am)
+    ab1 = -(0.5 - beta) / beta * abar
+    return ((1 - am) * ab1 - af * a + am * abar) / (1 - af)
+
+
 def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
     am, af, gamma, beta = coef
     t1 = t + h
     bp = h * h * beta * (1 - af) / (1 - am)
     gp = h * gamma * (1 - af) / (1 - am)
-    a1 = a.copy()
+    a1 = _predicted(s, coef, a, abar)
     q1 = np.empty_like(q)
     v1 = np.empty_like(v)
     lam = None
