@@ -55,10 +55,36 @@ def variant(text: str, factor: float, rho: float, t_end: float | None = None, se
     return text.replace('type = "dynamic"', f'type = "dynamic"\nrho_inf = {rho!r}', 1)
 
 
-def run_one(path: Path, factor: float, rho: float, t_end: float | None = None, settings=None) -> dict:
-    """One long run: its outcome and energy figures."""
+class _Budget(BaseException):
+    """The run's CPU budget is spent (``--budget``)."""
+
+
+def _stopped(out: Path) -> dict:
+    """What a run stopped by its budget reached: the time of its last checkpoint."""
+    import numpy as np
+
+    ckpt = next(out.glob("*.ckpt"), None)
+    t = float(np.load(ckpt)["t"]) if ckpt is not None else 0.0
+    return {"analyses": [{"t_end": t, "steps": None, "energy_drift": None, "files": []}]}
+
+
+def run_one(path: Path, factor: float, rho: float, t_end: float | None = None, settings=None,
+            budget: float | None = None) -> dict:
+    """One long run: its outcome and energy figures; ``budget``: CPU seconds, then "stopped"."""
+    import signal
+
     text = variant(path.read_text(), factor, rho, t_end, settings)
     t0 = time.process_time()
+
+    def spent(signum, frame):
+        raise _Budget()
+
+    if budget:
+        signal.signal(signal.SIGXCPU, spent)
+        import resource
+
+        used = resource.getrusage(resource.RUSAGE_SELF).ru_utime
+        resource.setrlimit(resource.RLIMIT_CPU, (int(used + budget) + 1, resource.RLIM_INFINITY))
     with tempfile.TemporaryDirectory() as tmp:
         model = Path(tmp) / path.name
         model.write_text(text)
@@ -69,7 +95,15 @@ def run_one(path: Path, factor: float, rho: float, t_end: float | None = None, s
             modelfile.run_file(model, Path(tmp) / "out", quiet=True, echo=lambda s: None)
         except FlexplateError as exc:
             status, error = ("failed" if exc.exit_code == 1 else "error"), str(exc).split(": ", 2)[-1]
-        summary = json.loads((Path(tmp) / "out" / "summary.json").read_text())
+        except _Budget:
+            status, error = "stopped", f"its CPU budget of {budget:g} s was spent"
+        finally:
+            if budget:
+                import resource
+
+                resource.setrlimit(resource.RLIMIT_CPU, (resource.RLIM_INFINITY, resource.RLIM_INFINITY))
+        summary = _stopped(Path(tmp) / "out") if status == "stopped" else \
+            json.loads((Path(tmp) / "out" / "summary.json").read_text())
         a = summary["analyses"][0]
         doc = json.loads((Path(tmp) / "out" / f"{a['name']}.json").read_text()) if a.get("files") else {}
     t_end = float(re.search(r"^t_end\s*=\s*([0-9.eE+-]+)", text, re.M).group(1))
@@ -96,7 +130,7 @@ def table(runs: list[dict]) -> str:
             elif r["status"] == "completed":
                 cells.append(f"to t_end, created at most {r['created_max']:.2g}")
             else:
-                cells.append(f"**{r['status']}** at t = {r['t_reached']:.4g} s")
+                cells.append(f"**{r['status']}** at t = {r['t_reached']:.4g} s ({r['cpu_seconds']:g} s CPU)")
         t_end = next(r["t_end"] for r in runs if r["example"] == ex)
         out.append(f"| `{ex}` | {t_end:g} s | " + " | ".join(cells) + " |")
     return "\n".join(out)
@@ -120,6 +154,7 @@ def main(argv=None) -> int:
     ap.add_argument("names", nargs="*", help="example file names (default: every dynamic example)")
     ap.add_argument("--factor", type=float, default=4.0, help="multiple of each example's t_end (default 4)")
     ap.add_argument("--json", default=None, help="write the runs to this file")
+    ap.add_argument("--budget", type=float, default=None, help="CPU seconds a run may take (then: stopped)")
     ap.add_argument("--docs", action="store_true", help="render docs/dynamics.md#long-runs from --json and stop")
     ap.add_argument("--extra", action="store_true", help="only the further runs (EXTRA), merged into --json")
     args = ap.parse_args(argv)
@@ -141,7 +176,7 @@ def main(argv=None) -> int:
         cases += [(ROOT / name, t_end, rhos, kw, extra) for name, t_end, rhos, kw in EXTRA]
     for f, t_end, rhos, kw, into in cases:
         for rho in rhos:
-            r = run_one(f, args.factor, rho, t_end, kw)
+            r = run_one(f, args.factor, rho, t_end, kw, args.budget)
             print(f"{r['example']} rho_inf = {rho:g}: {r['status']} to t = {r['t_reached']} s "
                   f"({r['cpu_seconds']} s CPU){'; ' + r['error'] if r['error'] else ''}", flush=True)
             into.append(r)
