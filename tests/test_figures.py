@@ -14,16 +14,14 @@ from flexplate.material import Material, Section  # noqa: E402
 from flexplate.mesh import rectangle_triangles  # noqa: E402
 from flexplate.model import Model  # noqa: E402
 from flexplate.paper import table_column  # noqa: E402
+from flexplate.paper.convergence import convergence_data, convergence_figure, relative_errors  # noqa: E402
 from flexplate.paper.figures import (  # noqa: E402
     PAPER_IGUCHI_20x20,
     boundary_crossings,
     chladni_figure,
-    convergence_data,
-    convergence_figure,
     iguchi_family,
     inplane_figure,
     nodal_lines,
-    relative_errors,
     panel_boxes,
     transverse_modes,
     write_figures,

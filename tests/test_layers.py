@@ -40,10 +40,12 @@ def test_the_core_never_imports_the_paper():
     assert len(core) > 30 and offenders == []
 
 
-def test_modelfile_is_a_package_of_small_modules():
-    mods = sorted((ROOT / "src" / "flexplate" / "modelfile").rglob("*.py"))
-    sizes = {str(p.relative_to(ROOT)): len(p.read_text().splitlines()) for p in mods}
-    assert len(mods) >= 10 and max(sizes.values()) <= 600, sizes
+def test_modules_are_small():
+    """No module in src/ exceeds 600 lines (split along its concerns)."""
+    mods = sorted((ROOT / "src" / "flexplate").rglob("*.py"))
+    big = {str(p.relative_to(ROOT)): n for p in mods if (n := len(p.read_text().splitlines())) > 600}
+    assert len(mods) > 60 and big == {}, big
+    assert len(list((ROOT / "src" / "flexplate" / "modelfile").rglob("*.py"))) >= 10
 
 
 FEATURES = ("rotation_dofs", "frames", "frames0", "node_axes", "slots", "moment_on", "drilling_strains", "edge_trace")

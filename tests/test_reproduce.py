@@ -16,7 +16,7 @@ pytest.importorskip("matplotlib")
 import matplotlib.image as mpimg  # noqa: E402
 
 from flexplate.paper import load_tables  # noqa: E402
-from flexplate.paper.report import (  # noqa: E402
+from flexplate.paper.agreement import (  # noqa: E402
     PRINTED_DECIMALS,
     REASONS,
     agrees,
@@ -24,8 +24,8 @@ from flexplate.paper.report import (  # noqa: E402
     classify,
     deviation_reason,
     extra_columns,
-    run_reproduce,
 )
+from flexplate.paper.report import run_reproduce  # noqa: E402
 from flexplate.paper.reproduce import EXTRA_COLUMNS, Progress, _jobs, n_steps  # noqa: E402
 from flexplate.paper.figures import panel_boxes  # noqa: E402
 
@@ -141,7 +141,7 @@ def test_extras(run):
 def test_extras_ancf_fp_hotint_static(run):
     """ANCFfp_hotint_static (Tables 1, 2) in the --quick run: 31 of the 32 computed entries agree to the
     printed digits (the 32nd: nu = 0.3, 1x1, phi of Table 1, on a rounding boundary)."""
-    from flexplate.paper.report import agrees
+    from flexplate.paper.agreement import agrees
 
     ex, paper = run["extras"], load_tables()
     ok, total = 0, 0

@@ -47,18 +47,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ancf_shape import (
-    ANCFPlate,
-    add_geometric,
-    field_kernel,
-    gauss_square,
-    green_kernel,
-    green_strains,
-    isotropic_voigt,
-    linear_green_stress,
-    mapped_bilinear,
-    mapped_cubic,
-)
+from .ancf_green import add_geometric, field_kernel, green_kernel, green_strains, isotropic_voigt, linear_green_stress
+from .ancf_shape import ANCFPlate, gauss_square, mapped_bilinear, mapped_cubic
 from .ancf_shape import gauss as gauss_rule
 from .base import register
 

@@ -41,17 +41,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from .ancf_shape import (
-    ANCFPlate,
-    add_geometric,
-    field_kernel,
-    gauss_square,
-    green_parts,
-    green_strains,
-    isotropic_voigt,
-    linear_green_stress,
-    mapped_cubic,
-)
+from .ancf_green import add_geometric, field_kernel, green_parts, green_strains, isotropic_voigt, linear_green_stress
+from .ancf_shape import ANCFPlate, gauss_square, mapped_cubic
 from .base import register
 
 

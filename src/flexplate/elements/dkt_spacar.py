@@ -59,6 +59,7 @@ import numpy as np
 from ..errors import InputError
 from ..rotations import rotate_with_derivatives
 from .base import Element, register
+from .dkt_inertia import DKTInertia
 
 # Eq. (27): integer mass coefficients, factor rho h A / 10080, on
 # q = (x1, t13, t12, x2, t21, t23, x3, t32, t31)
@@ -114,7 +115,7 @@ _HESS_AT_MIDPOINTS = np.stack([_bending_hessians(L) for L in _MIDPOINTS])  # (3,
 
 
 @register
-class DKTSpacar(Element):
+class DKTSpacar(DKTInertia, Element):
     """SPACAR discrete Kirchhoff triangle (Sec. 2, Eqs. 1-28).
 
     Parameters
@@ -432,123 +433,6 @@ class DKTSpacar(Element):
         if order > 1:
             ddt = al[..., None, None, None] * ddex[:, :, None] + be[..., None, None, None] * ddey[:, :, None]
         return t, dt, ddt
-
-    def _C(self, dt):
-        """C = dq/dx of Eq. (24): (n, 9 slots, 3, 3 nodes, 6)."""
-        n = len(dt)
-        C = np.zeros((n, 3, 3, 3, 3, 6))  # node slot, {r, tA, tB}, comp, node, dof
-        for i in range(3):
-            C[:, i, 0, :, i, :3] = np.eye(3)
-            C[:, i, 1, :, i, 3:] = dt[:, i, 0]
-            C[:, i, 2, :, i, 3:] = dt[:, i, 1]
-        return C.reshape(n, 9, 3, 18)
-
-    def _slot_product(self, A, B):
-        """``sum A[s, c, k] W[s, t] B[t, c, l]`` over slots and components: (n, 18, 18),
-        as batched matmuls (a three-operand einsum is several times slower)."""
-        n = len(A)
-        WB = (self.mass_coefficients @ B.reshape(n, 9, -1)).reshape(n, 27, -1)
-        return np.swapaxes(A.reshape(n, 27, -1), 1, 2) @ WB
-
-    def mass(self, q):
-        _, dt, _ = self._tangent_vectors(q, order=1)
-        C = self._C(dt)
-        return self._slot_product(C, C)
-
-    def convective_force(self, q, v):
-        """Eq. (28) as ``C^T W (d2q/dx2 [v, v])``, (n_cells, 18)."""
-        _, dt, ddt = self._tangent_vectors(q, order=2)
-        C = self._C(dt)
-        w = self.gather(v).reshape(-1, 3, 6)[..., 3:]  # psi-dot per cell node
-        qc = np.zeros((len(w), 3, 3, 3))
-        qc[:, :, 1:] = np.einsum("nsmcij,nsi,nsj->nsmc", ddt, w, w)
-        qc = qc.reshape(len(w), 9, 3)
-        return np.einsum("nsck,nst,ntc->nk", C, self.mass_coefficients, qc)
-
-    def gravity_force(self, q, g):
-        """``f = C^T W g_slots``: the rotation rows depend on the tangents (21)."""
-        _, dt, ddt = self._tangent_vectors(q, order=2)
-        C = self._C(dt)
-        gs = np.zeros((len(dt), 3, 3, 3))
-        gs[:, :, 0] = np.asarray(g, dtype=float)
-        Wg = np.einsum("nst,ntc->nsc", self.mass_coefficients, gs.reshape(len(dt), 9, 3))
-        f = np.einsum("nsck,nsc->nk", C, Wg)
-        K = np.zeros((len(dt), 3, 6, 3, 6))
-        Wt = Wg.reshape(len(dt), 3, 3, 3)[:, :, 1:]  # (n, node, slot, comp)
-        for i in range(3):
-            K[:, i, 3:, i, 3:] = np.einsum("nmc,nmcij->nij", Wt[:, i], ddt[:, i])
-        return f, K.reshape(len(dt), 18, 18)
-
-    def field_quadratic(self, q, P):
-        """``V = 1/2 int rho x^T P x dA`` of the field (20) (P a symmetric 3x3), with its
-        gradient and Hessian per cell: ``-V`` with ``P`` the projection normal to a spin
-        axis times Omega^2 is the centrifugal potential."""
-        t, dt, ddt = self._tangent_vectors(q, order=2)
-        r, _ = self._split(q)
-        n = len(r)
-        C = self._C(dt)
-        slots = np.concatenate([r[:, :, None], t], axis=2).reshape(n, 9, 3)
-        WPq = np.einsum("nst,ntc,cd->nsd", self.mass_coefficients, slots, np.asarray(P, float))
-        V = 0.5 * np.einsum("nsc,nsc->n", WPq, slots)
-        f = np.einsum("nsck,nsc->nk", C, WPq)
-        K = self._slot_product(C, np.einsum("cd,ntdl->ntcl", np.asarray(P, float), C))
-        Kr = np.zeros((n, 3, 6, 3, 6))
-        Wt = WPq.reshape(n, 3, 3, 3)[:, :, 1:]
-        for i in range(3):
-            Kr[:, i, 3:, i, 3:] = np.einsum("nmc,nmcij->nij", Wt[:, i], ddt[:, i])
-        return V, f, K + Kr.reshape(n, 18, 18)
-
-    def gyroscopic(self, q, omega):
-        """Coriolis matrix of the field (20): ``2 C^T (W (x) [omega x]) C`` per cell (C = dq/dx
-        of Eq. 24 at q), antisymmetric."""
-        from ..rotations import skew
-
-        _, dt, _ = self._tangent_vectors(q, order=1)
-        C = self._C(dt)
-        return 2.0 * self._slot_product(C, np.einsum("cd,ntdl->ntcl", skew(np.asarray(omega, dtype=float)), C))
-
-    def gravity_potential(self, q, g):
-        """``-sum_slots (W g_slots) . q_slots``: minus the work of gravity on the field (20)."""
-        t, _, _ = self._tangent_vectors(q, order=1)
-        r, _ = self._split(q)
-        n = len(r)
-        slots = np.concatenate([r[:, :, None], t], axis=2).reshape(n, 9, 3)
-        gs = np.zeros((n, 3, 3, 3))
-        gs[:, :, 0] = np.asarray(g, dtype=float)
-        Wg = np.einsum("nst,ntc->nsc", self.mass_coefficients, gs.reshape(n, 9, 3))
-        return -float(np.einsum("nsc,nsc->", Wg, slots))
-
-    def convective_tangent(self, q, v):
-        """dh/dv = 2 C^T W d2q/dx2[v, .] (the gyroscopic matrix), (n_cells, 18, 18)."""
-        _, dt, ddt = self._tangent_vectors(q, order=2)
-        C = self._C(dt)
-        w = self.gather(v).reshape(-1, 3, 6)[..., 3:]
-        n = len(w)
-        Q = np.zeros((n, 3, 3, 3, 3, 6))  # slot node, kind, comp, node, dof
-        for i in range(3):
-            Q[:, i, 1:, :, i, 3:] = 2.0 * np.einsum("nmcij,nj->nmci", ddt[:, i], w[:, i])
-        Q = Q.reshape(n, 9, 3, 18)
-        return self._slot_product(C, Q)
-
-    def pressure_force(self, q, p):
-        """Lumped follower pressure: each node takes p/6 (r2 - r1) x (r3 - r1)."""
-        r, _ = self._split(q)
-        u, v = r[:, 1] - r[:, 0], r[:, 2] - r[:, 0]
-        a = np.cross(u, v) * (p / 6.0)
-        n = len(r)
-        f = np.zeros((n, 3, 6))
-        f[:, :, :3] = a[:, None, :]
-        # d(u x v) = du x v - dv x u; du/dr = (-1, 1, 0), dv/dr = (-1, 0, 1)
-        from ..rotations import skew
-
-        Sv, Su = skew(v), skew(u)
-        du = np.array([-1.0, 1.0, 0.0])
-        dv = np.array([-1.0, 0.0, 1.0])
-        K = np.zeros((n, 3, 6, 3, 6))
-        blocks = (p / 6.0) * (-du[:, None, None, None] * Sv[None] + dv[:, None, None, None] * Su[None])
-        for j in range(3):
-            K[:, :, :3, j, :3] = blocks[j][:, None]
-        return f.reshape(n, 18), K.reshape(n, 18, 18)
 
     # -- loads and results ------------------------------------------------------
     def edge_load(self, nodes, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0)):

@@ -242,9 +242,9 @@ def ritz_column(bc: str, subproblem: str, degree: int, n_modes: int = 10) -> lis
 
 def analytic_column(table: int, bc: str, subproblem: str, n_modes: int = 10):
     """The Analytic column: Rayleigh-Ritz with the trial space that reproduces the print (docs/ritz.md)."""
-    from ..reference import ritz
+    from ..reference.ritz_studies import paper_degree
 
-    return ritz_column(bc, subproblem, ritz.paper_degree(table), n_modes)
+    return ritz_column(bc, subproblem, paper_degree(table), n_modes)
 
 
 def _mesh_n(label: str) -> int:
@@ -415,7 +415,7 @@ def compute_reproduction(tables=ALL_TABLES, quick: bool = False, quiet: bool = F
         bc, sub, _ = MODAL_TABLES[t]
         classified = t not in UNCLASSIFIED_TABLES
         if kind == "analytic":
-            from ..reference.ritz import paper_degree
+            from ..reference.ritz_studies import paper_degree
 
             vals = ritz_run(bc, sub, paper_degree(t))
             for m in range(10):

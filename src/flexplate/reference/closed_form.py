@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ritz import square_diagonal_classes
+from .ritz_studies import square_diagonal_classes
 
 __all__ = ["ssss_omega", "cantilever_exact", "iguchi_family", "clamped_disk_lambdas"]
 
