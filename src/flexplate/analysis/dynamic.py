@@ -285,7 +285,7 @@ def integrate(
             h = min(h, t_target - t)
             out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings)
             if out is not None:
-                out = _on_velocity_constraint(sysm, red, out, t + h, settings.velocity_tol)
+                out = _on_velocity_constraint(sysm, red, out, settings.velocity_tol)
             why = None
             if out is None:
                 why = sysm.last_failure or "Newton did not converge"
@@ -298,7 +298,7 @@ def integrate(
                                         f"dt = {dt:g} s: {why}", res)
                 h /= 2
                 continue
-            qn, vn, an, abn, iters, _, _ = out
+            qn, vn, an, abn, iters, *_ = out
             t += h
             q, v, a, abar = sysm.rebase(qn, vn, an, abn)
             mon.accept()
@@ -342,7 +342,7 @@ class _EnergyMonitor:
 
     def try_accept(self, out, t1, h):
         """None if the step's energy is plausible (then ``accept`` keeps it), else why not."""
-        qn, vn, _, _, _, Mn, p_support = out
+        qn, vn, _, _, _, Mn, p_support, _ = out
         E = self._energies(qn, vn, Mn)
         P = self.sysm.load_power(qn, vn, t1) + p_support
         W = self.W + 0.5 * (self.P + P) * h
@@ -399,22 +399,23 @@ def _project_velocity(M, con, v, red):
     return dv
 
 
-def _on_velocity_constraint(sysm, red, out, t1, tol):
+def _on_velocity_constraint(sysm, red, out, tol):
     """The step's result with its velocity projected onto the velocity constraint when it has
-    left it by more than ``tol |v|`` (systems with joints; the others unchanged)."""
-    qn, vn, *rest = out
-    con = sysm.constraints(qn, t1)
+    left it by more than ``tol |v|`` (systems with joints; the others unchanged); None (the step
+    fails and is cut) when the projection is singular."""
+    qn, vn, an, abn, it, M, power, con = out
     if con is None:
         return out
     _, G, _, Phi_t, _ = con
     if np.linalg.norm(G @ vn + Phi_t) <= tol * max(np.linalg.norm(vn), 1e-300):
         return out
     try:
-        vf = _project_velocity(rest[3], con, vn, red)
-    except DynamicsError:
-        return out
+        vf = _project_velocity(M, con, vn, red)
+    except DynamicsError as exc:
+        sysm.last_failure = f"the velocity projection onto the joints failed: {exc}"
+        return None
     vn = vn + red.expand(vf - red.vector(vn))
-    return (qn, vn, *rest)
+    return (qn, vn, an, abn, it, M, power, con)
 
 
 def _initial_acceleration(M, f, con, v, a, red):
@@ -512,7 +513,8 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
             return None
         hist.append(nr / scale + nc)
         if (nr <= s.tol * scale and nc <= s.tol) or _stagnated(hist):
-            return q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it, M, red.support_power(r_full, v1)
+            # con: the constraints at the converged q1 (the velocity projection's)
+            return q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it, M, red.support_power(r_full, v1), con
         S = M + bp * K
         if Ct is not None:
             S = S + gp * Ct
