@@ -226,11 +226,16 @@ def test_ancf_plate_hanging_from_one_hinged_node_swings_like_a_rigid_pendulum():
     """A stiff ancf-tp plate hinged at the middle of its top edge about the in-plane x axis,
     gravity -y in its plane: it swings out of its plane as the compound pendulum about x,
     omega^2 = g d / (b^2/12 + d^2), d = b/2 (the element's mass has no rotary inertia), up to its
-    flexibility; a normal axis is refused (the thin plate has no normal gradient)."""
+    flexibility; a normal axis is refused (the thin plate has no normal gradient).
+
+    E = 1e8: stiff enough that the flexibility is below 1e-6 (E = 1e7: -3.0e-6), soft enough that the
+    prestress of the plate's weight, which carries the swing, is far above the round-off floor of
+    the membrane forces (E = 1e9: the NumPy and compiled kernels, summing in other orders, are
+    3e-6 and 1.6e-5 off; E = 1e8: 1.2e-7 and 4.9e-7)."""
     from flexplate.multibody import Hinge
 
     a, b = 0.2, 0.3
-    mb, plate, holder, pivot, modes = _hanging_from_one_hinged_node("ancf-tp", rectangle_quads(4, 6, a, b), 1.0e9,
+    mb, plate, holder, pivot, modes = _hanging_from_one_hinged_node("ancf-tp", rectangle_quads(4, 6, a, b), 1.0e8,
                                                                     (1, 0, 0))
     d = b / 2
     assert modes.omega[0] == pytest.approx(np.sqrt(G * d / (b * b / 12 + d * d)), rel=1e-5)

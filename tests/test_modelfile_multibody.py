@@ -572,7 +572,9 @@ def test_plate_loads_in_a_linear_static_with_a_held_hub(tmp_path):
     (weld,) = _json(tmp_path / "w" / "static.json")["joints"]["reactions"]
     np.testing.assert_allclose(weld["force"], [0.0, 0.0, -2.0e-4], rtol=1e-10, atol=1e-16)
     # sum over the tip nodes (1, 0, 0) and (1, 0.1, 0) of (x - c) x f, c = (-0.1, 0.05, 0)
-    np.testing.assert_allclose(weld["moment"], [0.0, 2.2e-4, 0.0], rtol=1e-10, atol=1e-16)
+    # the zero components to round-off of the solve, 1e-12 of the moment (measured 1.0e-16 with the
+    # compiled kernels, whose sums run in another order than NumPy's)
+    np.testing.assert_allclose(weld["moment"], [0.0, 2.2e-4, 0.0], rtol=1e-10, atol=1e-12 * 2.2e-4)
 
 
 def test_hanging_plate_example_is_a_plate_pendulum(tmp_path):

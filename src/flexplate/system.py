@@ -52,6 +52,12 @@ class PlateSystem:
         if alpha_r or beta_r:
             self.C0 = (alpha_r * model.mass() + beta_r * model.stiffness()).tocsr()
         self._M = model.mass() if self.el.constant_mass else None
+        # gravity on a constant mass is a constant generalized force: evaluated once
+        steady = [t for t in self.terms if isinstance(t, Gravity) and self.el.constant_mass]
+        self._f_steady = evaluate_loads(model, steady, model.q0)[0] if steady else None
+        self._moving_terms = [t for t in self.terms if not any(t is u for u in steady)]
+        self._f_gravity = (evaluate_loads(model, [Gravity(self.gravity)], model.q0)[0]
+                           if self.gravity is not None and self.el.constant_mass else None)
 
     # layout
     @property
@@ -81,7 +87,9 @@ class PlateSystem:
         """``(f_int + convective + damping - lam f_ext, tangent, velocity tangent)`` at time t;
         ``load_factor`` overrides the factor ``lam = load_factor(t)`` of the loads (statics)."""
         model = self.model
-        fe, Ke = evaluate_loads(model, self.terms, q) if self.terms else (np.zeros_like(q), None)
+        fe, Ke = evaluate_loads(model, self._moving_terms, q) if self._moving_terms else (np.zeros_like(q), None)
+        if self._f_steady is not None:
+            fe = fe + self._f_steady
         lt = self.lam_t(t) if load_factor is None else float(load_factor)
         f, K, Ct = model.motion_forces(q, v, want_tangent)
         f = f - lt * fe
@@ -114,7 +122,11 @@ class PlateSystem:
 
     def gravity_potential(self, q) -> float:
         g = self.gravity
-        return self.model.sum_cells(q, lambda el, qc: el.gravity_potential(qc, g)) if g is not None else 0.0
+        if g is None:
+            return 0.0
+        if self._f_gravity is not None:  # a constant mass: V = -f_g . q (Element.gravity_potential)
+            return -float(self._f_gravity @ q)
+        return self.model.sum_cells(q, lambda el, qc: el.gravity_potential(qc, g))
 
     def momenta(self, q, v, M):
         return momenta(self.model, q, v, M)

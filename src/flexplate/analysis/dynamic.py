@@ -34,6 +34,7 @@ from ..errors import DynamicsError, InputError
 from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
 from ..system import PlateSystem, _rebase, momenta, rigid_velocity  # noqa: F401  (re-exported)
 from .checkpoint import _load_checkpoint, _save_checkpoint
+from .energy_balance import EnergyMonitor
 
 
 @dataclass(frozen=True)
@@ -90,6 +91,21 @@ class DynamicSettings:
         without numerical dissipation (rho_inf = 1) the velocity error grows exponentially (free_hub:
         x2.7 per 0.5 s, until Newton fails at t = 10 s); the projection removes it, and only takes
         energy out of the motion, ``dv^T M dv / 2``.
+    newton : str
+        ``"full"`` (the default): a fresh tangent and factorization every iteration. ``"modified"``:
+        the factorized iteration matrix is kept across iterations and steps, and refreshed at the
+        current iterate when an iteration reduces the residual by less than ``contraction`` or the
+        step size changes, and every ``checkpoint_every`` steps of ``integrate`` (so that a run
+        resumed from a checkpoint repeats the uninterrupted one); a step whose kept matrix fails is
+        retried by full Newton. It spends
+        residuals (cheap) instead of tangents and factorizations (dear): 1 tangent in 10-50 steps
+        on a falling cantilever (bench/dynamics_peer.py), to the same tolerance ``tol``. It stops
+        just below ``tol`` where full Newton's last iteration lands far below it, and on coarse
+        steps of a large motion it can take another root of the step's equations: a cantilever
+        strip vibrating at 5 thicknesses, 16 steps per period, keeps its energy to 8.6e-4 (ANCF)
+        and 1.8e-3 (DKT) against 4.0e-4 by full Newton (32 steps: the same 1.1e-4 for both).
+    contraction : float
+        Modified Newton: the largest residual ratio of two iterations that keeps the matrix.
     """
 
     dt: float
@@ -106,6 +122,8 @@ class DynamicSettings:
     energy_step_tol: float = 0.01
     velocity_tol: float = 1e-8
     predictor: str = "acceleration"
+    newton: str = "full"
+    contraction: float = 0.5
 
     def __post_init__(self):
         for name in ("energy_tol", "energy_step_tol", "velocity_tol"):
@@ -121,6 +139,10 @@ class DynamicSettings:
             raise InputError(f"rho_inf = {self.rho_inf!r} is not allowed; allowed: 0 <= rho_inf <= 1")
         if self.predictor not in ("acceleration", "velocity"):
             raise InputError(f"predictor = {self.predictor!r} is not allowed; allowed: acceleration, velocity")
+        if self.newton not in ("modified", "full"):
+            raise InputError(f"newton = {self.newton!r} is not allowed; allowed: modified, full")
+        if not (isinstance(self.contraction, (int, float)) and 0.0 < self.contraction < 1.0):
+            raise InputError(f"contraction = {self.contraction!r} is not allowed; allowed: 0 < contraction < 1")
         if self.method not in ("generalized-alpha", "newmark"):
             raise InputError(f"method = {self.method!r} is not allowed; allowed: generalized-alpha, newmark")
 
@@ -249,7 +271,7 @@ def integrate(
         r0 = M @ a + f + con[1].T @ lam0
     abar = a.copy()
     res = DynamicResult()
-    mon = _EnergyMonitor(sysm, settings, q, v, M, red.support_power(r0, v), res)
+    mon = EnergyMonitor(sysm, settings, q, v, M, red.support_power(r0, v), res)
 
     def record(qq, vv, MM, iters, energies):
         res.t.append(t)
@@ -277,13 +299,20 @@ def integrate(
             t, step, q, v, a, abar, monitor = loaded
             mon.restore(monitor, q, v, sysm.mass(q))
     coef = (am, af, gamma, beta)
+    jac = _Jacobian()
     h_min = dt / 2**settings.max_cuts
     while step < n_steps:
         # from t to the next grid time, cutting the step (and its sub-steps) as needed
         t_target, h = t + dt, dt
         while t < t_target - 1e-12 * dt:
             h = min(h, t_target - t)
-            out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings)
+            out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings, jac)
+            if out is None and jac.kept:
+                # the kept matrix may have been too far from the tangent: once more by full Newton
+                # (from the same first guess a fresh tangent each iteration keeps to the root that
+                # full Newton finds; a modified iteration from there may wander to another one)
+                jac.clear()
+                out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings, jac, full=True)
             if out is not None:
                 out = _on_velocity_constraint(sysm, red, out, settings.velocity_tol)
             why = None
@@ -313,68 +342,11 @@ def integrate(
                 "integration created that energy: it diverged (a smaller dt, or rho_inf < 1)", res)
         if checkpoint is not None and (step % checkpoint_every == 0 or step == n_steps):
             _save_checkpoint(checkpoint, t, step, q, v, a, abar, sysm, res, mon.state(), checkpoint_tag)
+        if step % checkpoint_every == 0:
+            jac.clear()  # a run resumed from a checkpoint starts without a kept matrix: so does every run
         if progress is not None:
             progress(t)
     return res
-
-
-class _EnergyMonitor:
-    """The energy balance of a run: ``E = T + V_strain + V_gravity`` against the work ``W`` of
-    the loads, the supports (reaction times velocity on the fixed coordinates) and the
-    damping, integrated by the trapezoidal rule over each step."""
-
-    def __init__(self, sysm, settings, q, v, M, p_support, res):
-        self.sysm, self.s = sysm, settings
-        self.E = self._energies(q, v, M)
-        self.E0 = sum(self.E)
-        self.Vg0 = self.E[2]
-        self.P = sysm.load_power(q, v, 0.0) + p_support
-        self.W = 0.0
-        self.scale = self._scale(self.E, 0.0)
-        self._pending = None
-
-    def _energies(self, q, v, M):
-        return (0.5 * float(v @ (M @ v)), self.sysm.strain_energy(q), self.sysm.gravity_potential(q))
-
-    def _scale(self, E, W):
-        # the energy that moves around: kinetic and strain, the potential released, the work done
-        return max(E[0] + abs(E[1]), abs(E[2] - self.Vg0), abs(W))
-
-    def try_accept(self, out, t1, h):
-        """None if the step's energy is plausible (then ``accept`` keeps it), else why not."""
-        qn, vn, _, _, _, Mn, p_support, _ = out
-        E = self._energies(qn, vn, Mn)
-        P = self.sysm.load_power(qn, vn, t1) + p_support
-        W = self.W + 0.5 * (self.P + P) * h
-        gain = (sum(E) - sum(self.E)) - (W - self.W)
-        # a spurious root creates energy out of nothing: most of the step's energy flow, and far
-        # more than the run's energy so far (measured on a flapping plate pendulum: 9.4 times the
-        # scale and all of the flow, against at most 8e-4 and 8 % for the accepted steps); the
-        # quadrature of the work at the start of a motion may reach a few per cent of a scale that
-        # is still small, but never the flow
-        flow = sum(abs(e1 - e0) for e1, e0 in zip(E, self.E)) + abs(W - self.W)
-        if not np.isfinite(gain) or (gain > self.s.energy_step_tol * self.scale and gain > 0.5 * flow):
-            return (f"the step would create {gain:.3g} J of energy ({gain / max(self.scale, 1e-300):.3g} of the "
-                    "energy scale): a spurious solution of the step's equations")
-        self._pending = (E, P, W, max(self.scale, self._scale(E, W)))
-        return None
-
-    def accept(self):
-        self.E, self.P, self.W, self.scale = self._pending
-
-    def balance(self) -> float:
-        return (sum(self.E) - self.E0 - self.W) / max(self.scale, 1e-300)
-
-    def state(self) -> np.ndarray:
-        return np.array([self.E0, self.Vg0, self.P, self.W, self.scale])
-
-    def restore(self, state, q, v, M):
-        self.E = self._energies(q, v, M)
-        if state is None:  # a checkpoint without it: balanced at the resumed step
-            self.W, self.P = sum(self.E) - self.E0, 0.0
-            self.scale = max(self.scale, self._scale(self.E, self.W))
-            return
-        self.E0, self.Vg0, self.P, self.W, self.scale = (float(x) for x in state)
 
 
 def _kkt_solve(S, G, rhs_dyn, rhs_con):
@@ -448,6 +420,12 @@ def _non_finite_report(sysm, q, t) -> str:
     return f"NaN or Inf in the inertia or load terms at t = {t:.6g} s"
 
 
+#: a Newton correction of the positions below this fraction of their magnitude is their round-off
+#: (measured: 2e-15 to 5e-15 at the residual's floor on an ANCF cantilever of steel, 1e-13 one
+#: iteration before it)
+_FLOOR = 64 * np.finfo(float).eps
+
+
 def _stagnated(hist) -> bool:
     """The residual stopped falling far below the force scale: its round-off
     floor (positions are stored, so stiff membranes limit the absolute force
@@ -467,8 +445,26 @@ def _predicted(s: DynamicSettings, coef, a, abar):
     return ((1 - am) * ab1 - af * a + am * abar) / (1 - af)
 
 
-def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
+class _Jacobian:
+    """The factorized iteration matrix of modified Newton, kept across iterations and steps."""
+
+    def __init__(self):
+        self.solve = None
+        self.h = None
+        self.kept = False  # the step in progress started with a matrix of an earlier one
+
+    def clear(self):
+        self.solve, self.h, self.kept = None, None, False
+
+
+def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, jac: _Jacobian | None = None,
+          full: bool = False):
     am, af, gamma, beta = coef
+    jac = _Jacobian() if jac is None else jac
+    full = full or s.newton == "full"
+    if jac.h != h or full:
+        jac.clear()
+    jac.kept = jac.solve is not None
     t1 = t + h
     bp = h * h * beta * (1 - af) / (1 - am)
     gp = h * gamma * (1 - af) / (1 - am)
@@ -487,12 +483,18 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
     ab1 = update(a1)
     prescribe(t1, q1, v1, a1)
     scale = None
-    hist = []
+    hist: list[float] = []
     for it in range(1, s.max_iter + 1):
+        # modified Newton evaluates the tangent only where the kept matrix is refreshed
+        slow = len(hist) >= 2 and hist[-1] > s.contraction * hist[-2]
+        if slow and jac.kept and hist[-1] > hist[-2]:
+            # the matrix of an earlier step drove the first iterates away: retried afresh (integrate)
+            return None
+        fresh = full or jac.solve is None or slow
         # a diverging iterate may overflow: the isfinite test below fails the step (it is cut), quietly
         with np.errstate(over="ignore", invalid="ignore"):
             M = sysm.mass(q1)
-            f, K, Ct = sysm.forces(q1, v1, t1, True)
+            f, K, Ct = sysm.forces(q1, v1, t1, fresh)
             con = sysm.constraints(q1, t1)
             r_full = M @ a1 + f
             if con is not None:
@@ -510,28 +512,51 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings):
             nc = 0.0 if con is None else np.linalg.norm(Phi) / max(1.0, np.abs(q1).max())
         if not np.isfinite(nr + nc):
             sysm.last_failure = _non_finite_report(sysm, q1, t1)
+            jac.clear()
             return None
         hist.append(nr / scale + nc)
         if (nr <= s.tol * scale and nc <= s.tol) or _stagnated(hist):
             # con: the constraints at the converged q1 (the velocity projection's)
             return q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it, M, red.support_power(r_full, v1), con
-        S = M + bp * K
-        if Ct is not None:
-            S = S + gp * Ct
-        if con is not None and H is not None:
-            S = S + bp * H(lam)
-        S = red.matrix(S)
-        try:
-            if con is None:
-                da = -factorize(S, s.solver, NEWTON_SYMMETRIZE_RTOL)(r)
-            else:
-                da, dl = _kkt_solve(S.tocsc(), red.columns(G) * bp, -r, -Phi)
-                lam = lam + dl * bp
-        except (RuntimeError, DynamicsError):
-            return None
+        if fresh:
+            try:
+                jac.solve = _factorize_step(red, M, K, Ct, con, lam, bp, gp, s)
+            except (RuntimeError, DynamicsError):
+                jac.clear()
+                return None
+            jac.h, jac.kept = h, False
+        da, dl = jac.solve(r, None if con is None else Phi)
+        if fresh and hist[-1] <= 1e-4 and bp * np.abs(da).max() <= _FLOOR * np.abs(q1).max():
+            # the correction is round-off of the positions: this iterate is as good as the next (only
+            # with the tangent of this iterate: a kept matrix may map a residual onto stiff directions)
+            return q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it, M, red.support_power(r_full, v1), con
         if not np.all(np.isfinite(da)):
+            jac.clear()
             return None
+        if dl is not None:
+            lam = lam + dl * bp
         a1 += red.expand(da)
         ab1 = update(a1)
         prescribe(t1, q1, v1, a1)
     return None
+
+
+def _factorize_step(red, M, K, Ct, con, lam, bp, gp, s: DynamicSettings):
+    """The factorized iteration matrix ``M + gp (C + dh/dv) + bp (K + H(lam))`` on the free
+    coordinates (with the joints' rows ``bp G``): ``solve(r, Phi) -> (da, dlam / bp or None)``."""
+    S = M + bp * K
+    if Ct is not None:
+        S = S + gp * Ct
+    if con is not None and con[2] is not None:
+        S = S + bp * con[2](lam)
+    S = red.matrix(S)
+    if con is None:
+        lu = factorize(S, s.solver, NEWTON_SYMMETRIZE_RTOL)
+        return lambda r, _: (-lu(r), None)
+    from ..solvers import factorize_kkt
+
+    try:
+        kkt = factorize_kkt(S.tocsc(), red.columns(con[1]) * bp)
+    except RuntimeError:
+        raise DynamicsError("the constraint equations are singular: redundant or conflicting joints") from None
+    return lambda r, Phi: kkt(-r, -Phi)

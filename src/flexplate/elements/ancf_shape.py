@@ -330,7 +330,10 @@ class ANCFPlate(Element):
         """Closed form: ``v_origin + omega x (r - origin)`` for positions, ``omega x g`` for gradients."""
         x = np.asarray(q, dtype=float).reshape(self.mesh.n_nodes, self.slots, 3)
         w = np.asarray(omega, float)
-        out = np.cross(w, x)
+        out = np.empty_like(x)  # omega x x, by components (np.cross costs more than the products here)
+        out[..., 0] = w[1] * x[..., 2] - w[2] * x[..., 1]
+        out[..., 1] = w[2] * x[..., 0] - w[0] * x[..., 2]
+        out[..., 2] = w[0] * x[..., 1] - w[1] * x[..., 0]
         out[:, 0] += np.asarray(v_origin, float) - np.cross(w, np.asarray(origin, float))
         return out.ravel()
 

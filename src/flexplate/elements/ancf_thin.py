@@ -41,6 +41,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from . import compiled
 from .ancf_green import add_geometric, field_kernel, green_parts, green_strains, isotropic_voigt, linear_green_stress
 from .ancf_shape import ANCFPlate, gauss_square, mapped_cubic
 from .base import register
@@ -134,7 +135,20 @@ class ANCFThinPlate(ANCFPlate):
 
     # -- energy, force, tangent ---------------------------------------------------------------
     def _kernel(self, q, want_tangent=True):
+        if compiled.enabled():
+            return self._compiled_kernel(q, want_tangent)
         return field_kernel(self.Phi, self._vectors(q), self._point_kernel, want_tangent)
+
+    def _compiled_kernel(self, q, want_tangent):
+        """``_kernel`` by the compiled kernel (elements.compiled.ancf_thin), equal to round-off."""
+        from .compiled import ancf_thin as jit
+
+        n, k = self.mesh.n_cells, 3 * self.n_vectors
+        W, f = np.empty(n), np.empty((n, k))
+        K = np.empty((n, k, k)) if want_tangent else np.empty((1, k, k))
+        jit.cells(self.Phi, np.ascontiguousarray(self._vectors(q)), np.ascontiguousarray(self.weights),
+                  self.D_membrane, self.D_bending, float(self.power), want_tangent, W, f, K, compiled.threads_for(n))
+        return W, f, K if want_tangent else None
 
     def _point_kernel(self, cells, X, want_tangent):
         """Eq. (40) at the points and its derivatives with respect to the fields X = (r_x, r_y, m_k).

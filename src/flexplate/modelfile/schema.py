@@ -466,6 +466,7 @@ def _dynamic_schema():
         "energy_step_tol": (POSITIVE, d["energy_step_tol"]),
         "velocity_tol": (POSITIVE, d["velocity_tol"]),
         "predictor": (Choice("acceleration", "velocity"), d["predictor"]),
+        "newton": (Choice("full", "modified"), d["newton"]),
         "gravity": (Vec3(), None),
         "initial_velocity": (RigidVelocityTable(), None),
         "pin": (Points(single=True), ()),

@@ -338,7 +338,7 @@ class DynamicRunner:
                                    method=s["method"], tol=s["tol"], max_iter=s["max_iter"], max_cuts=s["max_cuts"],
                                    rayleigh=s["rayleigh"], save_every=s["save_every"], solver=s["solver"],
                                    energy_tol=s["energy_tol"], energy_step_tol=s["energy_step_tol"],
-                                   velocity_tol=s["velocity_tol"], predictor=s["predictor"])
+                                   velocity_tol=s["velocity_tol"], predictor=s["predictor"], newton=s["newton"])
         ckpt, meta = out / f"{a.name}.ckpt", out / f"{a.name}.ckpt.json"
         n_plate = model.kernel.n_dofs
         start = self._resume_state(spec, a, n_plate if system is None else system.n, ckpt, meta) if spec.resume else 0
@@ -397,7 +397,7 @@ class DynamicRunner:
                "settings": {k: s[k] for k in ("dt", "t_end", "rho_inf", "method", "tol", "max_iter", "max_cuts",
                                               "rayleigh", "save_every", "solver", "gravity", "load_factor",
                                               "ramp_time", "checkpoint_every", "energy_tol", "energy_step_tol",
-                                              "velocity_tol", "predictor")},
+                                              "velocity_tol", "predictor", "newton")},
                "coefficients": dict(zip(("alpha_m", "alpha_f", "gamma", "beta"), settings.coefficients())),
                "initial_velocity": s["initial_velocity"], "initial_mode": self.modes.get(a.index),
                "n_steps": s["n_steps"], "resumed_from_step": start or None,

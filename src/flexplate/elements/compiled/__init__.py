@@ -1,0 +1,55 @@
+"""Compiled element kernels (Numba) beside the NumPy reference kernels of the elements.
+
+Each module here holds one element's kernel as one function that loops over the cells
+(``prange``) and their Gauss points with small fixed-size arrays; the element calls it in
+place of its NumPy kernel when :func:`enabled`. The NumPy kernels stay the reference: the
+tests check the two equal to 1e-12 relative (tests/test_compiled_kernels.py).
+
+``FLEXPLATE_KERNELS=numpy`` selects the reference path; ``compiled`` (the default) the
+compiled one, when Numba imports (else the NumPy path, silently: Numba is a dependency, but
+a platform without its wheels still runs). The compiled functions are cached on disk
+(``cache=True``): the first call of a fresh install compiles (docs/performance.md#compile).
+"""
+
+from __future__ import annotations
+
+import os
+from functools import cache
+
+from ...errors import InputError
+
+CHOICES = ("compiled", "numpy")
+
+
+def enabled() -> bool:
+    """True when the compiled kernels are selected (``FLEXPLATE_KERNELS``) and Numba imports."""
+    choice = os.environ.get("FLEXPLATE_KERNELS", "compiled").strip().lower() or "compiled"
+    if choice not in CHOICES:
+        raise InputError(f"FLEXPLATE_KERNELS = {choice!r} is not allowed; allowed: {', '.join(CHOICES)}")
+    return choice == "compiled" and _numba_imports()
+
+
+@cache
+def _numba_imports() -> bool:
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+#: cells per thread below which a kernel call runs on one thread: a thread's share of a
+#: parallel loop must outweigh waking it (on 2 cores an 8x8 ANCF mesh, 64 cells, took 1.6x the
+#: CPU seconds on two threads than on one)
+CELLS_PER_THREAD = 256
+
+
+def threads_for(n_cells: int) -> int:
+    """Threads for a kernel call over ``n_cells`` cells, set as Numba's (``numba.set_num_threads``:
+    a parallel loop of fewer ranges than threads still keeps the others busy): one per
+    ``CELLS_PER_THREAD`` cells, at most ``NUMBA_NUM_THREADS``."""
+    import numba
+
+    k = max(1, min(numba.config.NUMBA_NUM_THREADS, n_cells // CELLS_PER_THREAD))  # type: ignore[attr-defined]
+    numba.set_num_threads(k)
+    return k

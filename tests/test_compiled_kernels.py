@@ -1,0 +1,100 @@
+"""The compiled (Numba) element kernels equal the NumPy reference kernels.
+
+Energy, force and tangent per cell, to 1e-12 relative, at random states about the reference and
+at large rotations, for every option of the element; ``FLEXPLATE_KERNELS`` selects the path; the
+result does not depend on the thread count. The NumPy kernels are themselves checked against
+finite differences of the energy (tests/test_ancf_elements.py), so this closes the chain.
+"""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from flexplate.elements import compiled
+from flexplate.elements.ancf_thin import ANCFThinPlate
+from flexplate.errors import InputError
+from flexplate.material import Material, Section
+from flexplate.mesh import rectangle_quads
+
+pytest.importorskip("numba")
+
+SEC = Section(Material(2.0e5, 0.3, 7.8), 0.02)
+
+
+def _both(el, q, monkeypatch, want_tangent=True):
+    monkeypatch.setenv("FLEXPLATE_KERNELS", "numpy")
+    ref = el._kernel(q, want_tangent)
+    monkeypatch.setenv("FLEXPLATE_KERNELS", "compiled")
+    return ref, el._kernel(q, want_tangent)
+
+
+def _rel(a, b):
+    return np.abs(a - b).max() / np.abs(a).max()
+
+
+def _states(el, rng):
+    """A perturbed reference, and a large rigid rotation and translation of a deformed state."""
+    q0 = el.initial_coordinates()
+    small = q0 + 0.02 * rng.standard_normal(q0.shape)
+    Q = Rotation.from_rotvec(rng.standard_normal(3) * 2.0).as_matrix()
+    big = el.rigid_transform(q0 + 0.05 * rng.standard_normal(q0.shape), Q, (3.0, -1.0, 2.0))
+    return {"perturbed": small, "rotated": big}
+
+
+@pytest.mark.parametrize("curvature", ["eq39", "unit-normal"])
+@pytest.mark.parametrize("gauss", [None, 3])
+def test_ancf_tp_compiled_kernel_equals_the_numpy_kernel(monkeypatch, curvature, gauss):
+    mesh = rectangle_quads(4, 3, 1.0, 0.7)
+    el = ANCFThinPlate(mesh, SEC, gauss=gauss, curvature=curvature)
+    for name, q in _states(el, np.random.default_rng(7)).items():
+        (W0, f0, K0), (W1, f1, K1) = _both(el, q, monkeypatch)
+        for what, a, b in (("energy", W0, W1), ("force", f0, f1), ("tangent", K0, K1)):
+            assert _rel(a, b) < 1e-12, (name, what, _rel(a, b))
+        (W2, f2, K2) = el._kernel(q, want_tangent=False)
+        assert K2 is None and np.array_equal(W2, W1) and np.array_equal(f2, f1)
+
+
+def test_the_compiled_kernel_keeps_rigid_motions_strain_free(monkeypatch):
+    """An invariance of its own: a rigid motion of the reference has zero energy and force."""
+    el = ANCFThinPlate(rectangle_quads(3, 2, 1.0, 0.5), SEC)
+    Q = Rotation.from_rotvec((0.3, -1.2, 2.0)).as_matrix()
+    monkeypatch.setenv("FLEXPLATE_KERNELS", "compiled")
+    W, f, _ = el._kernel(el.rigid_transform(el.initial_coordinates(), Q, (1.0, 2.0, 3.0)))
+    W0, f0, K0 = el._kernel(el.initial_coordinates())
+    assert np.abs(W).max() < 1e-25 and np.abs(f).max() < 1e-10 * np.abs(K0).max()
+
+
+def test_the_result_does_not_depend_on_the_thread_count():
+    from flexplate.elements.compiled import ancf_thin as jit
+
+    el = ANCFThinPlate(rectangle_quads(6, 5), SEC)
+    q = _states(el, np.random.default_rng(3))["rotated"]
+    e, n, k = np.ascontiguousarray(el._vectors(q)), el.mesh.n_cells, 3 * el.n_vectors
+    out = []
+    for nt in (1, 2, 7):
+        W, f, K = np.empty(n), np.empty((n, k)), np.empty((n, k, k))
+        jit.cells(el.Phi, e, np.ascontiguousarray(el.weights), el.D_membrane, el.D_bending, 3.0, True, W, f, K, nt)
+        out.append((W, f, K))
+    for other in out[1:]:
+        assert all(np.array_equal(a, b) for a, b in zip(out[0], other))
+
+
+def test_a_non_finite_state_gives_non_finite_cells_quietly(monkeypatch):
+    """The callers name the element whose force is not finite (analysis.dynamic)."""
+    el = ANCFThinPlate(rectangle_quads(2, 2), SEC)
+    q = el.initial_coordinates()
+    q[5] = np.nan
+    monkeypatch.setenv("FLEXPLATE_KERNELS", "compiled")
+    _, f, _ = el._kernel(q)
+    bad = ~np.all(np.isfinite(f), axis=1)
+    assert bad.any() and not bad.all()
+
+
+def test_flexplate_kernels_selects_the_path(monkeypatch):
+    monkeypatch.setenv("FLEXPLATE_KERNELS", "numpy")
+    assert not compiled.enabled()
+    monkeypatch.setenv("FLEXPLATE_KERNELS", "compiled")
+    assert compiled.enabled()
+    monkeypatch.setenv("FLEXPLATE_KERNELS", "fortran")
+    with pytest.raises(InputError, match=r"FLEXPLATE_KERNELS = 'fortran' is not allowed; allowed: compiled, numpy"):
+        compiled.enabled()
