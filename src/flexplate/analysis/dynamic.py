@@ -486,7 +486,8 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, j
     hist: list[float] = []
     for it in range(1, s.max_iter + 1):
         # modified Newton evaluates the tangent only where the kept matrix is refreshed
-        slow = len(hist) >= 2 and hist[-1] > s.contraction * hist[-2]
+        # near the tolerance a flat residual is its round-off floor (``_stagnated``), not a stale matrix
+        slow = len(hist) >= 2 and hist[-1] > s.contraction * hist[-2] and hist[-1] > 100 * s.tol
         if slow and jac.kept and hist[-1] > hist[-2]:
             # the matrix of an earlier step drove the first iterates away: retried afresh (integrate)
             return None
