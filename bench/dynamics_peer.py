@@ -86,6 +86,8 @@ def exudyn_run(n: int, steps: int, newton: str, tol: float | None = None) -> dic
     # recomputing Jacobians (8x8: more than 300 s for 5 steps)
     s.timeIntegration.newton.relativeTolerance = 1e-6
     s.timeIntegration.newton.absoluteTolerance = 1e-4
+    # its sparse solver (the default is dense: 16x16 took 681 ms per step on it)
+    s.linearSolverType = exu.LinearSolverType.EigenSparse
     s.timeIntegration.verboseMode = 0
     s.solution.file.write = False
     s.solution.sensors.writePeriod = DT
@@ -153,6 +155,11 @@ def table(data: dict) -> str:
     return "\n".join(lines)
 
 
+def block(data: dict) -> str:
+    """docs/performance.md#dynamics-against-exudyn: machine, command and table (tests/test_docs_figures.py)."""
+    return f"{data['machine']}\n- command: `{data['command']}`\n\n{table(data)}"
+
+
 def main(argv: list[str]) -> int:
     if argv[:1] == ["run"]:
         tol = float(argv[5]) if len(argv) > 5 else None
@@ -167,8 +174,11 @@ def main(argv: list[str]) -> int:
             JSON.write_text(json.dumps(data, indent=1) + "\n")
         return 0
     if argv[:1] == ["docs"]:
-        data = json.loads(JSON.read_text())
-        _common.write_section("dynamics-peer", f"{data['machine']}\n- command: `{data['command']}`\n\n{table(data)}")
+        text = _common.PERF.read_text()
+        head, rest = text.split("<!-- dynamics-peer:begin -->\n", 1)
+        tail = rest.split("\n<!-- dynamics-peer:end -->", 1)[1]
+        body = block(json.loads(JSON.read_text()))
+        _common.PERF.write_text(f"{head}<!-- dynamics-peer:begin -->\n{body}\n<!-- dynamics-peer:end -->{tail}")
         return 0
     sys.exit(__doc__)
 

@@ -2,7 +2,9 @@
 
 ``python bench/kernel_rate.py [--whatif] [--only ELEMENT[,ELEMENT...]]`` prints JSON rows. The kernel is
 evaluated the way ``Model`` evaluates it (chunks of cells), at a deformed state. ``--only`` times the
-named elements only (e.g. ``--only ancf-tp,ancf-fp``; same sizes as the full run).
+named elements only (e.g. ``--only ancf-tp,ancf-fp``; same sizes as the full run); ``--force`` times
+the internal force alone. ``FLEXPLATE_KERNELS=numpy`` times the NumPy reference kernels where an
+element has a compiled one.
 ``--whatif`` also times the DKT with its two three-operand ``einsum`` calls
 (``D^T S D``) routed through ``einsum(..., optimize=True)``: a measurement of
 the recommended change, made by wrapping ``numpy`` inside the benchmark only.
@@ -17,7 +19,7 @@ import numpy as np
 import _common  # noqa: F401
 
 
-def rate(element, n, repeat=2, module_patch=None):
+def rate(element, n, repeat=2, module_patch=None, force_only=False):
     from flexplate.material import Material, Section
     from flexplate.mesh import rectangle_quads, rectangle_triangles
     from flexplate.model import Model
@@ -32,7 +34,7 @@ def rate(element, n, repeat=2, module_patch=None):
     for _ in range(repeat):
         t, c = time.perf_counter(), time.process_time()
         for _, nodes, ck in chunks:
-            ck.force_and_tangent(qn[nodes].ravel())
+            (ck.internal_force if force_only else ck.force_and_tangent)(qn[nodes].ravel())
         best_w, best_c = min(best_w, time.perf_counter() - t), min(best_c, time.process_time() - c)
     return {"element": element, "cells": mesh.n_cells, "chunk": m.chunk_size, "wall_rate": mesh.n_cells / best_w,
             "cpu_rate": mesh.n_cells / best_c}
@@ -59,7 +61,8 @@ if __name__ == "__main__":
         if unknown:
             sys.exit(f"--only: unknown element {unknown[0]!r}; allowed: {', '.join(sizes)}")
         sizes = {e: sizes[e] for e in names}
-    rows = [rate(e, n) for e, n in sizes.items()]
+    force_only = "--force" in sys.argv
+    rows = [rate(e, n, force_only=force_only) for e, n in sizes.items()]
     if "--whatif" in sys.argv:
         from flexplate.elements import dkt_spacar
 

@@ -112,3 +112,28 @@ def test_the_undamped_pendulum_runs_to_four_times_its_t_end():
     r = lr.run_one(ROOT / "examples" / "pendulum.toml", 4.0, 1.0)
     assert r["status"] == "completed" and r["steps"] == rec["steps"]
     assert r["created_max"] == pytest.approx(rec["created_max"], rel=1e-6, abs=1e-9)
+
+
+def test_the_dynamics_against_exudyn_in_the_docs_is_the_benchmark():
+    """docs/performance.md#dynamics-against-exudyn is bench/dynamics_peer.py's table of
+    bench/dynamics_peer.json, and its answers agree: every flexplate run's tip history is within
+    1e-5 of the tip travel of Exudyn's (issue 17's bar)."""
+    dp = _bench("dynamics_peer")
+    data = json.loads((ROOT / "bench" / "dynamics_peer.json").read_text())
+    assert _block("performance.md", "dynamics-peer") == dp.block(data)
+    for n, _ in dp.CASES:
+        rows = [r for r in data["rows"] if r["n"] == n]
+        ref = np.array(next(r for r in rows if r["code"] == "exudyn")["tip_w"])
+        for r in rows:
+            w = np.array(r["tip_w"])
+            assert len(w) == len(ref) and np.abs(w - ref).max() < 1e-5 * np.abs(ref).max(), (n, r["code"])
+
+
+def test_the_benchmark_case_is_the_model_it_claims():
+    """bench/dynamics_peer.py's flexplate case, 20 steps, recomputed: its tip history is the one the
+    JSON stores for the same steps (the code's figure has not moved)."""
+    dp = _bench("dynamics_peer")
+    data = json.loads((ROOT / "bench" / "dynamics_peer.json").read_text())
+    stored = next(r for r in data["rows"] if r["n"] == 8 and r["code"] == "flexplate" and r["newton"] == "full")
+    now = dp.flexplate_run(8, 20, "full")
+    np.testing.assert_allclose(now["tip_w"], stored["tip_w"][: len(now["tip_w"])], rtol=1e-9, atol=1e-15)

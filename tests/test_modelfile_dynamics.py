@@ -609,3 +609,23 @@ def test_example_campbell_toml(tmp_path):
         om = [m["omega"] for m in json.loads((out / f"{name}.json").read_text())["modes"]]
         assert min(abs(w - ref["flapwise_coriolis"][k]) for w in om) < 1e-9 * ref["flapwise_coriolis"][k]
         assert min(abs(w - ref["chordwise_coriolis"][k]) for w in om) < 1e-9 * ref["chordwise_coriolis"][k]
+
+
+def test_newton_key_runs_the_modified_iteration_and_is_checked(tmp_path, capsys):
+    """``newton = "modified"`` in a dynamic block: the run's JSON records it, its final state is
+    full Newton's to the tolerance, and a bad value is a one-line error."""
+    full = _pendulum(tmp_path, name="full.toml")
+    modified = tmp_path / "modified.toml"
+    modified.write_text(full.read_text().replace("checkpoint_every = 5", 'checkpoint_every = 5\nnewton = "modified"'))
+    assert _run(full, tmp_path / "f") == 0 and _run(modified, tmp_path / "m") == 0
+    doc_f = json.loads((tmp_path / "f" / "swing.json").read_text())
+    doc_m = json.loads((tmp_path / "m" / "swing.json").read_text())
+    assert doc_f["settings"]["newton"] == "full" and doc_m["settings"]["newton"] == "modified"
+    a = np.genfromtxt(tmp_path / "f" / "swing.csv", delimiter=",", names=True)
+    b = np.genfromtxt(tmp_path / "m" / "swing.csv", delimiter=",", names=True)
+    assert b["newton_iterations"][1:].sum() > a["newton_iterations"][1:].sum()  # more, cheaper iterations
+    for name in set(a.dtype.names) - {"newton_iterations"}:
+        np.testing.assert_allclose(b[name], a[name], rtol=1e-6, atol=1e-9, err_msg=name)
+    base = PENDULUM.format(element="ancf-tp", pattern="", t_end=0.2)
+    msg = _error(tmp_path, capsys, base.replace("dt = 0.01", 'dt = 0.01\nnewton = "quasi"'))
+    assert "analysis[0].newton: 'quasi' is not allowed; allowed: 'full', 'modified'" in msg

@@ -19,6 +19,8 @@ import numpy as np
 import scipy.sparse as sp
 
 _I32 = np.iinfo(np.int32).max
+#: bytes of CSR slot maps an assembler keeps between assemblies
+SLOT_CACHE_BYTES = 64 << 20
 
 
 def _index_dtype(maxval: int):
@@ -109,7 +111,20 @@ class Assembler:
     # -- slots -----------------------------------------------------------------
     def slots(self, cells=slice(None)) -> np.ndarray:
         """CSR slot of every element entry of the cells ``cells`` (a slice),
-        ``(m, k, k)``; dropped entries get the slot ``nnz``."""
+        ``(m, k, k)``; dropped entries get the slot ``nnz``. Kept for the next call while the
+        kept slots stay below ``SLOT_CACHE_BYTES`` (a time step assembles the same matrices
+        again and again; a model too large for that computes them chunk by chunk)."""
+        key = cells.indices(self.n_cells)
+        cache = self.__dict__.setdefault("_slot_cache", {})
+        if key in cache:
+            return cache[key]
+        s = self._slots(cells)
+        if sum(a.nbytes for a in cache.values()) + s.nbytes <= SLOT_CACHE_BYTES:
+            s.setflags(write=False)
+            cache[key] = s
+        return s
+
+    def _slots(self, cells) -> np.ndarray:
         c = self.cells[cells]
         m, nn, nd = len(c), c.shape[1], self.nd
         loc = self._local[c].astype(np.int64)  # (m, nn, nd)
@@ -121,7 +136,19 @@ class Assembler:
         return s.reshape(m, nn * nd, nn * nd)
 
     def dof_slots(self, cells=slice(None)) -> np.ndarray:
-        """Assembled-vector index of every cell coordinate, ``(m, k)``; dropped ones get ``n_dofs``."""
+        """Assembled-vector index of every cell coordinate, ``(m, k)``; dropped ones get ``n_dofs``
+        (kept like :meth:`slots`)."""
+        key = ("dofs",) + cells.indices(self.n_cells)
+        cache = self.__dict__.setdefault("_slot_cache", {})
+        if key not in cache:
+            d = self._dof_slots(cells)
+            if sum(a.nbytes for a in cache.values()) + d.nbytes > SLOT_CACHE_BYTES:
+                return d
+            d.setflags(write=False)
+            cache[key] = d
+        return cache[key]
+
+    def _dof_slots(self, cells) -> np.ndarray:
         c = self.cells[cells]
         d = self._index[(c[:, :, None] * self.nd + np.arange(self.nd)).reshape(len(c), -1)].astype(np.int64)
         d[d < 0] = self.n_dofs

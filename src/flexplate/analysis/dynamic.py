@@ -98,7 +98,7 @@ class DynamicSettings:
         step size changes, and every ``checkpoint_every`` steps of ``integrate`` (so that a run
         resumed from a checkpoint repeats the uninterrupted one); a step whose kept matrix fails is
         retried by full Newton. It spends
-        residuals (cheap) instead of tangents and factorizations (dear): 1 tangent in 10-50 steps
+        residuals (cheap) instead of tangents and factorizations (dear): 1 tangent in about 10 steps
         on a falling cantilever (bench/dynamics_peer.py), to the same tolerance ``tol``. It stops
         just below ``tol`` where full Newton's last iteration lands far below it, and on coarse
         steps of a large motion it can take another root of the step's equations: a cantilever
