@@ -234,7 +234,10 @@ def test_damaged_checkpoints_on_resume(tmp_path, capsys, damage):
 # -- signals -----------------------------------------------------------------------------------------
 def test_ctrl_c_exits_130_with_one_line(tmp_path):
     f = tmp_path / "m.toml"
-    f.write_text(DYN.replace("t_end = 0.04", "t_end = 100.0").replace("nx = 2", "nx = 8"))
+    # a stiff plate, so that the run is still going when it is interrupted (with E = 1 it folds
+    # through under its weight and fails, rightly, at t = 0.135 s: with the compiled kernels in
+    # less than the 4 s this test waits)
+    f.write_text(DYN.replace("t_end = 0.04", "t_end = 100.0").replace("nx = 2", "nx = 8").replace("E = 1.0", "E = 1.0e7"))
     p = subprocess.Popen([sys.executable, "-m", "flexplate.cli", "run", str(f), "--out", str(tmp_path / "out"),
                           "--quiet"], stderr=subprocess.PIPE, text=True)
     time.sleep(4.0)
