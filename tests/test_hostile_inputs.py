@@ -238,8 +238,11 @@ def test_ctrl_c_exits_130_with_one_line(tmp_path):
     # through under its weight and fails, rightly, at t = 0.135 s: with the compiled kernels in
     # less than the 4 s this test waits)
     f.write_text(DYN.replace("t_end = 0.04", "t_end = 100.0").replace("nx = 2", "nx = 8").replace("E = 1.0", "E = 1.0e7"))
+    # SIGINT at its default in the child: a job started in the background of a non-interactive shell
+    # (e.g. CI launched with `nohup ... &`) ignores SIGINT, and its children inherit that
     p = subprocess.Popen([sys.executable, "-m", "flexplate.cli", "run", str(f), "--out", str(tmp_path / "out"),
-                          "--quiet"], stderr=subprocess.PIPE, text=True)
+                          "--quiet"], stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(4.0)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
