@@ -26,7 +26,7 @@ from numba import njit, prange
 def _point(X, r, wt, Dm, Db, p, g, sc):
     """Energy density at the point of rows ``X[r:r + 5]`` (r_x, r_y, m_1..3) and its gradient
     into ``g[r:r + 5]``; the point's bending quantities into the scratch ``sc`` (9, 3): rows n,
-    g = n/|n|^p, kappa, M, mbar, pbar, p_k (3 rows). Returns (w, sig0, sig1, sig2, |n|).
+    g = n/|n|^p, kappa, M, mbar, pbar (its rows 6-8, the p_k, are ``_slopes``'s). Returns (w, sig0, sig1, sig2, |n|).
     Scalars, not small arrays: they stay in registers."""
     a0, a1, a2 = X[r, 0], X[r, 1], X[r, 2]  # r_x
     b0, b1, b2 = X[r + 1, 0], X[r + 1, 1], X[r + 1, 2]  # r_y
@@ -89,7 +89,7 @@ def _slopes(X, r, s, p, sc):
 
 
 @njit(cache=True, fastmath=False)
-def _rows(X, sc, s, p, Z):
+def _rows(X, sc, Z):
     """The rows ``Z = (d kappa/dX, dn/dX, d mbar/dX, J)`` (12 x 15, columns ``3 field + component``)."""
     rx, ry, gv, Mb = X[0], X[1], sc[1], sc[3]
     Z[:] = 0.0
@@ -216,7 +216,7 @@ def _cell(Phc, ec, wts, Dm, Db, p, want_tangent, fc, Kc, Xall, gall, sc, Z, mid,
             continue
         X = Xall[M * q:M * (q + 1)]
         _slopes(Xall, M * q, s, p, sc)
-        _rows(X, sc, s, p, Z)
+        _rows(X, sc, Z)
         _middle(sc, s, p, wt, Dm, Db, mid)
         r0 = 12 * q
         for r in range(12):  # B = Z (Phi (x) I3)
