@@ -25,7 +25,7 @@ def main(n=256, mpi_python=None):
 
     m = Model(rectangle_triangles(n, pattern="/"), "dkt-spacar", Section(Material(1.0, 0.3, 1.0), 0.01), "CCCC")
     K, M = m.reduced_matrices()
-    A = (K + 0.5 * m.omega_transverse**2 * M).tocsc()
+    A = (K + 0.5 * m.section.bending_frequency(1.0)**2 * M).tocsc()
     b = np.random.default_rng(0).standard_normal((A.shape[0], 20))
     rows, ref = [], None
     for be in [x for x in solvers.installed() if x != "slepc"]:
@@ -37,9 +37,9 @@ def main(n=256, mpi_python=None):
             s(b[:, j])
         ts = (time.perf_counter() - t) / 20
         r = modal(m, ModalSettings(n_modes=10, solver=be))
-        ref = r.Omega if ref is None else ref
+        ref = r.omega if ref is None else ref
         rows.append([be, A.shape[0], f"{tf:.2f} ({cf:.2f} CPU)", f"{ts * 1e3:.0f}", f"{r.timings['total']:.1f}",
-                     f"{r.timings['cpu']:.1f}", f"{np.abs(r.Omega / ref - 1).max():.1e}"])
+                     f"{r.timings['cpu']:.1f}", f"{np.abs(r.omega / ref - 1).max():.1e}"])
     if mpi_python:
         env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
                    PYTHONPATH=str(ROOT / "src"))

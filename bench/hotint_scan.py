@@ -26,6 +26,7 @@ from flexplate.model import Model
 from flexplate.paper import table_column
 from flexplate.paper.cases import PAPER_THICKNESS, paper_mesh, tangential_director_fixed
 from flexplate.paper.hotint import fd_stiffness
+from flexplate.paper.normalization import omega0
 
 FP = element_class("ancf-fp")
 SEC = Section(Material(1.0, 0.3, 1.0), PAPER_THICKNESS)
@@ -42,7 +43,7 @@ def _cases():
         model = Model(mesh, FP, SEC, bc, "transverse", fixed, element_options={"mass_rule": 3})
         res = modal(model, ModalSettings(n_modes=14, kind="transverse" if classified else None))
         out[key] = dict(model=model, omega=res.omega, shapes=res.shapes, printed=np.array(table_column(table, col)),
-                        dec=dec, w0=model.omega_transverse, n=n, bc=bc)
+                        dec=dec, w0=omega0(model), n=n, bc=bc)
     return out
 
 

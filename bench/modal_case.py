@@ -21,7 +21,7 @@ def main(element, bc, n, solver="auto", modes=10):
     r = modal(model, ModalSettings(n_modes=modes, kind="transverse", solver=solver))
     out = {"element": element, "bc": bc, "n": n, "dofs": model.n_free, "mesh": t_mesh,
            "wall": time.perf_counter() - t0, "cpu_total": time.process_time() - c0,
-           "rss_mb": peak_rss_mb(), "Omega": [float(x) for x in r.Omega]}
+           "rss_mb": peak_rss_mb(), "Omega": [float(x) / model.section.bending_frequency(1.0) for x in r.omega]}
     out.update({k: v for k, v in r.timings.items()})
     print(json.dumps(out))
 

@@ -20,7 +20,7 @@ def test_free_3d_plate_has_exactly_six_zero_frequencies(section):
     import scipy.linalg as sla
 
     lam = np.sort(sla.eigh(K, M, eigvals_only=True))
-    scale = model.omega_transverse**2
+    scale = model.section.bending_frequency(model.mesh.size[0])**2
     assert np.all(np.abs(lam[:6]) < 1e-9 * scale)
     assert lam[6] > 1e-2 * scale
 
@@ -47,14 +47,17 @@ def test_ssss_converges_towards_navier(section):
     errs = []
     for n in (4, 8, 16):
         r = modal(Model(rectangle_triangles(n, pattern="diamond"), "dkt-spacar", section, "SSSS"), ModalSettings(1))
-        errs.append(abs(r.Omega[0] - ssss_omega(1)[0]))
+        errs.append(abs(r.omega[0] / section.bending_frequency(1.0) - ssss_omega(1)[0]))
     assert errs[0] > errs[1] > errs[2] and errs[2] < 2e-2
 
 
 def test_modal_units(section):
     model = Model(rectangle_triangles(4, 4, 2.0, 1.0), "dkt-spacar", section, "CCCC")
     r = modal(model, ModalSettings(3))
-    np.testing.assert_allclose(r.Omega, r.omega / model.omega_transverse)
+    # the frequency scale of a plate 2 m long: pi^2 sqrt(D / (rho h a^4))
+    D = section.material.E * section.thickness**3 / (12 * (1 - section.material.nu**2))
+    assert section.bending_frequency(2.0) == pytest.approx(np.pi**2 * np.sqrt(D / (section.material.rho
+                                                                                   * section.thickness * 16)), rel=1e-14)
     np.testing.assert_allclose(r.f, r.omega / (2 * np.pi))
     # mass-orthonormal shapes
     M = model.mass()
@@ -65,7 +68,7 @@ def test_sparse_and_dense_paths_agree(section):
     model = Model(rectangle_triangles(10, pattern="/"), "dkt-spacar", section, "FFFF")
     a = modal(model, ModalSettings(8, dense_limit=10_000))
     b = modal(model, ModalSettings(8, dense_limit=0))
-    np.testing.assert_allclose(a.Omega, b.Omega, rtol=1e-10)
+    np.testing.assert_allclose(a.omega, b.omega, rtol=1e-10)
 
 
 def test_static_unrestrained_names_free_motions(section):
@@ -122,7 +125,7 @@ def test_rigid_modes_are_found_by_their_shape_whatever_their_eigenvalue(section)
     strict = modal(model, ModalSettings(5, rigid_tol=1e-300))
     default = modal(model, ModalSettings(5))
     assert strict.rigid_modes == default.rigid_modes == 3
-    np.testing.assert_allclose(strict.Omega, default.Omega, rtol=1e-10)
+    np.testing.assert_allclose(strict.omega, default.omega, rtol=1e-10)
     inplane = modal(Model(rectangle_triangles(6, pattern="/"), "dkt-spacar", section, "FFFF", "inplane"),
                     ModalSettings(3, rigid_tol=1e-300))
     assert inplane.rigid_modes == 3

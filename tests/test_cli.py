@@ -11,6 +11,7 @@ from flexplate.material import Material, Section
 from flexplate.mesh import rectangle_triangles
 from flexplate.model import Model
 from flexplate.paper import load_tables, table_column
+from flexplate.paper.normalization import Omega
 
 MODAL_KEYS = {"element", "bc", "mesh", "size", "thickness", "material", "dofs", "rigid_modes", "modes"}
 
@@ -41,7 +42,7 @@ def test_modal_json(tmp_path, capsys):
                   "CCCC", "transverse")
     res = modal(model, ModalSettings(n_modes=10, kind="transverse"))
     assert d["dofs"] == model.n_subproblem_dofs == 75
-    np.testing.assert_allclose([m["Omega"] for m in d["modes"]], res.Omega, rtol=1e-12)
+    np.testing.assert_allclose([m["Omega"] for m in d["modes"]], Omega(model, res), rtol=1e-12)
     np.testing.assert_allclose([m["omega"] for m in d["modes"]], res.omega, rtol=1e-12)
     assert "75 dofs" in capsys.readouterr().out
 

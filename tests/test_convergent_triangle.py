@@ -13,6 +13,7 @@ from flexplate.material import Material, Section
 from flexplate.mesh import from_arrays, rectangle_triangles
 from flexplate.model import Model
 from flexplate.paper import table_column
+from flexplate.paper.normalization import Omega, omega0
 from flexplate.reference.closed_form import clamped_disk_lambdas
 from flexplate.rotations import expmap
 
@@ -132,7 +133,7 @@ def test_free_3d_plate_has_exactly_six_zero_frequencies():
 
     lam = np.sort(sla.eigh(model.reduce(model.stiffness()).toarray(), model.reduce(model.mass()).toarray(),
                            eigvals_only=True))
-    scale = model.omega_transverse**2
+    scale = omega0(model)**2
     assert np.all(np.abs(lam[:6]) < 1e-9 * scale)
     assert lam[6] > 1e-2 * scale
 
@@ -157,8 +158,9 @@ def _errors(element, family, bc, levels):
     ref = SSSS if bc == "SSSS" else CCCC
     out = []
     for n in levels:
-        r = modal(Model(_rect(family, n), element, SECTION, bc, "transverse"), ModalSettings(n_modes=6, kind="transverse"))
-        out.append(np.abs(r.Omega / ref - 1))
+        model = Model(_rect(family, n), element, SECTION, bc, "transverse")
+        r = modal(model, ModalSettings(n_modes=6, kind="transverse"))
+        out.append(np.abs(Omega(model, r) / ref - 1))
     return np.array(out)
 
 

@@ -15,6 +15,7 @@ from flexplate.mesh import rectangle_triangles  # noqa: E402
 from flexplate.model import Model  # noqa: E402
 from flexplate.paper import table_column  # noqa: E402
 from flexplate.paper.convergence import convergence_data, convergence_figure, relative_errors  # noqa: E402
+from flexplate.paper.normalization import Omega  # noqa: E402
 from flexplate.paper.figures import (  # noqa: E402
     PAPER_IGUCHI_20x20,
     boundary_crossings,
@@ -101,7 +102,7 @@ def test_fig4_omega_are_the_modal_run(modes20):
     res = modal(model, ModalSettings(n_modes=32, kind="transverse"))
     assert res.rigid_modes == 3
     om = modes20.Omega
-    np.testing.assert_allclose(om, res.Omega, rtol=1e-10)
+    np.testing.assert_allclose(om, Omega(model, res), rtol=1e-10)
     assert len(om) == 32 and np.all(np.diff(om) >= -1e-12)
     assert abs(om[0] - 1.3646) < 5e-5
 
@@ -117,7 +118,7 @@ def test_chladni_figure_returns_the_panels_omega(tmp_path):
     model = Model(rectangle_triangles(8, pattern="diamond"), "dkt-spacar",
                   Section(Material(1.0, 0.3, 1.0), 0.01), "FFFF", "transverse")
     res = modal(model, ModalSettings(n_modes=8, kind="transverse"))
-    np.testing.assert_allclose(om, res.Omega, rtol=1e-10)
+    np.testing.assert_allclose(om, Omega(model, res), rtol=1e-10)
     _check_png(path, 8, 4, (0.005, 0.3))
 
 

@@ -21,6 +21,7 @@ from flexplate.model import Model
 from flexplate.paper import load_tables, table_column
 from flexplate.paper.cases import PAPER_THICKNESS, paper_mesh, tangential_director_fixed
 from flexplate.paper.hotint import GAUSS, NUMDIFFEPSI, RUNS, fd_stiffness, stiffness_correction
+from flexplate.paper.normalization import Omega
 from flexplate.paper.reproduce import EXTRA_COLUMNS, EXTRA_FIXED, modal_column
 
 FP = element_class("ancf-fp")
@@ -48,15 +49,15 @@ def _supported(bc):
     fixed = tangential_director_fixed(mesh) if bc == "SSSS" else ()
     model = Model(mesh, FP, SEC, bc, "transverse", fixed, element_options=MASS3)
     settings = ModalSettings(n_modes=10, kind="transverse")
-    exact = modal(model, settings).Omega
-    fd = modal(model, settings, extra_stiffness=stiffness_correction(model, NUMDIFFEPSI[bc])).Omega
+    exact = Omega(model, modal(model, settings))
+    fd = Omega(model, modal(model, settings, extra_stiffness=stiffness_correction(model, NUMDIFFEPSI[bc])))
     el = model.kernel
     D = el.D.copy()
     el.D = np.zeros_like(D)
     el.D[:2, :2] = D[:2, :2]  # the in-plane normal block (lambda + 2 mu, lambda) alone
     K_normal = model.assembler.matrix(el.tangent(model.q0))
     el.D = D
-    normal = modal(model, settings, extra_stiffness=1e-5 * K_normal).Omega
+    normal = Omega(model, modal(model, settings, extra_stiffness=1e-5 * K_normal))
     return exact, fd, normal
 
 

@@ -174,3 +174,24 @@ def test_library_code_logs_instead_of_printing():
         log.removeHandler(handler)
         log.setLevel(old)
     assert any("f = " in r.getMessage() for r in records)
+
+
+def test_the_paper_normalization_lives_in_the_paper():
+    """The core gives rad/s and the section's frequency scales; Omega is the paper's
+    (``flexplate.paper.normalization``), checked against the closed form of the SSSS square."""
+    import dataclasses
+
+    from flexplate.analysis.modal import ModalResult, ModalSettings, modal
+    from flexplate.material import Material, Section
+    from flexplate.mesh import rectangle_triangles
+    from flexplate.model import Model
+    from flexplate.paper.normalization import Omega, omega0
+
+    assert "Omega" not in {f.name for f in dataclasses.fields(ModalResult)}
+    assert not any(hasattr(Model, k) for k in ("omega_transverse", "omega_inplane", "n_dofs_paper"))
+    sec = Section(Material(2.0e11, 0.3, 7800.0), 0.02)
+    model = Model(rectangle_triangles(16, 16, 2.0, 2.0, pattern="diamond"), "dkt-batoz", sec, "SSSS", "transverse")
+    D = 2.0e11 * 0.02**3 / (12 * (1 - 0.09))
+    assert abs(omega0(model) / (np.pi**2 * np.sqrt(D / (7800.0 * 0.02 * 2.0**4))) - 1) < 1e-14
+    res = modal(model, ModalSettings(n_modes=3, kind="transverse"))
+    np.testing.assert_allclose(Omega(model, res), [2.0, 5.0, 5.0], rtol=1e-2)  # Navier: m^2 + n^2

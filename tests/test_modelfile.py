@@ -137,7 +137,7 @@ def test_example_clamped_disk_bessel_frequencies(tmp_path):
     assert doc["element"] == "dkt-batoz" and doc["node_set_bcs"] == {"boundary": "C"}
     lam = _lam([m["omega"] for m in doc["modes"]])
     np.testing.assert_allclose(lam, clamped_disk_lambdas(6), rtol=1e-2)  # 10 rings: 0.1-0.7 %
-    assert (out / "modal.csv").read_text().splitlines()[0] == "mode,omega,f,Omega,kind"
+    assert (out / "modal.csv").read_text().splitlines()[0] == "mode,omega,f,kind"
     assert (out / "modal.vtu").is_file()
 
 
@@ -145,14 +145,16 @@ def test_example_square_ssss(tmp_path, capsys):
     out, _ = _run_example("square_ssss_modal", tmp_path)
     assert "ssss: dkt-batoz" in capsys.readouterr().out
     doc = json.loads((out / "ssss.json").read_text())
-    np.testing.assert_allclose([m["Omega"] for m in doc["modes"]], ssss_omega(6), rtol=1.5e-2)
+    w0 = Section(Material(doc["material"]["E"], doc["material"]["nu"], doc["material"]["rho"]), doc["thickness"]).bending_frequency(1.0)
+    np.testing.assert_allclose([m["omega"] / w0 for m in doc["modes"]], ssss_omega(6), rtol=1.5e-2)
 
 
 def test_example_ancf_cccc(tmp_path):
     out, _ = _run_example("ancf_square_cccc", tmp_path)
     doc = json.loads((out / "modal.json").read_text())
     assert doc["element"] == "ancf-tp" and doc["mesh"]["cell_type"] == "quad"
-    Omega = np.array([m["Omega"] for m in doc["modes"]])
+    w0 = Section(Material(doc["material"]["E"], doc["material"]["nu"], doc["material"]["rho"]), doc["thickness"]).bending_frequency(1.0)
+    Omega = np.array([m["omega"] for m in doc["modes"]]) / w0
     analytic = np.array([3.646062, 7.436351, 7.436351, 10.964625])  # Table 8, Analytic
     # 8 x 8 quads: from below, within 5 % (the paper's 16 x 16 ANCFtp column is 0.4-1.2 % low)
     assert np.all(Omega < analytic) and np.all(Omega > 0.95 * analytic), Omega

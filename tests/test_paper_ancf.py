@@ -14,6 +14,7 @@ import pytest
 
 from flexplate.paper import load_tables, table_column
 from flexplate.paper.cases import cantilever, tangential_director_fixed
+from flexplate.paper.normalization import Omega
 from flexplate.paper.reproduce import MODAL_OPTIONS, UNCLASSIFIED_TABLES, modal_column
 
 MESHES = (1, 2, 4, 8, 16)
@@ -204,7 +205,7 @@ def test_supported_ancf_fp_prints_share_one_uniform_offset():
         mesh = paper_mesh(cls, 16, pattern_for(bc, "transverse"))
         extra = tangential_director_fixed(mesh) if bc == "SSSS" else ()
         model = Model(mesh, cls, sec, bc, "transverse", extra, element_options=dict(MASS3))
-        om = np.array(modal(model, ModalSettings(10, kind="transverse")).Omega[:10])
+        om = Omega(model, modal(model, ModalSettings(10, kind="transverse")))[:10]
         ratio = np.array(table_column(table, 2)) / om - 1
         assert 1.0e-5 < ratio.min() and ratio.max() < 1.5e-5, (table, ratio)
 
@@ -233,7 +234,7 @@ def test_supported_ancf_fp_prints_fit_one_stiffer_normal_block():
         model = Model(mesh, cls, sec, bc, "transverse", extra, element_options=dict(MASS3), congruent_cells=False)
         D = model.kernel.D
         D[:2, :2] *= 1 + delta
-        om = np.array(modal(model, ModalSettings(10, kind="transverse")).Omega[:10])
+        om = Omega(model, modal(model, ModalSettings(10, kind="transverse")))[:10]
         dev[table] = np.abs(np.array(table_column(table, 2)) - om)
     assert dev[7].max() < 1.05e-6 and dev[8].max() < 1.05e-6, (dev[7], dev[8])
     assert dev[6].max() > 5e-5

@@ -45,7 +45,7 @@ def test_backend_gives_the_same_frequencies(backend, models, reference):
         r = modal(m, ModalSettings(n_modes=10, solver=backend))
         assert r.timings["backend"] == backend
         assert r.rigid_modes == reference[key].rigid_modes
-        np.testing.assert_allclose(r.Omega, reference[key].Omega, rtol=1e-9)
+        np.testing.assert_allclose(r.omega, reference[key].omega, rtol=1e-9)
 
 
 @pytest.mark.parametrize("backend", CONCRETE)
@@ -232,7 +232,7 @@ def test_chunked_modal_and_static_agree(section):
     mesh = rectangle_triangles(8, pattern="/")
     a = modal(Model(mesh, "dkt-spacar", section, "FFFF"), ModalSettings(n_modes=6))
     b = modal(Model(mesh, "dkt-spacar", section, "FFFF", chunk_cells=17), ModalSettings(n_modes=6))
-    np.testing.assert_allclose(a.Omega, b.Omega, rtol=1e-12)
+    np.testing.assert_allclose(a.omega, b.omega, rtol=1e-12)
     m = Model(mesh, "dkt-spacar", section, "CFFF")
     mc = Model(mesh, "dkt-spacar", section, "CFFF", chunk_cells=10)
     f = m.kernel.edge_load(mesh.node_set("x1"), force=(0.0, 0.0, 1.0))
@@ -248,7 +248,7 @@ def test_scaled_and_unscaled_modal_agree(element, bc, section):
     a = modal(m, ModalSettings(n_modes=10, scale=False))
     b = modal(m, ModalSettings(n_modes=10, scale=True))
     assert a.rigid_modes == b.rigid_modes
-    np.testing.assert_allclose(b.Omega, a.Omega, rtol=1e-9)
+    np.testing.assert_allclose(b.omega, a.omega, rtol=1e-9)
     # the shapes stay M-orthonormal after scaling back
     M = m.reduce(m.mass()).toarray()
     S = b.shapes[m.free]

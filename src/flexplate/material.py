@@ -58,6 +58,11 @@ class Material:
         """Lame's first parameter of the 3-D law [Pa] (G is the second)."""
         return self.E * self.nu / ((1.0 + self.nu) * (1.0 - 2.0 * self.nu))
 
+    def membrane_frequency(self, length: float) -> float:
+        """The membrane frequency scale ``sqrt(E / (rho L^2 (1 - nu^2)))`` of a plate of extent
+        ``length`` L [m] [rad/s]: the inverse of the time a plane-stress wave takes over L."""
+        return math.sqrt(self.E / (self.rho * length**2 * (1.0 - self.nu**2)))
+
 
 @dataclass(frozen=True)
 class Section:
@@ -87,6 +92,11 @@ class Section:
         """Bending stiffness E h^3 / (12 (1 - nu^2)) [N m]."""
         m = self.material
         return m.E * self.thickness**3 / (12.0 * (1.0 - m.nu**2))
+
+    def bending_frequency(self, length: float) -> float:
+        """The bending frequency scale ``pi^2 sqrt(D / (rho h L^4))`` of a plate of extent
+        ``length`` L [m] [rad/s]: a simply supported square of side L vibrates first at twice it."""
+        return math.pi**2 * math.sqrt(self.D / (self.material.rho * self.thickness * length**4))
 
     def plane_stress(self):
         """Plane-stress matrix D2 of Eq. (41) [Pa], acting on (e_xx, e_yy, 2 e_xy)."""

@@ -522,18 +522,3 @@ class Model:
     def expand(self, v_free) -> np.ndarray:
         """A global vector (or block of columns) ``B u`` from free values (fixed ones zero)."""
         return self.reduction.expand(v_free)
-
-    # -- scales ------------------------------------------------------------
-    @property
-    def omega_transverse(self) -> float:
-        """omega_0 = pi^2 sqrt(D / (rho h a^4)) with a the plate's x-length [rad/s]."""
-        a = self.mesh.size[0]
-        s = self.section
-        return np.pi**2 * np.sqrt(s.D / (s.material.rho * s.thickness * a**4))
-
-    @property
-    def omega_inplane(self) -> float:
-        """omega_n = sqrt(E / (rho a^2 (1 - nu^2))) [rad/s]."""
-        a = self.mesh.size[0]
-        m = self.section.material
-        return np.sqrt(m.E / (m.rho * a**2 * (1 - m.nu**2)))

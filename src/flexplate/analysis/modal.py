@@ -37,13 +37,15 @@ class ModalSettings:
     kind : str or None
         ``"transverse"``, ``"inplane"`` or None for any.
     shift : float or None
-        Shift sigma of shift-invert, in units of the reference omega^2;
+        Shift sigma of shift-invert, in units of the square of the frequency scale (``rigid_tol``);
         default -0.5 (below zero so that a singular K works).
     rigid_tol : float
-        Modes with Omega below this are rigid-body modes. On fine meshes the
+        Modes with omega below this fraction of the frequency scale are rigid-body modes
+        (the scale: ``Section.bending_frequency`` of the plate's extent along its first axis,
+        ``Material.membrane_frequency`` for in-plane modes). On fine meshes the
         rounding floor of shift-invert, ``lam ~ eps max_i(K_ii / M_ii)``, grows
         like N^4 and lifts the computed rigid modes above any fixed tolerance
-        (Omega ~ 3e-4 at 128 x 128); modes with ``lam < 10 eps max_i(K_ii/M_ii)``
+        (3e-4 of the scale at 128 x 128); modes with ``lam < 10 eps max_i(K_ii/M_ii)``
         are therefore rigid too.
     dense_limit : int
         Up to this many free coordinates, solve densely.
@@ -79,7 +81,6 @@ class ModalResult:
     Attributes
     ----------
     omega : (k,) angular frequencies [rad/s]
-    Omega : (k,) in the paper's normalization (omega_0 transverse, omega_n in-plane)
     kind : list of "transverse" / "inplane"
     shapes : (n_dofs, k) mode shapes on all coordinates (fixed ones zero), M-orthonormal
     rigid_modes : int
@@ -90,7 +91,6 @@ class ModalResult:
     """
 
     omega: np.ndarray
-    Omega: np.ndarray
     kind: list
     shapes: np.ndarray
     rigid_modes: int
@@ -168,7 +168,11 @@ def _rigid_fraction(Z, vec):
 
 
 def _reference_omega(model: Model, kind: str) -> float:
-    return model.omega_inplane if kind == "inplane" else model.omega_transverse
+    """The frequency scale of the rigid-mode threshold [rad/s]: the section's bending (or
+    membrane) frequency over the plate's extent along its first axis."""
+    a = model.mesh.size[0]
+    s = model.section
+    return s.material.membrane_frequency(a) if kind == "inplane" else s.bending_frequency(a)
 
 
 def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None, extra_stiffness=None) -> ModalResult:
@@ -276,14 +280,12 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None, extra
     sel = np.array(elastic[:want], dtype=int)
     om = omega[sel]
     kinds_sel = [kinds[i] for i in sel]
-    Om = np.array([o / _reference_omega(model, k) for o, k in zip(om, kinds_sel)])
     if distributed:
         timings.update({k: eigs.timings[k] for k in ("assembly", "factorization", "eigensolve")})
     timings["total"] = time.perf_counter() - t_start
     timings["cpu"] = time.process_time() - c_start
     return ModalResult(
         omega=om,
-        Omega=Om,
         kind=kinds_sel,
         shapes=shapes[:, sel],
         rigid_modes=int(rigid.sum()),

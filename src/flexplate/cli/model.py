@@ -63,6 +63,15 @@ def add_modal_parser(sub):
     p.add_argument("--vtu", default=None, help="write the mode shapes (with their frequencies) to this .vtu/.xdmf")
 
 
+def _normalized(model, omega, kinds) -> list[float]:
+    """Each omega over the section's frequency scale on the rectangle's length a (bending:
+    pi^2 sqrt(D / (rho h a^4)), in-plane modes: sqrt(E / (rho a^2 (1 - nu^2)))): the column
+    Omega of a generated rectangle, the normalization of the paper's tables."""
+    a, s = model.mesh.size[0], model.section
+    return [float(o) / (s.material.membrane_frequency(a) if k == "inplane" else s.bending_frequency(a))
+            for o, k in zip(omega, kinds, strict=True)]
+
+
 def _modes_table(rows, normalized: bool = True):
     """The printed table of modes from rows ``(Omega, omega, f, kind)``; without ``normalized``
     (a mesh file: the paper's ``Omega`` refers to a rectangle's edge length) no Omega column."""
@@ -165,7 +174,8 @@ def cmd_modal(args):
     print(f"{cls.name}, {label}, {_supports(bc, args.set_bc, from_file)}, {sub}: {model.n_subproblem_dofs} dofs "
           f"({model.n_free} free), {res.rigid_modes} rigid modes"
           + ("" if extra is None else f", HOTINT's finite-difference stiffness (numdiffepsi {args.hotint_fd:g})"))
-    print(_modes_table(zip(res.Omega, res.omega, res.f, res.kind), normalized=not from_file))
+    Om = _normalized(model, res.omega, res.kind)
+    print(_modes_table(zip(Om, res.omega, res.f, res.kind), normalized=not from_file))
     if args.vtu:
         from ..post import vtk
 
@@ -179,7 +189,7 @@ def cmd_modal(args):
             "dofs": model.n_subproblem_dofs, "free_dofs": model.n_free, "rigid_modes": res.rigid_modes,
             "solver": res.timings.get("backend"), "hotint_numdiffepsi": args.hotint_fd,
             "modes": [{**({} if from_file else {"Omega": float(O)}), "omega": float(o), "f": float(f), "kind": k}
-                      for O, o, f, k in zip(res.Omega, res.omega, res.f, res.kind)],
+                      for O, o, f, k in zip(Om, res.omega, res.f, res.kind, strict=True)],
         })
     return 0
 
@@ -202,14 +212,13 @@ def _spinning_modal(args, model, label, mesh_json, root):
     axis, omega, kinds = tuple(res.axis), res.omega, res.kind
     if not root:
         return 0
-    w0 = model.omega_transverse
     from_file = isinstance(args.mesh, str)
     through = ("its centroid" if not model.fixed_mask.any() else "the origin")
     print(f"{model.element.name}, {label}, {_supports(model.bc, args.set_bc, from_file)}, spinning at {W:g} rad/s "
           f"about the normal through {through} ({'without' if args.no_coriolis else 'with'} Coriolis), seen in the "
           f"turning frame: {model.n_free} free dofs, {res.rigid_modes} rigid modes"
           + ("" if from_file else " (Omega = omega / omega_0 of the plate at rest)"))
-    print(_modes_table(zip(omega / w0, omega, omega / (2 * np.pi), kinds), normalized=not from_file))
+    print(_modes_table(zip(_normalized(model, omega, kinds), omega, omega / (2 * np.pi), kinds), normalized=not from_file))
     if args.json:
         write_json(args.json, {
             "element": model.element.name, "options": model.element_options, "bc": model.bc, "mesh": mesh_json,

@@ -52,6 +52,7 @@ import numpy as np
 
 from ..io import write_json
 from .convergence import CONVERGENCE_ELEMENTS, ELEMENT_LABELS, convergence_data, convergence_figure
+from .normalization import Omega
 
 #: the boundary conditions of the convergence study, a figure each
 CONVERGENCE_BCS = ("FFFF", "SSSS", "CCCC")
@@ -245,7 +246,7 @@ def canonical_modes(model, n_modes: int, kind: str) -> ModeSet:
     from ..analysis.modal import ModalSettings, modal
 
     res = modal(model, ModalSettings(n_modes=n_modes, kind=kind))
-    Om = np.asarray(res.Omega, float)
+    Om = np.asarray(Omega(model, res), float)
     shapes = np.array(res.shapes, float)
     maps = mirror_maps(model.mesh.nodes, model.mesh.cells)
     i = 0

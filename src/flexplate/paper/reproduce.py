@@ -26,6 +26,7 @@ from ..progress import Progress
 from . import load_tables
 from .cases import PAPER_THICKNESS, cantilever, paper_mesh, tangential_director_fixed
 from .hotint import RUNS as HOTINT_RUNS
+from .normalization import Omega, omega0, omega_n
 
 #: paper column label -> flexplate element name
 ELEMENT_OF_COLUMN = {"SPACAR": "dkt-spacar", "ANCFtp": "ancf-tp", "ANCFfp": "ancf-fp"}
@@ -224,10 +225,7 @@ def modal_column(element: str, n: int, bc: str, subproblem: str, n_modes: int = 
         extra_stiffness = stiffness_correction(model, numdiffepsi, gauss=hotint_gauss or GAUSS)
     res = modal(model, ModalSettings(n_modes=n_modes, kind=kind if classified else None),
                 extra_stiffness=extra_stiffness)
-    if classified:
-        om = res.Omega
-    else:
-        om = res.omega / (model.omega_inplane if kind == "inplane" else model.omega_transverse)
+    om = Omega(model, res) if classified else res.omega / (omega_n(model) if kind == "inplane" else omega0(model))
     vals = [float(v) for v in om] + [None] * (n_modes - len(om))
     return vals, model
 

@@ -134,11 +134,10 @@ class RitzResult:
             )
         if min(E, rho, h, a) <= 0:
             raise ValueError("E, rho, h and a must be positive")
-        if self.kind == "transverse":
-            D = E * h**3 / (12.0 * (1.0 - nu**2))
-            ref = math.pi**2 * math.sqrt(D / (rho * h * a**4))
-        else:
-            ref = math.sqrt(E / (rho * a**2 * (1.0 - nu**2)))
+        from ..material import Material, Section
+
+        sec = Section(Material(E=E, nu=nu, rho=rho), h)
+        ref = sec.bending_frequency(a) if self.kind == "transverse" else sec.material.membrane_frequency(a)
         return np.asarray(self.Omega) * ref
 
     def f(self, E: float, nu: float, rho: float, h: float, a: float) -> np.ndarray:

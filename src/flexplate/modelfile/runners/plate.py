@@ -22,11 +22,10 @@ def _run_modal(spec, a, model, out, prog):
         return _run_spinning_modal(spec, a, model, out, prog, spin, kind, s)
     with prog.during("modal solve"):
         res = modal(model, ModalSettings(kind=kind, **s))
-    modes = [{"Omega": float(O), "omega": float(o), "f": float(f), "kind": k}
-             for O, o, f, k in zip(res.Omega, res.omega, res.f, res.kind)]
+    modes = [{"omega": float(o), "f": float(f), "kind": k} for o, f, k in zip(res.omega, res.f, res.kind, strict=True)]
     doc = {**_header(spec, a, model), "rigid_modes": res.rigid_modes, "modes": modes}
-    files = _write(out, a, doc, lambda: _csv([(i + 1, m["omega"], m["f"], m["Omega"], m["kind"])
-                                             for i, m in enumerate(modes)], ["mode", "omega", "f", "Omega", "kind"]),
+    files = _write(out, a, doc, lambda: _csv([(i + 1, m["omega"], m["f"], m["kind"])
+                                             for i, m in enumerate(modes)], ["mode", "omega", "f", "kind"]),
                    lambda p, fmt: [vtk.write_modes(p, model, res.shapes, fmt, values=res.f)])
     lines = [f"{a.name}: {model.element.name}, {spec.mesh.n_cells} {spec.mesh.cell_type}s, {model.n_free} free dofs, "
              f"{res.rigid_modes} rigid modes"]
