@@ -201,7 +201,8 @@ def test_congruent_cells_are_not_used_off_the_reference(section):
     q = m.q0.copy()
     rng = np.random.default_rng(3)
     q[np.arange(tri.n_nodes) * 6 + 3] += 0.3 * rng.standard_normal(tri.n_nodes)  # turn the nodes about x
-    q = el.rebase(q)  # the turns go into the frames: now node by node different
+    q, frames = el.rebase(q)  # the turns go into the frames: now node by node different
+    el.set_state(frames)
     turned = m.stiffness()  # at q = None: the reference coordinates, but in the new frames
     assert abs(turned - ref).max() > 1e-3 * abs(ref).max()
     slow = Model(tri, "dkt-spacar", section, "FFFF", "full", congruent_cells=False)

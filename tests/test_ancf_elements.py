@@ -362,12 +362,12 @@ def test_nl_variant_has_no_poisson_thickness_locking():
 
 @pytest.mark.parametrize("name", ["ancf-tp", "ancf-fp"])
 def test_rigid_rates_closed_form_equals_differences_of_the_rigid_transform(name, rng):
-    from flexplate.elements.base import Element, element_class
+    from flexplate.elements.base import RigidMotionsFromTransform, element_class
 
     el = element_class(name)(rectangle_quads(2), Section(Material(1.0, 0.3, 1.0), 0.01))
     q = el.initial_coordinates() + rng.normal(size=el.n_dofs)
     args = (q, (0.3, -1.1, 0.7), (0.1, 0.2, -0.3), (0.5, 0.1, 0.2))
-    np.testing.assert_allclose(el.rigid_rates(*args), Element.rigid_rates(el, *args), atol=1e-7)
+    np.testing.assert_allclose(el.rigid_rates(*args), RigidMotionsFromTransform.rigid_rates(el, *args), atol=1e-7)
 
 
 def test_curvature_variants_agree_about_the_flat_plate_and_differ_under_stretch():

@@ -205,7 +205,7 @@ def test_rotation_derivatives_match_finite_differences(rng):
 def test_rigid_rates_closed_form_equals_differences_of_the_rigid_transform(rng):
     """psi_dot = J_r(psi)^-1 R^T omega against central differences of rigid_transform
     (random base frames, rotation vectors up to 3 rad, where logmap has one branch)."""
-    from flexplate.elements.base import Element
+    from flexplate.elements.base import RigidMotionsFromTransform
 
     el = DKTSpacar(rectangle_triangles(2), Section(Material(1.0, 0.3, 1.0), 0.1))
     q = el.initial_coordinates().reshape(-1, 6)
@@ -214,4 +214,4 @@ def test_rigid_rates_closed_form_equals_differences_of_the_rigid_transform(rng):
     q[:, :3] += rng.normal(size=(len(q), 3))
     el.frames = expmap(rng.normal(size=(len(q), 3)))
     args = (q.ravel(), (0.3, -1.1, 0.7), (0.1, 0.2, -0.3), (0.5, 0.1, 0.2))
-    np.testing.assert_allclose(el.rigid_rates(*args), Element.rigid_rates(el, *args), atol=1e-7)
+    np.testing.assert_allclose(el.rigid_rates(*args), RigidMotionsFromTransform.rigid_rates(el, *args), atol=1e-7)

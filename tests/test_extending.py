@@ -13,13 +13,14 @@ import pytest
 from flexplate.analysis.modal import ModalSettings, modal
 from flexplate.analysis.static import linear_static
 from flexplate.elements import ELEMENTS, Element, element_class, register
+from flexplate.elements.base import RigidMotionsFromTransform
 from flexplate.loads import EdgeLoad, evaluate_loads
 from flexplate.material import Material, Section
 from flexplate.mesh import rectangle_quads, rectangle_triangles
 from flexplate.model import Model
 
 
-class ToyMembrane(Element):
+class ToyMembrane(RigidMotionsFromTransform, Element):
     """Constant-strain triangle, membrane only (three translations per node, z without stiffness).
 
     ::
@@ -226,3 +227,37 @@ def test_a_weld_on_an_element_without_rotations_or_slopes_is_refused():
     hub = RigidBody(1.0, (0.1, 0.1, 0.1), (0.0, 0.0, 0.0))
     with pytest.raises(InputError, match="has neither rotation coordinates nor slopes"):
         Multibody(plate, [hub], [Fixed(0, 0)])
+
+
+def test_capabilities_are_declared_and_an_element_without_one_is_refused_in_one_line():
+    """Rigid kinematics and loads are protocols: the built-in elements declare them (pressure
+    only the DKTs), the toy takes its rigid motions from the mixin, and an element without
+    rigid kinematics (the toy's methods on a bare Element) is refused by the free-part check of
+    a static solve with the protocol's name, not an AttributeError."""
+    from flexplate.elements.base import Loadable, PressureLoads, RigidKinematics, capable
+    from flexplate.errors import InputError
+    from flexplate.loads import Pressure
+
+    assert {"ancf-tp", "ancf-fp", "ancf-fp-nl", "dkt-spacar", "dkt-batoz", "toy-cst"} <= set(capable(RigidKinematics))
+    assert set(capable(Loadable)) >= {"ancf-tp", "ancf-fp", "dkt-spacar", "dkt-batoz", "toy-cst"}
+    assert capable(PressureLoads) == ["dkt-batoz", "dkt-spacar"]
+    plate = Model(rectangle_triangles(2, pattern="diamond"), "dkt-spacar", SEC, "CFFF")
+    f, _ = evaluate_loads(plate, [Pressure(2.0)], plate.q0)
+    assert abs(f.reshape(-1, 6)[:, 2].sum()) == pytest.approx(2.0, rel=1e-12)  # p times the 1 m^2 plate
+    quads = Model(rectangle_quads(2), "ancf-tp", SEC, "CFFF")
+    with pytest.raises(InputError, match=r"does not provide PressureLoads \(pressure loads\); allowed: .*dkt-spacar"):
+        evaluate_loads(quads, [Pressure(2.0)], quads.q0)
+
+    def init(self, mesh, section):  # the toy's arrays, on an Element without the mixin
+        self.__dict__.update(ToyMembrane(mesh, section).__dict__)
+
+    body = {k: v for k, v in ToyMembrane.__dict__.items() if k not in ("__dict__", "__weakref__", "__init__")}
+    bare = type("ToyBare", (Element,), body | {"name": "toy-bare", "__init__": init})
+    assert not isinstance(bare, RigidKinematics) and isinstance(ToyMembrane, RigidKinematics)
+    register(bare)
+    try:
+        model = Model(rectangle_triangles(2, pattern="diamond"), "toy-bare", SEC, "FFFF", "inplane")
+        with pytest.raises(InputError, match=r"'toy-bare' does not provide RigidKinematics"):
+            linear_static(model, np.ones(model.n_dofs))
+    finally:
+        ELEMENTS.pop("toy-bare", None)

@@ -38,9 +38,9 @@ def test_a_rigid_rotation_is_the_same_rotation_at_every_node(element):
     np.testing.assert_allclose(rq, logmap(Q @ expmap(r)), atol=1e-12)
     # the same state after the element's frames are re-based to it (its rotation coordinates zeroed)
     keep = el.state()
-    qb = el.rebase(q)
-    np.testing.assert_allclose(node_rotations(model, qb, el.state()), r, atol=1e-12)
-    el.set_state(keep)
+    qb, frames = el.rebase(q)
+    np.testing.assert_array_equal(el.state(), keep)  # rebase returns the new frames, the kernel keeps its own
+    np.testing.assert_allclose(node_rotations(model, qb, frames), r, atol=1e-12)
 
 
 @pytest.mark.parametrize("element, tol", [("dkt-batoz", 1e-3), ("dkt-spacar", 2e-2)])

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .elements.base import NodeRotations
+from .elements.base import Loadable, NodeRotations, PressureLoads, require
 from .errors import InputError
 
 
@@ -66,7 +66,8 @@ class EdgeLoad:
 
     def evaluate(self, model, q):
         """``(f, K)``: the generalized load (n_dofs,) at ``q`` and ``df/dq`` (None for a dead load)."""
-        return model.kernel.edge_load(model.mesh.node_set(self.edge), self.force, self.moment), None
+        el = require(model.kernel, Loadable, "edge loads")
+        return el.edge_load(model.mesh.node_set(self.edge), self.force, self.moment), None
 
 
 @dataclass(frozen=True)
@@ -163,6 +164,7 @@ class Pressure:
 
     def evaluate(self, model, q):
         """``(f, K)``: the generalized load (n_dofs,) at ``q`` and ``df/dq`` (None for a dead load)."""
+        require(model.layout, PressureLoads, "pressure loads")
         return model.assemble_cells(q, lambda el, qc: el.pressure_force(qc, self.p))
 
 

@@ -13,7 +13,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from .elements.base import NodeRotations
+from .elements.base import NodeRotations, RigidKinematics, require
 from .loads import evaluate_loads
 from .model import Model
 
@@ -48,7 +48,7 @@ class Problem(Protocol):
 
 def rigid_velocity(model: Model, q, omega, v_origin=(0.0, 0.0, 0.0), origin=(0.0, 0.0, 0.0)):
     """Coordinate velocity of the rigid motion ``v = v_origin + omega x (x - origin)`` at ``q``."""
-    return model.kernel.rigid_rates(q, omega, v_origin, origin)
+    return require(model.kernel, RigidKinematics, "rigid velocities").rigid_rates(q, omega, v_origin, origin)
 
 
 def momenta(model: Model, q, v, M=None):
@@ -204,5 +204,6 @@ def _rebase(el, q, v, a, abar, rot):
         g, _ = moment_to_generalized(psi, w, follower=False)
         V[:, list(rot)] = g + (corr if k > 0 else 0.0)
         new.append(V.ravel())
-    q = el.rebase(q)
+    q, frames = el.rebase(q)
+    el.set_state(frames)
     return q, new[0], new[1], new[2]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..elements.base import NodeRotations
 from ..loads import evaluate_loads
 from ..model import Model
 from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
@@ -43,7 +44,14 @@ class _Problem:
         return factorize(K, solver, NEWTON_SYMMETRIZE_RTOL)(r)
 
     def rebase(self, q):
-        return self.model.kernel.rebase(q)
+        """The configuration re-based to new nodal frames, which the kernel takes on (elements
+        with rotation coordinates); ``q`` itself for the others."""
+        el = self.model.kernel
+        if not isinstance(el, NodeRotations):
+            return q
+        q, frames = el.rebase(q)
+        el.set_state(frames)
+        return q
 
     def state(self):
         return self.model.kernel.state()

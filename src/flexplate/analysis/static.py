@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from ..elements.base import RigidKinematics, require
 from ..errors import SingularModelError
 from ..model import Model
 from ..solvers import factorize, resolve
@@ -25,7 +26,7 @@ def rigid_null_combinations(R: np.ndarray, fixed_mask: np.ndarray, tol: float = 
 def plate_axes_rigid_motions(model: Model) -> np.ndarray:
     """The six unit rigid motions (plate axes, rows) as components in plate axes, where
     ``fixed_mask`` names the fixed coordinates."""
-    R = model.layout.rigid_motions()  # (6, n_dofs), global components
+    R = require(model.layout, RigidKinematics, "the rigid motions of its supports").rigid_motions()  # (6, n_dofs), global
     R = model.reduction.to_plate(R.T).T
     return R / np.linalg.norm(R, axis=1, keepdims=True)
 
@@ -78,7 +79,7 @@ def unrestrained_parts(model: Model, tol: float = 1e-8, load=None) -> list[tuple
     rigid motion free, a loaded one never."""
     f = None if load is None else model.reduction.to_plate(np.asarray(load, float))
     mesh = model.mesh
-    R = model.reduction.to_plate(model.layout.rigid_motions().T).T  # about the mesh centre
+    R = model.reduction.to_plate(require(model.layout, RigidKinematics, "the rigid motions of its parts").rigid_motions().T).T
     c = mesh.nodes.mean(axis=0)
     nd = model.layout.n_dofs_per_node
     parts = connected_parts(mesh)

@@ -17,7 +17,7 @@ node-major: ``q[node * n + k]`` is coordinate ``dof_names[k]`` of ``node``.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import ClassVar, Protocol, runtime_checkable
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -156,16 +156,6 @@ class Element(ABC):
         """Velocity-quadratic inertia forces per cell (zero for a constant mass)."""
         return np.zeros(self.cell_dofs.shape)
 
-    def rebase(self, q: np.ndarray) -> np.ndarray:
-        """Absorb the current rotations into the element's reference frames.
-
-        Elements with rotation coordinates (the DKT) re-base their nodal
-        frames to the current orientation and return ``q`` with zero rotation
-        coordinates, so that rotation increments and the drilling constraint
-        always refer to the current triad. Others return ``q`` unchanged.
-        """
-        return q
-
     def state(self):
         """Extra configuration state beyond ``q`` (the DKT's nodal frames), or None."""
         return None
@@ -204,28 +194,6 @@ class Element(ABC):
         """d(convective force)/dv per cell, or None when the mass is constant."""
         return None
 
-    def pressure_force(self, q: np.ndarray, p: float) -> tuple[np.ndarray, np.ndarray]:
-        """Follower pressure ``p`` [Pa] on the deformed mid-surface (along its normal):
-        force per cell and its q-derivative."""
-        from ..errors import InputError
-
-        raise InputError(f"element {self.name!r} does not provide pressure loads")
-
-
-    @abstractmethod
-    def edge_load(self, nodes: np.ndarray, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0)) -> np.ndarray:
-        """Global load vector of a uniform line load along a straight edge.
-
-        Parameters
-        ----------
-        nodes : int array
-            The edge's nodes, in order along the edge.
-        force : (3,) float
-            Force per unit length in plate axes [N/m].
-        moment : (3,) float
-            Moment per unit length about the plate axes [N m/m].
-        """
-
     @abstractmethod
     def node_slopes(self, q: np.ndarray) -> np.ndarray:
         """Transverse slopes (dw/dx, dw/dy) at the nodes, (n_nodes, 2), in plate axes."""
@@ -233,30 +201,6 @@ class Element(ABC):
     @abstractmethod
     def linear_slopes(self, dq: np.ndarray) -> np.ndarray:
         """Slopes (dw/dx, dw/dy), (n_nodes, 2), of a small increment ``dq`` about the reference state."""
-
-    @abstractmethod
-    def rigid_transform(self, q: np.ndarray, Q: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """Coordinates after the rigid motion ``x -> Q x + t`` of configuration ``q``."""
-
-    def rigid_rates(self, q: np.ndarray, omega, v_origin=(0.0, 0.0, 0.0), origin=(0.0, 0.0, 0.0),
-                    eps: float = 1e-7) -> np.ndarray:
-        """Coordinate rates of the rigid motion ``v = v_origin + omega x (x - origin)`` at
-        ``q`` (central differences of :meth:`rigid_transform`; elements override it
-        with the closed form)."""
-        from ..rotations import expmap
-
-        omega = np.asarray(omega, float)
-        c = np.asarray(origin, float)
-        Qp, Qm = expmap((omega * eps)[None])[0], expmap((-omega * eps)[None])[0]
-        vt = np.asarray(v_origin, float) * eps
-        qp = self.rigid_transform(q, Qp, c - Qp @ c + vt)
-        qm = self.rigid_transform(q, Qm, c - Qm @ c - vt)
-        return (qp - qm) / (2 * eps)
-
-    def rigid_configuration(self, Q: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """The reference configuration after the rigid motion ``x -> Q x + t``, as
-        coordinates of the element's current state (prescribed rigid motion)."""
-        return self.rigid_transform(self.initial_coordinates(), Q, t)
 
     def field_quadratic(self, q: np.ndarray, P: np.ndarray):
         """``V = 1/2 int rho x^T P x dV`` (P a symmetric 3x3) per cell with its gradient
@@ -287,16 +231,6 @@ class Element(ABC):
 
         return 2.0 * self.field_quadratic(q, skew(np.asarray(omega, dtype=float)))[2]
 
-    def rigid_motions(self) -> np.ndarray:
-        """The six infinitesimal rigid motions (translations along, rotations about the
-        plate axes through the centre) at the reference configuration, (6, n_dofs).
-        Needs only the mesh (no per-cell data: a chunked model's ``layout`` will do)."""
-        q0 = self.initial_coordinates()
-        c = self.mesh.points.mean(axis=0)
-        zero = np.zeros(3)
-        return np.array([self.rigid_rates(q0, zero, e) for e in self.mesh.frame.T]
-                        + [self.rigid_rates(q0, e, zero, c) for e in self.mesh.frame.T])
-
     def node_translations(self, q: np.ndarray) -> np.ndarray:
         """Node positions (n_nodes, 3) contained in the coordinates ``q``."""
         q = np.asarray(q, dtype=float).reshape(self.mesh.n_nodes, self.n_dofs_per_node)
@@ -306,7 +240,7 @@ class Element(ABC):
 @runtime_checkable
 class NodeRotations(Protocol):
     """Elements whose nodes carry rotation coordinates (the DKT's psi_x, psi_y, psi_z about nodal
-    frames that :meth:`Element.rebase` moves between steps); the others (ANCF) carry slopes.
+    frames that :meth:`rebase` moves between steps); the others (ANCF) carry slopes.
 
     ``isinstance(element_or_class, NodeRotations)`` is how analyses, loads and joints ask."""
 
@@ -320,8 +254,17 @@ class NodeRotations(Protocol):
         """Drilling angle per cell node (n_cells, 3) [rad]: the rotation of the nodal frame about
         the normal relative to the cell's own rotation."""
 
+    def rebase(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """``(q', frames')``: the current rotations absorbed into new nodal frames, ``q'`` with
+        zero rotation coordinates, so that rotation increments and the drilling constraint refer
+        to the current triads. The element is unchanged: its frames become ``frames'`` only
+        when the caller passes them to :meth:`set_state` (the analyses' systems do)."""
+
+    def state(self):
+        """The nodal frames the kernels evaluate at, (n_nodes, 3, 3)."""
+
     def set_state(self, state) -> None:
-        """Restore the nodal frames (what ``state()`` returned)."""
+        """Restore the nodal frames (what ``state()`` or ``rebase`` returned)."""
 
 
 @runtime_checkable
@@ -371,6 +314,108 @@ class SolidSection(Protocol):
         reference axes; the points' distances z (nz,) from the mid-surface and thickness
         weights dz (nz,) [m]; their in-plane areas (n, P2) [m^2] and reference positions
         (n, P2, 2)."""
+
+
+@runtime_checkable
+class RigidKinematics(Protocol):
+    """Elements that know their rigid motions: what mechanism detection (unrestrained parts),
+    the rigid modes of modal analysis, spinning frames, prescribed rigid motion, joints'
+    reactions and the frame-invariance tests use. :class:`RigidMotionsFromTransform` gives
+    the last three from ``rigid_transform``."""
+
+    def rigid_transform(self, q: np.ndarray, Q: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Coordinates after the rigid motion ``x -> Q x + t`` of configuration ``q``."""
+
+    def rigid_rates(self, q: np.ndarray, omega, v_origin=(0.0, 0.0, 0.0), origin=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """Coordinate rates of the rigid motion ``v = v_origin + omega x (x - origin)`` at ``q``."""
+
+    def rigid_configuration(self, Q: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """The reference configuration after ``x -> Q x + t``, in the element's current state."""
+
+    def rigid_motions(self) -> np.ndarray:
+        """The six infinitesimal rigid motions at the reference, (6, n_dofs)."""
+
+
+class RigidMotionsFromTransform:
+    """:class:`RigidKinematics` from a ``rigid_transform`` of the element's own (a mixin placed
+    before :class:`Element`): the rates by central differences, the configuration and the six
+    unit motions from them. Elements override what they have in closed form."""
+
+    # ``self: Any``: a mixin of an Element that has ``rigid_transform``, ``mesh`` and
+    # ``initial_coordinates``
+    def rigid_rates(self: Any, q: np.ndarray, omega, v_origin=(0.0, 0.0, 0.0), origin=(0.0, 0.0, 0.0),
+                    eps: float = 1e-7) -> np.ndarray:
+        """Coordinate rates of the rigid motion ``v = v_origin + omega x (x - origin)`` at
+        ``q`` (central differences of :meth:`rigid_transform`; elements override it
+        with the closed form)."""
+        from ..rotations import expmap
+
+        omega = np.asarray(omega, float)
+        c = np.asarray(origin, float)
+        Qp, Qm = expmap((omega * eps)[None])[0], expmap((-omega * eps)[None])[0]
+        vt = np.asarray(v_origin, float) * eps
+        qp = self.rigid_transform(q, Qp, c - Qp @ c + vt)
+        qm = self.rigid_transform(q, Qm, c - Qm @ c - vt)
+        return (qp - qm) / (2 * eps)
+
+    def rigid_configuration(self: Any, Q: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """The reference configuration after the rigid motion ``x -> Q x + t``, as
+        coordinates of the element's current state (prescribed rigid motion)."""
+        return self.rigid_transform(self.initial_coordinates(), Q, t)
+
+    def rigid_motions(self: Any) -> np.ndarray:
+        """The six infinitesimal rigid motions (translations along, rotations about the
+        plate axes through the centre) at the reference configuration, (6, n_dofs).
+        Needs only the mesh (no per-cell data: a chunked model's ``layout`` will do)."""
+        q0 = self.initial_coordinates()
+        c = self.mesh.points.mean(axis=0)
+        zero = np.zeros(3)
+        return np.array([self.rigid_rates(q0, zero, e) for e in self.mesh.frame.T]
+                        + [self.rigid_rates(q0, e, zero, c) for e in self.mesh.frame.T])
+
+
+@runtime_checkable
+class Loadable(Protocol):
+    """Elements that take line loads along their edges (``flexplate.loads.EdgeLoad``, the model
+    files' ``edge`` loads)."""
+
+    def edge_load(self, nodes: np.ndarray, force=(0.0, 0.0, 0.0), moment=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """Global load vector of a uniform line load along a straight edge.
+
+        Parameters
+        ----------
+        nodes : int array
+            The edge's nodes, in order along the edge.
+        force : (3,) float
+            Force per unit length in plate axes [N/m].
+        moment : (3,) float
+            Moment per unit length about the plate axes [N m/m].
+        """
+
+
+@runtime_checkable
+class PressureLoads(Protocol):
+    """Elements that take a follower pressure on their deformed mid-surface
+    (``flexplate.loads.Pressure``)."""
+
+    def pressure_force(self, q: np.ndarray, p: float) -> tuple[np.ndarray, np.ndarray]:
+        """Follower pressure ``p`` [Pa] along the deformed mid-surface normal: force per cell
+        and its q-derivative."""
+
+
+def require(element, capability, needed_for: str):
+    """``element`` (an instance or class) when it declares ``capability`` (a protocol of this
+    module); otherwise an :class:`~flexplate.errors.InputError` in one line naming both."""
+    if isinstance(element, capability):
+        return element
+    name = getattr(element, "name", type(element).__name__)
+    raise InputError(f"element {name!r} does not provide {capability.__name__} ({needed_for}); "
+                     f"allowed: the elements that do: {capable(capability)}")
+
+
+def capable(capability) -> list[str]:
+    """The registered element names that declare ``capability``."""
+    return sorted(n for n, c in ELEMENTS.items() if isinstance(c, capability) and n == c.name)
 
 
 ELEMENTS: dict[str, type[Element]] = {}

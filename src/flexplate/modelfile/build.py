@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..elements.base import NodeRotations
+from ..elements.base import Loadable, NodeRotations, require
 from ..errors import ElementMeshError, FlexplateError, InputError
 from .checks import _check_loads, _check_output_packages
 from .document import check_document
@@ -215,7 +215,7 @@ class _EdgeLoadOnNodes:
     moment: tuple
 
     def evaluate(self, model, q):
-        return model.kernel.edge_load(self.nodes, self.force, self.moment), None
+        return require(model.kernel, Loadable, "edge loads").edge_load(self.nodes, self.force, self.moment), None
 
 
 def build(spec: ModelSpec) -> ModelSpec:

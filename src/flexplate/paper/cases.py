@@ -12,6 +12,7 @@ from typing import Any, cast
 import numpy as np
 
 from ..analysis.static import linear_static
+from ..elements.base import Loadable, require
 from ..material import Material, Section
 from ..mesh import rectangle_quads, rectangle_triangles
 from ..model import EDGE_DIRECTION, Model
@@ -142,10 +143,10 @@ def cantilever(
     if moment_on != "slope":
         ancf.moment_on = moment_on
     if load == "moment":
-        f = el.edge_load(edge, moment=(0.0, -1.0, 0.0))
+        f = require(el, Loadable, "edge loads").edge_load(edge, moment=(0.0, -1.0, 0.0))
         M, F = 1.0, 0.0
     elif load == "force":
-        f = el.edge_load(edge, force=(0.0, 0.0, 1.0))
+        f = require(el, Loadable, "edge loads").edge_load(edge, force=(0.0, 0.0, 1.0))
         M, F = 0.0, 1.0
     else:
         raise InputError(f"load = {load!r} is not allowed; allowed: moment, force")

@@ -50,7 +50,7 @@ from functools import lru_cache
 import numpy as np
 
 from ...errors import InputError, MeshError
-from ..base import Element
+from ..base import Element, RigidMotionsFromTransform
 from .green import field_kernel
 
 #: exponents (p, q) of xi^p eta^q, in the order of the paper's list
@@ -232,7 +232,7 @@ def mapped_bilinear(maps: CellMaps, pts: np.ndarray, cells=slice(None)):
 
 
 # --- the shared element base ---------------------------------------------------------------------
-class ANCFPlate(Element):
+class ANCFPlate(RigidMotionsFromTransform, Element):
     """Common part of the ANCF plate elements: layout, mass, loads, slopes, rigid motions.
 
     Subclasses set ``slots`` (number of nodal vectors per node: 3 or 4) and

@@ -478,12 +478,14 @@ class DKTSpacar(DKTInertia, Element):
         return np.column_stack([-n[:, 0] / n[:, 2], -n[:, 1] / n[:, 2]])
 
     def rebase(self, q):
+        """``(q', frames')``: the frames turned by the rotation vectors, which ``q'`` zeroes
+        (``NodeRotations.rebase``; ``self.frames`` unchanged)."""
         from ...rotations import expmap
 
         x = np.array(q, dtype=float).reshape(-1, 6)
-        self.frames = self.frames @ expmap(x[:, 3:])
+        frames = self.frames @ expmap(x[:, 3:])
         x[:, 3:] = 0.0
-        return x.ravel()
+        return x.ravel(), frames
 
     def rigid_rates(self, q, omega, v_origin=(0.0, 0.0, 0.0), origin=(0.0, 0.0, 0.0)):
         """Closed form: positions ``v_origin + omega x (x - origin)``, rotation vectors
