@@ -216,16 +216,24 @@ def test_dynamics_hook_is_the_one_plug(monkeypatch, tmp_path):
         modelfile.load_text(text, "dyn.toml")
     calls = []
 
+    class Runner:  # a modelfile.runners.BlockRunner
+        def check(self, spec, a):
+            calls.append("checked")
+
+        def __call__(self, spec, a, out, prog):
+            calls.append(a.settings)
+            return {"name": a.name, "type": a.type, "files": []}
+
     def hook(doc, src, spec):
         assert doc["rigid_body"][0]["mass"] == 2.0
-        return lambda spec, a, out, prog: calls.append(a.settings) or {"name": a.name, "type": a.type, "files": []}
+        return Runner()
 
     from flexplate.modelfile import document
 
     monkeypatch.setattr(document, "dynamics_hook", hook)
     spec = modelfile.load_text(text, "dyn.toml")
     summary = modelfile.run(spec, tmp_path, quiet=True, echo=lambda s: None)
-    assert calls == [{"t_end": 1.0}] and [a["name"] for a in summary["analyses"]] == ["ssss", "swing"]
+    assert calls == ["checked", {"t_end": 1.0}] and [a["name"] for a in summary["analyses"]] == ["ssss", "swing"]
 
 
 def test_circle_geometry_without_gmsh_uses_meshgen(tmp_path):

@@ -244,9 +244,8 @@ def build(spec: ModelSpec) -> ModelSpec:
     spec.load_terms = _load_terms(spec)
     for a in spec.analyses:
         if a.type == "dynamic" or a.runner is not None:
-            check = getattr(a.runner, "check", None)
-            if check is not None:
-                check(spec, a)
+            if a.runner is not None:
+                a.runner.check(spec, a)
             continue
         _check_plate_block(spec, a)
     return spec

@@ -40,12 +40,12 @@ def dynamics_hook(doc: dict, src: Source, spec: ModelSpec):
     Called during validation (before anything is computed) when the document
     has ``[[rigid_body]]`` or ``[[joint]]`` tables or a ``type = "dynamic"``
     analysis block. It validates those tables (raising
-    ``src.error(key_path, message)``) and returns a runner
-    ``runner(spec, analysis: AnalysisSpec, out: Path, progress) -> dict``
-    (the summary of one dynamic block, with a ``"files"`` list; or
-    ``(summary, lines)``), which :func:`run` calls for every
-    ``type = "dynamic"`` block; a runner with a ``check(spec, analysis)``
-    method gets the model-level checks from :func:`build`.
+    ``src.error(key_path, message)``) and returns the :class:`~.runners.dynamic.DynamicRunner`
+    (a :class:`~.runners.BlockRunner`): :func:`build` calls its ``check(spec, analysis)``
+    (the model-level checks) and :func:`run` calls it,
+    ``runner(spec, analysis: AnalysisSpec, out: Path, progress) -> dict`` (the summary of
+    one dynamic block, with a ``"files"`` list; or ``(summary, lines)``), for every
+    ``type = "dynamic"`` block.
 
     Rigid bodies and joints act in every dynamic, nonlinear_static, static
     and modal block of the file (a ``flexplate.multibody.Multibody``). For
@@ -115,7 +115,7 @@ def check_document(doc: dict, src: Source, folder: Path | None = None) -> ModelS
     if multibody or any(isinstance(a, dict) and a.get("type") == "dynamic" for a in raw):
         runner = dynamics_hook(doc, src, spec)
     # the non-dynamic blocks of a file with rigid bodies and joints: the runner's (DynamicRunner.block)
-    blocks = getattr(runner, "block", None) if multibody else None
+    blocks = runner.block if multibody and runner is not None else None
     counts = _type_counts(raw)
     names: set[str] = set()
     for i, a in enumerate(raw):

@@ -19,6 +19,7 @@ ANALYSIS_TYPES = ("modal", "static", "nonlinear_static", "buckling", "dynamic")
 if TYPE_CHECKING:
     from ..material import Section
     from ..mesh import Mesh
+    from .runners import BlockRunner
 
 
 #: rigid bodies and joints (flexplate.multibody)
@@ -349,7 +350,7 @@ class AnalysisSpec:
     subproblem: str
     output: list
     settings: dict
-    runner: object = None  # dynamics: the callable returned by dynamics_hook
+    runner: BlockRunner | None = None  # the block's own runner (dynamic blocks, files with bodies and joints)
     #: the arrays of the state files besides the displacement (None: all of them)
     output_fields: tuple | None = None
 
