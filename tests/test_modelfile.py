@@ -216,7 +216,10 @@ def test_dynamics_hook_is_the_one_plug(monkeypatch, tmp_path):
         modelfile.load_text(text, "dyn.toml")
     calls = []
 
-    class Runner:  # a modelfile.runners.BlockRunner
+    class Runner:  # a modelfile.runners.HookRunner
+        def block(self, src, path, kind, settings, table):
+            return Runner()  # the runner of the file's other blocks (here the modal one)
+
         def check(self, spec, a):
             calls.append("checked")
 
@@ -233,7 +236,8 @@ def test_dynamics_hook_is_the_one_plug(monkeypatch, tmp_path):
     monkeypatch.setattr(document, "dynamics_hook", hook)
     spec = modelfile.load_text(text, "dyn.toml")
     summary = modelfile.run(spec, tmp_path, quiet=True, echo=lambda s: None)
-    assert calls == ["checked", {"t_end": 1.0}] and [a["name"] for a in summary["analyses"]] == ["ssss", "swing"]
+    assert calls[:2] == ["checked", "checked"] and calls[-1] == {"t_end": 1.0} and len(calls) == 4
+    assert [a["name"] for a in summary["analyses"]] == ["ssss", "swing"]
 
 
 def test_circle_geometry_without_gmsh_uses_meshgen(tmp_path):

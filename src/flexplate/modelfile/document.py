@@ -6,6 +6,7 @@ from pathlib import Path
 
 from .bodies import _joints, _rigid_bodies
 from .output import _name_clash
+from .runners import HookRunner
 from .runners.dynamic import DynamicRunner
 from .runners.multibody import MULTIBODY_BLOCK, _multibody_block_errors
 from .schema import (
@@ -34,7 +35,7 @@ from .schema import (
 from .source import Source
 
 
-def dynamics_hook(doc: dict, src: Source, spec: ModelSpec):
+def dynamics_hook(doc: dict, src: Source, spec: ModelSpec) -> HookRunner:
     """The one hook for rigid bodies, joints and dynamic analyses.
 
     Called during validation (before anything is computed) when the document

@@ -18,3 +18,12 @@ class BlockRunner(Protocol):
 
     def __call__(self, spec, a, out, progress) -> Any:
         """Run block ``a``: its summary (with a ``"files"`` list), or ``(summary, lines)``."""
+
+
+@runtime_checkable
+class HookRunner(BlockRunner, Protocol):
+    """What ``modelfile.document.dynamics_hook`` returns: the runner of the dynamic blocks, which
+    also gives the other blocks of a file with rigid bodies and joints theirs."""
+
+    def block(self, src, path, kind, settings, table) -> BlockRunner | None:
+        """The runner of a non-dynamic block (None: the plate-only analysis runs it)."""
