@@ -219,7 +219,11 @@ def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None, extra
         scale = 1.0 / np.sqrt(np.where(d > 0, d, 1.0))
         K, M = _scaled(K, scale), _scaled(M, scale)
     want = settings.n_modes
-    nev = min(n, want + 8)
+    # the rigid modes the supports admit come first; three more Lanczos vectors than wanted and
+    # rigid are enough (a kind filter of a full model, whose other modes interleave, keeps eight)
+    n_rigid = 0 if Z is None else Z[0].shape[1]
+    filtered = settings.kind is not None and model.subproblem == "full"
+    nev = min(n, want + (8 if filtered or distributed else n_rigid + 3))
     n_infinite = 0
     solve = None
     while True:
