@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..elements.base import DiscreteGradient, require
 from ..errors import DynamicsError, InputError
 from ..solvers import factorize
 from ..system import PlateSystem, _rebase, momenta, rigid_velocity  # noqa: F401  (re-exported)
@@ -42,6 +43,7 @@ from .alpha_step import (
     _step,
 )
 from .checkpoint import _load_checkpoint, _save_checkpoint
+from .em_step import em_step
 from .energy_balance import EnergyMonitor
 
 
@@ -114,6 +116,13 @@ class DynamicSettings:
         and 1.8e-3 (DKT) against 4.0e-4 by full Newton (32 steps: the same 1.1e-4 for both).
     contraction : float
         Modified Newton: the largest residual ratio of two iterations that keeps the matrix.
+    scheme : str
+        ``"generalized-alpha"`` (the default; ``method``, ``rho_inf``, ``predictor`` and ``newton``
+        apply to it) or ``"energy-momentum"``: the midpoint rule with the discrete gradient of the
+        strain energy (``analysis.em_step``), which keeps the energy and the linear and angular
+        momentum of a free motion to the Newton tolerance at any step size, and the joints' rows
+        exactly. For elements of constant mass with a discrete gradient (ancf-tp); without
+        numerical dissipation, so the modes a step does not resolve keep their energy (bounded).
     """
 
     dt: float
@@ -132,6 +141,7 @@ class DynamicSettings:
     predictor: str = "acceleration"
     newton: str = "full"
     contraction: float = 0.5
+    scheme: str = "generalized-alpha"
 
     def __post_init__(self):
         for name in ("energy_tol", "energy_step_tol", "velocity_tol"):
@@ -151,6 +161,8 @@ class DynamicSettings:
             raise InputError(f"newton = {self.newton!r} is not allowed; allowed: modified, full")
         if not (isinstance(self.contraction, (int, float)) and 0.0 < self.contraction < 1.0):
             raise InputError(f"contraction = {self.contraction!r} is not allowed; allowed: 0 < contraction < 1")
+        if self.scheme not in ("generalized-alpha", "energy-momentum"):
+            raise InputError(f"scheme = {self.scheme!r} is not allowed; allowed: generalized-alpha, energy-momentum")
         if self.method not in ("generalized-alpha", "newmark"):
             raise InputError(f"method = {self.method!r} is not allowed; allowed: generalized-alpha, newmark")
 
@@ -256,6 +268,8 @@ def integrate(
         checkpoint whose tag differs (another model's), with a clear error.
     """
     sysm = _plate_system(model, settings, loads, gravity, load_factor)
+    if settings.scheme == "energy-momentum":
+        require(sysm.model.layout, DiscreteGradient, "the energy-momentum scheme")
     red = sysm.reduction
     if q0 is None and sysm.reference_state() is not None:
         # from the reference: the element's reference state too (an earlier analysis of the
@@ -271,7 +285,7 @@ def integrate(
     v, a, r0, mu = _initial_state(sysm, red, settings, q, v, a, M)
     abar = a.copy()
     res = DynamicResult(system=sysm)
-    mon = EnergyMonitor(sysm, settings, q, v, M, red.support_power(r0, v), res)
+    mon = EnergyMonitor(sysm, settings, q, v, M, red.support_power(r0, v), res, settings.scheme == "energy-momentum")
     record = _Recorder(res, sysm, mon, settings.save_every)
     record(t, q, v, a, M, 0, mu)
     n_steps = int(round(settings.t_end / settings.dt))
@@ -384,15 +398,12 @@ def _grid_step(sysm, red, prescribe, mon, settings: DynamicSettings, coef, jac, 
     iters = 0
     while t < t_target - 1e-12 * dt:
         h = min(h, t_target - t)
-        out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings, jac)
-        if out is None and jac.kept:
-            # the kept matrix may have been too far from the tangent: once more by full Newton
-            # (from the same first guess a fresh tangent each iteration keeps to the root that
-            # full Newton finds; a modified iteration from there may wander to another one)
-            jac.clear()
-            out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings, jac, full=True)
-        if out is not None:
-            out = _on_velocity_constraint(sysm, red, out, settings.velocity_tol)
+        if settings.scheme == "energy-momentum":
+            # the joints' rows hold on the positions, and the scheme keeps their forces workless:
+            # no velocity projection (it would take energy out)
+            out = em_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings)
+        else:
+            out = _generalized_alpha_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings, jac)
         why = (sysm.last_failure or "Newton did not converge") if out is None else mon.try_accept(out, t + h, h)
         if why is not None:
             sysm.last_failure = None
@@ -406,6 +417,21 @@ def _grid_step(sysm, red, prescribe, mon, settings: DynamicSettings, coef, jac, 
         q, v, a, abar = sysm.rebase(qn, vn, an, abn)
         mon.accept()
     return t_target, q, v, a, abar, iters, mu
+
+
+def _generalized_alpha_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings: DynamicSettings, jac):
+    """One generalized-alpha step (retried by full Newton when a kept matrix failed), its
+    velocity projected onto the joints' velocity constraint; None when it failed."""
+    out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings, jac)
+    if out is None and jac.kept:
+        # the kept matrix may have been too far from the tangent: once more by full Newton
+        # (from the same first guess a fresh tangent each iteration keeps to the root that
+        # full Newton finds; a modified iteration from there may wander to another one)
+        jac.clear()
+        out = _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings, jac, full=True)
+    if out is not None:
+        out = _on_velocity_constraint(sysm, red, out, settings.velocity_tol)
+    return out
 
 
 def _check_energy(mon, settings: DynamicSettings, t, res) -> None:

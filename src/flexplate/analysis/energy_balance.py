@@ -10,14 +10,19 @@ import numpy as np
 class EnergyMonitor:
     """The energy balance of a run: ``E = T + V_strain + V_gravity`` against the work ``W`` of
     the loads, the supports (reaction times velocity on the fixed coordinates) and the
-    damping, integrated by the trapezoidal rule over each step."""
+    damping, integrated by the trapezoidal rule over each step.
 
-    def __init__(self, sysm, settings, q, v, M, p_support, res):
+    ``step_work``: the steps give the supports' work over the step itself (the energy-momentum
+    scheme's reactions are the step's mean ones, their power belongs to its mid time), in the
+    place of the supports' power at the step's end."""
+
+    def __init__(self, sysm, settings, q, v, M, p_support, res, step_work: bool = False):
         self.sysm, self.s = sysm, settings
+        self.step_work = step_work
         self.E = self._energies(q, v, M)
         self.E0 = sum(self.E)
         self.Vg0 = self.E[2]
-        self.P = sysm.load_power(q, v, 0.0) + p_support
+        self.P = sysm.load_power(q, v, 0.0) + (0.0 if step_work else p_support)
         self.W = 0.0
         self.scale = self._scale(self.E, 0.0)
         self._pending = None
@@ -33,8 +38,8 @@ class EnergyMonitor:
         """None if the step's energy is plausible (then ``accept`` keeps it), else why not."""
         qn, vn, _, _, _, Mn, p_support, *_ = out
         E = self._energies(qn, vn, Mn)
-        P = self.sysm.load_power(qn, vn, t1) + p_support
-        W = self.W + 0.5 * (self.P + P) * h
+        P = self.sysm.load_power(qn, vn, t1) + (0.0 if self.step_work else p_support)
+        W = self.W + 0.5 * (self.P + P) * h + (p_support if self.step_work else 0.0)
         gain = (sum(E) - sum(self.E)) - (W - self.W)
         # a spurious root creates energy out of nothing: most of the step's energy flow, and far
         # more than the run's energy so far (measured on a flapping plate pendulum: 9.4 times the

@@ -375,6 +375,17 @@ class RigidMotionsFromTransform:
 
 
 @runtime_checkable
+class DiscreteGradient(Protocol):
+    """Elements of constant mass whose internal force has a discrete gradient: the energy-momentum
+    scheme (``DynamicSettings(scheme="energy-momentum")``) uses it."""
+
+    def discrete_gradient(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """Per cell (n_cells, k): a force ``f`` with ``sum_cells f . (q1 - q0) = V(q1) - V(q0)``
+        (the strain energy V), orthogonal to the rigid motions of ``(q0 + q1) / 2``, equal to the
+        internal force at ``q`` when ``q0 = q1 = q``."""
+
+
+@runtime_checkable
 class Loadable(Protocol):
     """Elements that take line loads along their edges (``flexplate.loads.EdgeLoad``, the model
     files' ``edge`` loads)."""

@@ -223,6 +223,19 @@ class Multibody(PlateSystem):
         pad = lambda A: None if A is None else sp.block_diag([A, sp.csr_matrix((nb, nb))], format="csr")  # noqa
         return f, K, pad(Ct)
 
+    def mean_forces(self, q0, q1, v0, v1, t, want_tangent):
+        """``PlateSystem.mean_forces`` of the plate, with the bodies' weight (constant: exact)."""
+        n = self.n_plate
+        f, S = super().mean_forces(q0[:n], q1[:n], v0[:n], v1[:n], t, want_tangent)
+        nb = 12 * len(self.bodies)
+        fb = np.zeros(nb)
+        if self.gravity is not None:
+            for k, b in enumerate(self.bodies):
+                fb[12 * k : 12 * k + 3] = -self.lam_t(t) * b.mass * np.asarray(self.gravity)
+        if S is not None:
+            S = sp.block_diag([S, sp.csr_matrix((nb, nb))], format="csr")
+        return np.concatenate([f, fb]), S
+
     def gyroscopic(self, q=None):
         """The Coriolis matrix of plate and bodies in the frame of ``spin`` (antisymmetric):
         the plate's ``Model.gyroscopic``, each body's ``2 diag(m, T1, T2, T3) (x) [Omega x]``."""

@@ -140,6 +140,15 @@ class ANCFThinPlate(ANCFPlate):
         pts = self.maps.centre[:, None, :] + np.einsum("nak,pk->npa", self.maps.J, self.points)
         return eps[..., :3], eps[..., 3:], self.weights, pts
 
+    def discrete_gradient(self, q0, q1):
+        """``DiscreteGradient``: the cells' internal forces (n_cells, 36) of the energy-momentum
+        scheme between ``q0`` and ``q1`` (``elements.ancf.gram``): ``f . (q1 - q0)`` is the change
+        of the strain energy, and ``f`` is orthogonal to the rigid motions of the mean state."""
+        from .gram import discrete_gradient
+
+        return discrete_gradient(self.Phi, self._vectors(q0), self._vectors(q1), self.weights, self.D_membrane,
+                                 self.D_bending, float(self.power))
+
     # -- energy, force, tangent ---------------------------------------------------------------
     def _kernel(self, q, want_tangent=True):
         if compiled.enabled():

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...elements.base import NodeRotations
+from ...elements.base import DiscreteGradient, NodeRotations, capable
 from ...errors import AnalysisFailure, ElementMeshError, FlexplateError, InputError
 from ..bodies import _nearest_nodes
 from ..checks import _check_loads, _check_output_packages
@@ -51,6 +51,11 @@ class DynamicRunner:
         if s["method"] == "newmark" and s["rho_inf"] is not None:
             raise src.error(f"{p}.rho_inf", "rho_inf applies to method = 'generalized-alpha' only (Newmark's "
                             "average acceleration has no parameter)")
+        if s["scheme"] == "energy-momentum":
+            for key in ("rho_inf", "method", "predictor", "newton"):
+                if key in block:
+                    raise src.error(f"{p}.{key}", f"{key} applies to scheme = 'generalized-alpha' only (the "
+                                    "energy-momentum scheme is the midpoint rule, without parameters)")
         if s["rho_inf"] is None:
             s["rho_inf"] = 1.0
         n = int(round(s["t_end"] / s["dt"]))
@@ -97,6 +102,10 @@ class DynamicRunner:
             fixed = model.fixed_mask
         except FlexplateError as exc:
             raise src.error(where if isinstance(exc, ElementMeshError) else "boundary", str(exc)) from None
+        if s["scheme"] == "energy-momentum" and not isinstance(model.layout, DiscreteGradient):
+            raise src.error(f"{p}.scheme", f"'energy-momentum' is not allowed for element {model.element.name!r}; "
+                            f"allowed: the elements of constant mass with a discrete gradient "
+                            f"({', '.join(capable(DiscreteGradient))}), or scheme = 'generalized-alpha'")
         record = _nearest_nodes(mesh, s["record_nodes"], src, f"{p}.record_nodes") if s["record_nodes"] else []
         v0 = None
         if s["initial_velocity"] is not None:
@@ -223,7 +232,8 @@ class DynamicRunner:
                                    method=s["method"], tol=s["tol"], max_iter=s["max_iter"], max_cuts=s["max_cuts"],
                                    rayleigh=s["rayleigh"], save_every=s["save_every"], solver=s["solver"],
                                    energy_tol=s["energy_tol"], energy_step_tol=s["energy_step_tol"],
-                                   velocity_tol=s["velocity_tol"], predictor=s["predictor"], newton=s["newton"])
+                                   velocity_tol=s["velocity_tol"], predictor=s["predictor"], newton=s["newton"],
+                                   scheme=s["scheme"])
         ckpt, meta = out / f"{a.name}.ckpt", out / f"{a.name}.ckpt.json"
         n_plate = model.kernel.n_dofs
         start = self._resume_state(spec, a, n_plate if system is None else system.n, ckpt, meta) if spec.resume else 0
@@ -282,7 +292,7 @@ class DynamicRunner:
                "settings": {k: s[k] for k in ("dt", "t_end", "rho_inf", "method", "tol", "max_iter", "max_cuts",
                                               "rayleigh", "save_every", "solver", "gravity", "load_factor",
                                               "ramp_time", "checkpoint_every", "energy_tol", "energy_step_tol",
-                                              "velocity_tol", "predictor", "newton")},
+                                              "velocity_tol", "predictor", "newton", "scheme")},
                "coefficients": dict(zip(("alpha_m", "alpha_f", "gamma", "beta"), settings.coefficients())),
                "initial_velocity": s["initial_velocity"], "initial_mode": self.modes.get(a.index),
                "n_steps": s["n_steps"], "resumed_from_step": start or None,
@@ -345,7 +355,8 @@ class DynamicRunner:
             raise AnalysisFailure(f"{failure}; the {len(res.t) - 1} steps to t = {res.t[-1]:.6g} s are written",
                                   summary)
         bal = f", energy balance {doc['energy']['balance']:.3g} of the potential released" if released > 0 else ""
-        lines = [f"{a.name}: dynamic ({s['method']}, rho_inf = {s['rho_inf']:g}), {len(res.t) - 1} steps of "
+        how = "energy-momentum" if s["scheme"] == "energy-momentum" else f"{s['method']}, rho_inf = {s['rho_inf']:g}"
+        lines = [f"{a.name}: dynamic ({how}), {len(res.t) - 1} steps of "
                  f"dt = {s['dt']:g} s to t = {res.t[-1]:.6g} s"
                  + (f" (resumed at step {start})" if start else "")
                  + f", max |E - E0| = {drift:.3g} J{bal}"]
