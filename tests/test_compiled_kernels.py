@@ -90,6 +90,17 @@ def test_a_non_finite_state_gives_non_finite_cells_quietly(monkeypatch):
     assert bad.any() and not bad.all()
 
 
+def test_a_degenerate_surface_gives_non_finite_cells_not_an_exception(monkeypatch):
+    """Every coordinate zero: r_x = r_y = 0, |r_x x r_y| = 0 at every point; the compiled kernel
+    divides by it as NumPy does (inf/nan, no ZeroDivisionError: error_model numpy), so that a
+    diverging Newton iterate fails its step quietly and the step is cut."""
+    el = ANCFThinPlate(rectangle_quads(2, 2), SEC)
+    monkeypatch.setenv("FLEXPLATE_KERNELS", "compiled")
+    with np.errstate(all="ignore"):
+        _, f, K = el._kernel(np.zeros(el.n_dofs))
+    assert not np.isfinite(f).any() and not np.isfinite(K).all()
+
+
 def test_flexplate_kernels_selects_the_path(monkeypatch):
     monkeypatch.setenv("FLEXPLATE_KERNELS", "numpy")
     assert not compiled.enabled()

@@ -360,13 +360,14 @@ class Model:
                 asm.add_matrices(K, Ke, sl)
         return f[: asm.n_dofs], None if K is None else asm.csr(K)
 
-    def discrete_gradient(self, q0, q1) -> np.ndarray:
-        """The element's discrete-gradient internal force between ``q0`` and ``q1`` on all
-        coordinates (``elements.base.DiscreteGradient``), assembled piece by piece."""
+    def discrete_gradient(self, q0, q1, tangent: bool = False):
+        """``(f, K)``: the element's discrete-gradient internal force between ``q0`` and ``q1`` on
+        all coordinates (``elements.base.DiscreteGradient``) and, with ``tangent``, its derivative
+        in ``q1`` (else None), assembled piece by piece."""
         from .elements.base import DiscreteGradient, require
 
         require(self.layout, DiscreteGradient, "the energy-momentum scheme")
-        return self.assemble_cells(q0, lambda el, a, b: (el.discrete_gradient(a, b), None), v=q1)[0]
+        return self.assemble_cells(q0, lambda el, a, b: el.discrete_gradient(a, b, tangent), v=q1)
 
     def sum_cells(self, q, evaluate) -> float:
         """The sum over the cells of ``evaluate(element, q)`` (per-cell values, e.g. the strain

@@ -137,7 +137,8 @@ class PlateSystem:
         """The forces of one step of the energy-momentum scheme from ``q0`` to ``q1``:
         ``(f, S)`` with ``f`` = the discrete gradient of the strain energy + the damping at the
         mean velocity - the loads at the mean state and the mid time ``t``, and ``S`` (with
-        ``want_tangent``) its derivative in ``q1`` to first order, ``(K(q1) - lam K_ext(q_mid)) / 2``;
+        ``want_tangent``) its derivative in ``q1`` (the discrete gradient's to first order in the step,
+        ``- lam K_ext(q_mid) / 2``);
         the damping's ``C0 / h`` is the caller's (it knows h)."""
         model = self.model
         qm = 0.5 * (q0 + q1)
@@ -145,17 +146,12 @@ class PlateSystem:
         if self._f_steady is not None:
             fe = fe + self._f_steady
         lt = self.lam_t(t)
-        f = model.discrete_gradient(q0, q1) - lt * fe
+        f, S = model.discrete_gradient(q0, q1, want_tangent)
+        f = f - lt * fe
         if self.C0 is not None:
             f = f + self.C0 @ (0.5 * (v0 + v1))
-        S = None
-        if want_tangent:
-            # the discrete gradient is close to the mean of the end forces (equal for a quadratic
-            # energy; a rigid rotation stresses neither end, but shrinks the mid state): half the
-            # tangent at q1 is the better derivative (Newton's rate 0.02 against 0.2 at q_mid)
-            S = 0.5 * model.motion_forces(q1, v1, True)[1]
-            if Ke is not None:
-                S = S - 0.5 * lt * Ke
+        if S is not None and Ke is not None:
+            S = S - 0.5 * lt * Ke
         return f, S
 
     def constraints(self, q, t):

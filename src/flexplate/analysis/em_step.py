@@ -11,8 +11,9 @@ DiscreteGradient``: the ANCF thin plate). Free of loads and damping, the step ke
 ``v^T M v / 2 + V(q)`` to the solver tolerance, and linear and angular momentum too: the
 discrete gradient is orthogonal to the rigid motions of ``q_mid``, and the rows of the joints
 are quadratic in the coordinates, so ``G(q_mid) (q1 - q0) = Phi(q1) - Phi(q0)`` and their
-forces do no work. Newton's matrix ``2 M / h^2 + (K(q_mid) + H(mu)) / 2 + C0 / h`` is the
-first-order part of the exact one (the discrete gradient's own derivative left out).
+forces do no work. Newton's matrix ``2 M / h^2 + dDG/dq1 + H(mu) / 2 + C0 / h`` (the discrete
+gradient's derivative without that of its Gonzalez correction, ``elements.ancf.gram``) is
+factorized at the step's first iterate and kept while the residual contracts.
 
 The step returns what ``alpha_step._step`` returns: the accelerations are the step's mean
 ``(v1 - v0) / h``.
@@ -30,6 +31,9 @@ from .alpha_step import _FLOOR, _non_finite_report, _stagnated
 
 if TYPE_CHECKING:
     from .dynamic import DynamicSettings
+
+#: the largest residual ratio of two iterations that keeps the factorized matrix
+_KEEP = 0.1
 
 
 def _em_matrix(red, M, S, con, lam, h, C0, s: DynamicSettings):
@@ -52,61 +56,81 @@ def _em_matrix(red, M, S, con, lam, h, C0, s: DynamicSettings):
     return lambda r, Phi: kkt(-r, -Phi)
 
 
-def em_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, jac=None, full: bool = False):
-    """One step from ``(q, v)`` at ``t`` to ``t + h``: ``(q1, v1, a1, a1, iterations, M, support
-    work, constraints at q1, multipliers)``, or None when Newton does not converge (the step is
-    cut). ``coef``, ``abar``, ``jac`` and ``full`` belong to generalized-alpha and are unused."""
-    t1, tm = t + h, t + 0.5 * h
-    M = sysm.mass(q)
-    q1 = q + h * v + 0.5 * h * h * a
-    v1 = 2.0 * (q1 - q) / h - v
-    a1 = (v1 - v) / h
-    prescribe(t1, q1, v1, a1)
-    lam = None
-    scale = None
-    hist: list[float] = []
-    C0 = sysm.C0
-    for it in range(1, s.max_iter + 1):
-        with np.errstate(over="ignore", invalid="ignore"):
-            qm = 0.5 * (q + q1)
-            f, S = sysm.mean_forces(q, q1, v, v1, tm, True)
-            con_m = sysm.constraints(qm, tm)
-            con = sysm.constraints(q1, t1)
-            r_full = M @ ((v1 - v) / h) + f
-            if con is not None:
-                if lam is None:
-                    lam = np.zeros(con[1].shape[0])
-                r_full = r_full + con_m[1].T @ lam
-            r = red.vector(r_full)
-            if scale is None:
-                scale = max(np.linalg.norm(red.vector(M @ ((v1 - v) / h))), np.linalg.norm(red.vector(f)),
-                            np.linalg.norm(red.vector(M @ v1)) / h, 1e-300)
-            nr = np.linalg.norm(r)
-            nc = 0.0 if con is None else np.linalg.norm(con[0]) / max(1.0, np.abs(q1).max())
-        if not np.isfinite(nr + nc):
-            sysm.last_failure = _non_finite_report(sysm, q1, t1)
-            return None
-        hist.append(nr / scale + nc)
-        a1 = (v1 - v) / h
-        if (nr <= s.tol * scale and nc <= s.tol) or _stagnated(hist):
-            return (q1.copy(), v1.copy(), a1.copy(), a1.copy(), it, M, red.support_power(r_full, 0.5 * h * (v + v1)), con,
-                    None if lam is None else lam.copy())
-        con_mat = None if con is None else (con[0], con_m[1], con_m[2])
-        try:
-            solve = _em_matrix(red, M, S, con_mat, lam, h, C0, s)
-        except (RuntimeError, DynamicsError):
-            return None
-        dq, dl = solve(r, None if con is None else con[0])
-        if not np.all(np.isfinite(dq)):
-            return None
-        if hist[-1] <= 1e-4 and np.abs(dq).max() <= _FLOOR * np.abs(q1).max():
-            # the correction is round-off of the positions: this iterate is as good as the next
-            return (q1.copy(), v1.copy(), a1.copy(), a1.copy(), it, M, red.support_power(r_full, 0.5 * h * (v + v1)), con,
-                    None if lam is None else lam.copy())
-        if dl is not None:
-            lam = lam + dl
-        q1 = q1 + red.expand(dq)
+class _Iterate:
+    """The step's equations at one iterate ``q1``: the residual on all and on the free
+    coordinates, its norm relative to the step's scale, the constraints."""
+
+    def __init__(self, sysm, red, prescribe, q, v, t, h, q1, lam, want_tangent):
+        t1, tm = t + h, t + 0.5 * h
         v1 = 2.0 * (q1 - q) / h - v
         a1 = (v1 - v) / h
         prescribe(t1, q1, v1, a1)
+        self.q1, self.v1, self.a1 = q1, v1, (v1 - v) / h
+        M = sysm.mass(q)
+        # a diverging iterate may overflow or degenerate: the isfinite test of the caller fails the step
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            self.f, self.S = sysm.mean_forces(q, q1, v, self.v1, tm, want_tangent)
+            self.con_m = sysm.constraints(0.5 * (q + q1), tm)
+            self.con = sysm.constraints(q1, t1)
+            r_full = M @ self.a1 + self.f
+            if self.con is not None:
+                r_full = r_full + self.con_m[1].T @ lam
+            self.r_full, self.r = r_full, red.vector(r_full)
+            self.nr = float(np.linalg.norm(self.r))
+            self.nc = 0.0 if self.con is None else float(np.linalg.norm(self.con[0]) / max(1.0, np.abs(q1).max()))
+
+
+def em_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, jac=None, full: bool = False):
+    """One step from ``(q, v)`` at ``t`` to ``t + h``: ``(q1, v1, a1, a1, iterations, M, support
+    work, constraints at q1, multipliers)``, or None when Newton does not converge (the step is
+    cut). ``coef``, ``abar``, ``jac`` and ``full`` belong to generalized-alpha and are unused.
+
+    A correction that makes the residual grow more than tenfold is halved (up to six times)
+    before the iterate is taken: from the predictor of a fast deformation the stiff membrane
+    of a thin plate can throw the first full corrections far away."""
+    t1 = t + h
+    M = sysm.mass(q)
+    con0 = sysm.constraints(q, t)
+    lam = None if con0 is None else np.zeros(con0[1].shape[0])
+    it_ = _Iterate(sysm, red, prescribe, q, v, t, h, q + h * v + 0.5 * h * h * a, lam, True)
+    scale = max(np.linalg.norm(red.vector(M @ it_.a1)), np.linalg.norm(red.vector(it_.f)),
+                np.linalg.norm(red.vector(M @ it_.v1)) / h, 1e-300)
+    hist: list[float] = []
+    solve = None
+    last_fresh = False  # the last correction came from the matrix of the iterate it corrected
+    for it in range(1, s.max_iter + 1):
+        if not np.isfinite(it_.nr + it_.nc):
+            sysm.last_failure = _non_finite_report(sysm, it_.q1, t1)
+            return None
+        hist.append(it_.nr / scale + it_.nc)
+        done = (it_.nr <= s.tol * scale and it_.nc <= s.tol) or (last_fresh and _stagnated(hist))
+        # factorized at the step's first iterate, again whenever an iteration contracts the
+        # residual by less than a tenth (a kept matrix is cheap per iteration, a fresh one quadratic)
+        fresh = solve is None or (len(hist) >= 2 and hist[-1] > _KEEP * hist[-2])
+        if not done and fresh:
+            if it_.S is None:
+                it_ = _Iterate(sysm, red, prescribe, q, v, t, h, it_.q1, lam, True)
+            con_mat = None if it_.con is None else (it_.con[0], it_.con_m[1], it_.con_m[2])
+            try:
+                solve = _em_matrix(red, M, it_.S, con_mat, lam, h, sysm.C0, s)
+            except (RuntimeError, DynamicsError):
+                return None
+        if not done:
+            dq, dl = solve(it_.r, None if it_.con is None else it_.con[0])
+            if not np.all(np.isfinite(dq)):
+                return None
+            # the correction is round-off of the positions: this iterate is as good as the next
+            done = fresh and hist[-1] <= 1e-4 and np.abs(dq).max() <= _FLOOR * np.abs(it_.q1).max()
+        if done:
+            return (it_.q1.copy(), it_.v1.copy(), it_.a1.copy(), it_.a1.copy(), it, M,
+                    red.support_power(it_.r_full, 0.5 * h * (v + it_.v1)), it_.con, None if lam is None else lam.copy())
+        last_fresh = fresh
+        lam_new = lam if dl is None else lam + dl
+        step = 1.0
+        for _ in range(6):
+            nxt = _Iterate(sysm, red, prescribe, q, v, t, h, it_.q1 + step * red.expand(dq), lam_new, False)
+            if np.isfinite(nxt.nr) and nxt.nr / scale + nxt.nc <= 10.0 * hist[-1]:
+                break
+            step *= 0.5
+        it_, lam = nxt, lam_new
     return None

@@ -379,10 +379,12 @@ class DiscreteGradient(Protocol):
     """Elements of constant mass whose internal force has a discrete gradient: the energy-momentum
     scheme (``DynamicSettings(scheme="energy-momentum")``) uses it."""
 
-    def discrete_gradient(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
-        """Per cell (n_cells, k): a force ``f`` with ``sum_cells f . (q1 - q0) = V(q1) - V(q0)``
-        (the strain energy V), orthogonal to the rigid motions of ``(q0 + q1) / 2``, equal to the
-        internal force at ``q`` when ``q0 = q1 = q``."""
+    def discrete_gradient(self, q0: np.ndarray, q1: np.ndarray, tangent: bool = False):
+        """``(f, K)`` per cell: a force ``f`` (n_cells, k) with ``sum_cells f . (q1 - q0) = V(q1) -
+        V(q0)`` (the strain energy V), orthogonal to the rigid motions of ``(q0 + q1) / 2``, equal to
+        the internal force at ``q`` when ``q0 = q1 = q``; with ``tangent`` its derivative in ``q1``
+        (n_cells, k, k) to first order in the step (half the tangent stiffness when q0 = q1), else
+        None."""
 
 
 @runtime_checkable

@@ -43,10 +43,10 @@ class Example:
 
 
 def registry() -> dict[str, Example]:
-    from . import dynamics, statics
+    from . import dynamics, flying, statics
 
     out = {}
-    for mod in (statics, dynamics):
+    for mod in (statics, dynamics, flying):
         for ex in mod.EXAMPLES:
             out[ex.name] = ex
     return out

@@ -94,3 +94,57 @@ def discrete_gradient(Phi: np.ndarray, e0: np.ndarray, e1: np.ndarray, wt: np.nd
     dX = 2.0 * sig @ (0.5 * (X0 + X1))  # (n, P, 5, 3)
     n, P, M, A = Phi.shape
     return (np.swapaxes(Phi.reshape(n, P * M, A), 1, 2) @ dX.reshape(n, P * M, 3)).reshape(n, 3 * A)
+
+
+def _pairs() -> np.ndarray:
+    """The 15 symmetric unit perturbations ``E_kj`` of a 5 x 5 Gram matrix, (15, 5, 5), and the
+    factor that turns ``d sigma`` along each into ``2 d sigma / d Pi_kj``."""
+    E, fac = [], []
+    for k in range(5):
+        for j in range(k, 5):
+            e = np.zeros((5, 5))
+            e[k, j] = e[j, k] = 1.0
+            E.append(e)
+            fac.append(2.0 if k == j else 1.0)
+    return np.array(E), np.array(fac)
+
+
+_E, _FAC = _pairs()
+_KJ = [(k, j) for k in range(5) for j in range(k, 5)]
+
+
+def discrete_gradient_tangent(Phi, e0, e1, wt, Dm, Db, p) -> np.ndarray:
+    """The cells' derivative (n, 3 A, 3 A) of :func:`discrete_gradient` in ``e1``, the Gonzalez
+    correction's own derivative left out (it is of the order of the step): with
+    ``f = sum_p Phi^T 2 sigma(Pi_bar) X_mid``,
+
+        df/dX1 = sigma(Pi_bar) (x) I3  +  2 sum_lj C_mlkj X_mid[l] (x) X1[j],   C = d sigma / d Pi
+
+    (C by central differences of sigma in the 15 invariants, step 1e-6 of their size)."""
+    X0, X1 = Phi @ e0[:, None], Phi @ e1[:, None]
+    Xm = 0.5 * (X0 + X1)
+    Pb = 0.5 * (gram(X0) + gram(X1))
+    _, sig = gram_energy(Pb, wt, Dm, Db, p)
+    step = 1e-6 * np.sqrt(np.einsum("...ij,...ij->...", Pb, Pb))[..., None, None]  # (n, P, 1, 1)
+    Ep = _E[:, None, None] * step[None]  # (15, n, P, 5, 5)
+    _, sp_ = gram_energy(Pb[None] + Ep, wt[None], Dm, Db, p)
+    _, sm_ = gram_energy(Pb[None] - Ep, wt[None], Dm, Db, p)
+    dsig = (sp_ - sm_) / (2.0 * step[None]) * _FAC[:, None, None, None, None]  # (15, n, P, 5, 5): 2 C_ml(kj)
+    n, P, M, A = Phi.shape
+    # the material part J[(m, c), (k, d)] = sum_l sum_j 2 C_mlkj Xm[l, c] X1[j, d]
+    C2 = np.zeros((n, P, M, M, M, M))  # (m, l, k, j)
+    for s_, (k, j) in enumerate(_KJ):
+        C2[:, :, :, :, k, j] = dsig[s_]
+        if k != j:
+            C2[:, :, :, :, j, k] = dsig[s_]
+    # one (m k) x (l j) times (l j) x (c d) product per point (einsum over six indices, or
+    # batches of 5 x 5 products, are far slower)
+    Cr = np.swapaxes(C2, 3, 4).reshape(n, P, M * M, M * M)
+    Z = (Xm[:, :, :, None, :, None] * X1[:, :, None, :, None, :]).reshape(n, P, M * M, 9)
+    mat = np.swapaxes((Cr @ Z).reshape(n, P, M, M, 3, 3), 3, 4)  # (n, P, m, c, k, d)
+    J = mat + sig[:, :, :, None, :, None] * np.eye(3)[None, None, None, :, None, :]
+    # K[a, c, b, d] = sum_p sum_mk Phi[m, a] J[m, c, k, d] Phi[k, b]
+    Y = np.swapaxes(Phi, 2, 3) @ J.reshape(n, P, M, 9 * M)  # (n, P, A, (c, k, d))
+    Y = np.swapaxes(Y.reshape(n, P, A, 3, M, 3), 4, 5).reshape(n, P, 9 * A, M)  # (n, P, (a, c, d), k)
+    K = np.swapaxes((Y @ Phi).sum(1).reshape(n, A, 3, 3, A), 3, 4)  # (n, a, c, d, b) -> (n, a, c, b, d)
+    return K.reshape(n, 3 * A, 3 * A)

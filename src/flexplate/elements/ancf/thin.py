@@ -43,6 +43,7 @@ import numpy as np
 from ...errors import InputError
 from .. import compiled
 from ..base import register
+from . import gram
 from .green import add_geometric, field_kernel, green_parts, green_strains, isotropic_voigt, linear_green_stress
 from .shape import ANCFPlate, gauss_square, mapped_cubic
 
@@ -140,14 +141,14 @@ class ANCFThinPlate(ANCFPlate):
         pts = self.maps.centre[:, None, :] + np.einsum("nak,pk->npa", self.maps.J, self.points)
         return eps[..., :3], eps[..., 3:], self.weights, pts
 
-    def discrete_gradient(self, q0, q1):
+    def discrete_gradient(self, q0, q1, tangent=False):
         """``DiscreteGradient``: the cells' internal forces (n_cells, 36) of the energy-momentum
         scheme between ``q0`` and ``q1`` (``elements.ancf.gram``): ``f . (q1 - q0)`` is the change
-        of the strain energy, and ``f`` is orthogonal to the rigid motions of the mean state."""
-        from .gram import discrete_gradient
-
-        return discrete_gradient(self.Phi, self._vectors(q0), self._vectors(q1), self.weights, self.D_membrane,
-                                 self.D_bending, float(self.power))
+        of the strain energy, and ``f`` is orthogonal to the rigid motions of the mean state; with
+        ``tangent`` also their derivative in ``q1`` (n_cells, 36, 36), else None."""
+        args = (self.Phi, self._vectors(q0), self._vectors(q1), self.weights, self.D_membrane, self.D_bending,
+                float(self.power))
+        return gram.discrete_gradient(*args), gram.discrete_gradient_tangent(*args) if tangent else None
 
     # -- energy, force, tangent ---------------------------------------------------------------
     def _kernel(self, q, want_tangent=True):

@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit, prange
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def _point(X, r, wt, Dm, Db, p, g, sc):
     """Energy density at the point of rows ``X[r:r + 5]`` (r_x, r_y, m_1..3) and its gradient
     into ``g[r:r + 5]``; the point's bending quantities into the scratch ``sc`` (9, 3): rows n,
@@ -75,7 +75,7 @@ def _point(X, r, wt, Dm, Db, p, g, sc):
     return w, s0, s1, s2, s
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def _slopes(X, r, s, p, sc):
     """p_k = d kappa_k / dn into ``sc[6:9]`` (the tangent's rows)."""
     n0, n1, n2 = sc[0, 0], sc[0, 1], sc[0, 2]
@@ -88,7 +88,7 @@ def _slopes(X, r, s, p, sc):
         sc[6 + k, 2] = X[r + 2 + k, 2] * isp - c * n2
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def _rows(X, sc, Z):
     """The rows ``Z = (d kappa/dX, dn/dX, d mbar/dX, J)`` (12 x 15, columns ``3 field + component``)."""
     rx, ry, gv, Mb = X[0], X[1], sc[1], sc[3]
@@ -116,7 +116,7 @@ def _rows(X, sc, Z):
         Z[11, 3 + d] = rx[d]
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def _middle(sc, s, p, wt, Dm, Db, mid):
     """``mid`` (12 x 12): wt D_b on kappa, wt d2 phi/d(n, mbar)^2 on (n, mbar), wt D_m on eps."""
     n, mbar = sc[0], sc[4]
@@ -138,7 +138,7 @@ def _middle(sc, s, p, wt, Dm, Db, mid):
         mid[6 + i, 3 + i] += wt / sp
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def _fields(Pc, ec, X):
     """``X = Pc ec``: (R, A) @ (A, 3), three accumulators per row (vectorizable, no BLAS call)."""
     R, A = Pc.shape
@@ -152,7 +152,7 @@ def _fields(Pc, ec, X):
         X[r, 0], X[r, 1], X[r, 2] = x0, x1, x2
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def _gather(Pc, g, out):
     """``out[3 a + d] = sum_r Pc[r, a] g[r, d]``: the cell force of the point gradients."""
     R, A = Pc.shape
@@ -168,7 +168,7 @@ def _gather(Pc, g, out):
 
 # the two tangent helpers are inlined into _cell at Numba IR level: called as separate functions
 # they made a 16x16 mesh's tangent about 25 % slower
-@njit(cache=True, fastmath=False, inline="always")
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _expand_rows(Z, Ph, B, r0):
     """``B[r0:r0 + 12] = Z (Phi (x) I3)``: the point's rows on the cell coordinates ``3 a + d``."""
     A = Ph.shape[1]
@@ -179,7 +179,7 @@ def _expand_rows(Z, Ph, B, r0):
                     Z[r, 6 + d] * Ph[2, a] + Z[r, 9 + d] * Ph[3, a] + Z[r, 12 + d] * Ph[4, a]
 
 
-@njit(cache=True, fastmath=False, inline="always")
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _times_middle(mid, B, C, r0):
     """``C[r0:r0 + 12] = mid B[r0:r0 + 12]`` over the nonzero blocks of ``mid`` only: rows 0-2
     (kappa) couple to 0-2, rows 3-8 (n, mbar) to 3-8, rows 9-11 (eps) to 9-11."""
@@ -194,7 +194,7 @@ def _times_middle(mid, B, C, r0):
             C[r0 + r, j] = acc
 
 
-@njit(cache=True, fastmath=False, parallel=True)
+@njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
 def cells(Phi, e, weights, Dm, Db, p, want_tangent, W, f, K, nt=1):
     """Energy ``W`` (n,), force ``f`` (n, 3 A) and, with ``want_tangent``, tangent ``K``
     (n, 3 A, 3 A) of every cell, written in place: ``Phi`` (n, P, 5, A) the field rows,
@@ -220,7 +220,7 @@ def cells(Phi, e, weights, Dm, Db, p, want_tangent, W, f, K, nt=1):
                          Xall, gall, sc, Z, mid, B, C, Gs, Gp)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def _cell(Phc, ec, wts, Dm, Db, p, want_tangent, fc, Kc, Xall, gall, sc, Z, mid, B, C, Gs, Gp):
     """One cell: returns its energy, writes its force ``fc`` and (``want_tangent``) tangent ``Kc``.
 
