@@ -115,7 +115,7 @@ def em_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings,
                 solve = _em_matrix(red, M, it_.S, con_mat, lam, h, sysm.C0, s)
             except (RuntimeError, DynamicsError):
                 return None
-        if not done:
+        if not done and solve is not None:
             dq, dl = solve(it_.r, None if it_.con is None else it_.con[0])
             if not np.all(np.isfinite(dq)):
                 return None

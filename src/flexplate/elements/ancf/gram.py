@@ -96,7 +96,7 @@ def discrete_gradient(Phi: np.ndarray, e0: np.ndarray, e1: np.ndarray, wt: np.nd
     return (np.swapaxes(Phi.reshape(n, P * M, A), 1, 2) @ dX.reshape(n, P * M, 3)).reshape(n, 3 * A)
 
 
-def _pairs() -> np.ndarray:
+def _pairs() -> tuple[np.ndarray, np.ndarray]:
     """The 15 symmetric unit perturbations ``E_kj`` of a 5 x 5 Gram matrix, (15, 5, 5), and the
     factor that turns ``d sigma`` along each into ``2 d sigma / d Pi_kj``."""
     E, fac = [], []
