@@ -1,6 +1,9 @@
-"""Every shipped dynamic example, run to four times its t_end, for rho_inf = 0.5, 0.8 and 1.
+"""Every shipped dynamic example, run to four times its t_end, for rho_inf = 0.5, 0.8 and 1
+(generalized-alpha) and by the energy-momentum scheme.
 
-    python bench/long_runs.py [--json bench/long_runs.json] [--factor 4] [NAME ...]
+    python bench/long_runs.py [--json bench/long_runs.json] [--factor 4] [--em] [NAME ...]
+
+``--em``: only the energy-momentum column, merged into ``--json``.
 
 Each model file of examples/ with a dynamic block is run as it is but for ``t_end``
 (times ``--factor``) and ``rho_inf``; the outcome is recorded: completed or failed (with the
@@ -48,8 +51,15 @@ def variant(text: str, factor: float, rho: float, t_end: float | None = None, se
     in its dynamic block."""
     t0 = float(re.search(r"^t_end\s*=\s*([0-9.eE+-]+)", text, re.M).group(1))
     t1 = factor * t0 if t_end is None else t_end
+    if rho is None:  # the energy-momentum scheme: no rho_inf
+        text = re.sub(r"^rho_inf\s*=.*\n", "", text, count=1, flags=re.M)
+        if not re.search(r"^scheme\s*=", text, re.M):
+            settings = {**(settings or {}), "scheme": "energy-momentum"}
     text = re.sub(r"^t_end\s*=.*$", f"t_end = {t1!r}" + "".join(f"\n{k} = {v!r}" for k, v in (settings or {}).items()),
                   text, count=1, flags=re.M)
+    if rho is None:
+        return text
+    text = re.sub(r"^scheme\s*=.*\n", "", text, count=1, flags=re.M)  # generalized-alpha
     if re.search(r"^rho_inf\s*=", text, re.M):
         return re.sub(r"^rho_inf\s*=.*$", f"rho_inf = {rho!r}", text, count=1, flags=re.M)
     return text.replace('type = "dynamic"', f'type = "dynamic"\nrho_inf = {rho!r}', 1)
@@ -117,9 +127,11 @@ def run_one(path: Path, factor: float, rho: float, t_end: float | None = None, s
 def table(runs: list[dict]) -> str:
     """Markdown: one row per example, one column per rho_inf."""
     examples = list(dict.fromkeys(r["example"] for r in runs))
-    rhos = sorted({r["rho_inf"] for r in runs})
+    rhos = sorted({r["rho_inf"] for r in runs if r["rho_inf"] is not None}) + (
+        [None] if any(r["rho_inf"] is None for r in runs) else [])
     cell = {(r["example"], r["rho_inf"]): r for r in runs}
-    out = ["| example | t_end | " + " | ".join(f"rho_inf = {p:g}" for p in rhos) + " |",
+    out = ["| example | t_end | " + " | ".join("energy-momentum" if p is None else f"rho_inf = {p:g}" for p in rhos)
+           + " |",
            "|---|---:|" + "---|" * len(rhos)]
     for ex in examples:
         cells = []
@@ -157,6 +169,7 @@ def main(argv=None) -> int:
     ap.add_argument("--budget", type=float, default=None, help="CPU seconds a run may take (then: stopped)")
     ap.add_argument("--docs", action="store_true", help="render docs/dynamics.md#long-runs from --json and stop")
     ap.add_argument("--extra", action="store_true", help="only the further runs (EXTRA), merged into --json")
+    ap.add_argument("--em", action="store_true", help="only the energy-momentum runs, merged into --json")
     args = ap.parse_args(argv)
     if args.docs:
         data = json.loads(Path(args.json or ROOT / "bench" / "long_runs.json").read_text())
@@ -167,19 +180,24 @@ def main(argv=None) -> int:
         return 0
     files = [f for f in dynamic_examples() if not args.names or f.stem in args.names]
     runs, extra = [], []
-    cases = [(f, None, RHOS, {}, runs) for f in files]
-    if not args.names or args.extra:
+    cases = [(f, None, (None,) if args.em else RHOS + (None,), {}, runs) for f in files]
+    if not args.em and (not args.names or args.extra):
         cases = [] if args.extra else cases
         cases += [(ROOT / name, t_end, rhos, kw, extra) for name, t_end, rhos, kw in EXTRA]
     for f, t_end, rhos, kw, into in cases:
         for rho in rhos:
             r = run_one(f, args.factor, rho, t_end, kw, args.budget)
-            print(f"{r['example']} rho_inf = {rho:g}: {r['status']} to t = {r['t_reached']} s "
+            print(f"{r['example']} {'energy-momentum' if rho is None else f'rho_inf = {rho:g}'}: {r['status']} to "
+                  f"t = {r['t_reached']} s "
                   f"({r['cpu_seconds']} s CPU){'; ' + r['error'] if r['error'] else ''}", flush=True)
             into.append(r)
     if args.json:
-        if args.extra and Path(args.json).exists():
-            runs = json.loads(Path(args.json).read_text())["runs"]
+        if (args.extra or args.em or args.names) and Path(args.json).exists():
+            # a partial run replaces its own entries (example, rho_inf) and keeps the others
+            old = json.loads(Path(args.json).read_text())
+            mine = {(r["example"], r["rho_inf"]) for r in runs}
+            runs = [r for r in old["runs"] if (r["example"], r["rho_inf"]) not in mine] + runs
+            extra = extra if args.extra else old["extra"]
         Path(args.json).write_text(json.dumps({"factor": args.factor, "runs": runs, "extra": extra}, indent=1) + "\n")
     print(table(runs))
     print(extra_table(extra))

@@ -98,8 +98,10 @@ def test_the_long_runs_in_the_docs_are_the_benchmark():
     assert _block("dynamics.md", "long-runs:extra") == lr.extra_table(data["extra"])
     shipped = {str(p.relative_to(ROOT)) for p in lr.dynamic_examples()}
     assert {r["example"] for r in data["runs"]} == shipped and data["factor"] == 4.0
-    assert {r["rho_inf"] for r in data["runs"]} == {0.5, 0.8, 1.0}
-    # the one open case (docs/dynamics.md#long-runs): the undamped hub after its spin-up
+    assert {r["rho_inf"] for r in data["runs"]} == {0.5, 0.8, 1.0, None}  # None: the energy-momentum scheme
+    assert {(r["example"], r["rho_inf"]) for r in data["runs"]} == {(e, p) for e in shipped for p in (0.5, 0.8, 1.0, None)}
+    # the one open case (docs/dynamics.md#long-runs): the undamped hub after its spin-up by generalized-alpha
+    # (the energy-momentum scheme runs it: every run of that column completed)
     open_cases = {("examples/multibody/hub.toml", 1.0)}
     done = {(r["example"], r["rho_inf"]) for r in data["runs"] if r["status"] == "completed"}
     assert done == {(r["example"], r["rho_inf"]) for r in data["runs"]} - open_cases
@@ -207,3 +209,16 @@ def test_the_reports_verdict_benchmark_matches_the_code():
     ours, extras = compute_reproduction(list(range(1, 11)), quiet=True)
     data = json.loads((ROOT / "bench" / "report_verdict.json").read_text())
     assert [list(r) for r in _verdict_rows(range(1, 11), ours, load_tables(), extras)] == data["rows"]
+
+
+def test_the_flying_plate_in_the_docs_is_the_benchmark():
+    """docs/dynamics.md#the-energy-momentum-scheme: the table is bench/flying_plate.json's, whose
+    energy-momentum drifts are at the Newton tolerance and generalized-alpha's at its O(dt^2)
+    error; the example's own checks rerun on a coarser mesh hold the same bounds."""
+    fp = _bench("flying_plate")
+    data = json.loads((ROOT / "bench" / "flying_plate.json").read_text())
+    assert _block("dynamics.md", "energy-momentum") == fp.table(data)
+    em, ga = data["energy_momentum"], data["generalized_alpha"]
+    assert max(em["energy_drift"], em["angular_momentum_drift"], em["linear_momentum_drift"]) < 1e-9
+    assert min(ga["energy_drift"], ga["angular_momentum_drift"]) > 1e-4 and ga["outcome"] == "completed"
+    assert (ROOT / "docs" / "img" / "flying_plate.png").stat().st_size > 10_000

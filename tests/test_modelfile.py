@@ -102,7 +102,9 @@ def test_every_example_is_run_by_a_test():
     tested = {"clamped_disk", "square_ssss_modal", "ancf_square_cccc", "cantilever_static", "cantilever_nonlinear",
               "column_buckling", "annulus_gmsh", "square_ssss_static",
               # run by tests/test_modelfile_dynamics.py
-              "pendulum", "spinning", "rollup", "elastica", "buckling", "campbell"}
+              "pendulum", "spinning", "rollup", "elastica", "buckling", "campbell",
+              # run by tests/test_energy_momentum.py
+              "flying-plate"}
     assert {p.stem for p in EXAMPLES.glob("*.toml")} == tested
 
 

@@ -5,9 +5,10 @@ The set-up (an equivalent of the "flying" plates and shells of the energy-moment
 literature, Simo and Tarnow 1994, Betsch and Saenger 2009, without their initial load pulse:
 the motion starts from velocities): a soft square plate, a = 1 m, h = 0.02 m, E = 1e5 Pa,
 nu = 0.3, rho = 1 kg/m^3, thrown with the rigid velocity ``v_c + omega x (x - c)``,
-``omega = (0.5, 2.0, 3.0) rad/s`` about its centre c, ``v_c = (0.2, -0.1, 0.3) m/s``, and a
-transverse velocity ``w0 (2 x/a - 1)(2 y/a - 1)`` (the twisting field of the free plate's first
-mode, w0 = 1 m/s) that makes it deform to several thicknesses while it turns. Free of loads, the
+``omega = (0.5, 2.0, 3.0) rad/s`` about its centre c, ``v_c = (0.2, -0.1, 0.3) m/s``, plus the
+velocity field of its first elastic mode (the free square's twist), its fastest node at 1 m/s:
+it deforms to several thicknesses while it turns (examples/flying-plate.toml is the same run by
+the energy-momentum scheme). Free of loads, the
 energy and both momenta are constant: the energy-momentum scheme keeps them to its Newton
 tolerance, generalized-alpha (rho_inf = 1: the trapezoidal rule) keeps the linear momentum and
 lets energy and angular momentum drift by its O(dt^2) error.
@@ -22,10 +23,12 @@ from . import Example, check
 
 def _thrown(element: str, mesh: int):
     """The model and its initial velocity."""
+    from ..analysis.modal import ModalSettings, modal
     from ..elements.base import element_class
     from ..material import Material, Section
     from ..mesh import rectangle_quads, rectangle_triangles
     from ..model import Model
+    from ..modelfile.runners.dynamic import _scaled_to_speed
     from ..system import rigid_velocity
 
     cls = element_class(element)
@@ -33,12 +36,11 @@ def _thrown(element: str, mesh: int):
     model = Model(m, cls, Section(Material(1.0e5, 0.3, 1.0), 0.02), "FFFF", "full")
     c = m.points.mean(axis=0)
     v0 = rigid_velocity(model, model.q0, (0.5, 2.0, 3.0), (0.2, -0.1, 0.3), origin=c)
-    X = m.points
-    w = (2 * X[:, 0] - 1.0) * (2 * X[:, 1] - 1.0)
-    zdof = model.kernel.position_dofs[2]
-    v0 = v0.reshape(m.n_nodes, -1)
-    v0[:, zdof] += w
-    return model, v0.ravel()
+    # the first elastic mode (the free square's twist), its fastest node at 1 m/s: as the model
+    # file's initial_velocity = {..., mode = 1, amplitude = 1.0} (examples/flying-plate.toml)
+    phi = modal(model, ModalSettings(n_modes=1)).shapes[:, 0]
+    twist, _ = _scaled_to_speed(phi, model.kernel.node_translations(phi), 1.0)
+    return model, v0 + twist
 
 
 def _drifts(res) -> tuple[float, float, float]:
@@ -85,5 +87,5 @@ def flying_plate(element: str = "ancf-tp", mesh: int = 4, t_end: float = 5.0, dt
 
 EXAMPLES = (
     Example("flying-plate", "free plate thrown tumbling: the energy-momentum scheme's invariants", flying_plate,
-            ("ancf-tp",), 4, no_model_file="compares two schemes on one motion (a model file runs one)"),
+            ("ancf-tp",), 4),
 )
