@@ -63,6 +63,8 @@ class Mesh:
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
     structured: tuple[int, int] | None = None
     pattern: str = "unstructured"
+    #: coincident boundary node pairs (``slit_pairs``), found by the validation
+    _slits: np.ndarray = field(init=False, repr=False, compare=False, default_factory=lambda: np.zeros((0, 2), int))
 
     def __post_init__(self):
         nodes = np.ascontiguousarray(self.nodes, dtype=float)
@@ -137,17 +139,38 @@ class Mesh:
         self._check_edges()
 
     def _check_duplicate_nodes(self):
-        """Nodes closer than 1e-12 times the mesh size are duplicates (an unjoined seam)."""
+        """Nodes closer than 1e-12 times the mesh size: a slit (or crack) when both lie on boundary
+        edges and no cell edge joins them (kept, ``slit_pairs``); otherwise duplicates, an
+        unjoined seam inside the plate, refused."""
         from scipy.spatial import cKDTree
 
         tol = 1e-12 * float(np.max(np.ptp(self.nodes, axis=0)))
         pairs = cKDTree(self.nodes).query_pairs(tol, output_type="ndarray")
+        slits = np.zeros((0, 2), dtype=np.int64)
         if len(pairs):
-            i, j = sorted(int(v) for v in pairs[0])
-            raise MeshError(
-                f"nodes {i} and {j} are duplicates (distance {np.linalg.norm(self.nodes[i] - self.nodes[j]):.3g} "
-                f"<= 1e-12 x mesh size; {len(pairs)} duplicate pair(s) in all): merge them so that the cells are joined"
-            )
+            pairs = np.sort(pairs, axis=1)
+            on_boundary = np.zeros(len(self.nodes), bool)
+            on_boundary[boundary_edges(self.cells).ravel()] = True
+            a, b = self.cells.ravel(), np.roll(self.cells, -1, axis=1).ravel()
+            n = np.int64(len(self.nodes))
+            joined = np.isin(pairs[:, 0] * n + pairs[:, 1], np.minimum(a, b) * n + np.maximum(a, b))
+            ok = on_boundary[pairs[:, 0]] & on_boundary[pairs[:, 1]] & ~joined
+            if not ok.all():
+                i, j = (int(v) for v in pairs[np.argmin(ok)])
+                where = "an edge of a cell joins them" if joined[np.argmin(ok)] else "not both on the boundary"
+                raise MeshError(
+                    f"nodes {i} and {j} are duplicates (distance {np.linalg.norm(self.nodes[i] - self.nodes[j]):.3g} "
+                    f"<= 1e-12 x mesh size, {where}; {int((~ok).sum())} such pair(s) in all): merge them so that the "
+                    "cells are joined (coincident nodes on two boundary edges are a slit, and allowed)")
+            slits = pairs
+        slits.setflags(write=False)
+        object.__setattr__(self, "_slits", slits)
+
+    @property
+    def slit_pairs(self) -> np.ndarray:
+        """``(k, 2)`` node pairs that coincide on the boundary without sharing a cell edge: the two
+        faces of a slit or crack (not joined: the plate is cut there)."""
+        return self._slits
 
     def _check_edges(self):
         """Every edge borders at most two cells, traversed in opposite directions (no overlap)."""
@@ -323,3 +346,11 @@ def from_arrays(nodes, cells, node_sets: Mapping[str, np.ndarray] | None = None,
         for name, col, val in (("x0", 0, lo[0]), ("x1", 0, hi[0]), ("y0", 1, lo[1]), ("y1", 1, hi[1])):
             sets.setdefault(name, np.nonzero(np.abs(nodes[:, col] - val) <= t)[0])
     return Mesh(nodes, cells, sets)
+
+
+def boundary_edges(cells) -> np.ndarray:
+    """Edges (as node pairs, in cell order) that belong to exactly one cell."""
+    cells = np.asarray(cells)
+    d = np.stack([cells, np.roll(cells, -1, axis=1)], axis=2).reshape(-1, 2)
+    _, inv, c = np.unique(np.sort(d, axis=1), axis=0, return_inverse=True, return_counts=True)
+    return d[c[inv.ravel()] == 1]

@@ -277,6 +277,37 @@ def quarter_plate_with_hole(n: int, radius: float = 0.5, half_width: float = 1.0
     return Mesh(pts, tri, sets, pattern="plate-with-hole")
 
 
+def slit_annulus(n_radial: int, n_theta: int, inner: float = 6.0, outer: float = 10.0) -> Mesh:
+    """The annulus ``inner <= r <= outer`` cut open along the ray theta = 0: a slit whose two
+    faces coincide but are not joined (the slit annular plate of Sze, Liu and Lo 2004 with the
+    defaults, radii 6 and 10).
+
+    A polar grid of ``n_radial x n_theta`` cells, each split along its diagonal from (r_i,
+    theta_j) to (r_i+1, theta_j+1) into two triangles. Node sets: ``inner``, ``outer`` (in
+    angular order), ``slit_start`` (theta = 0) and ``slit_end`` (theta = 2 pi), each from the
+    inner radius out, and ``boundary``. ``Mesh.slit_pairs`` are the pairs of the slit's faces.
+    """
+    for name, v, least in (("n_radial", n_radial, 1), ("n_theta", n_theta, 3)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < least:
+            raise InputError(f"{name} = {v!r} is not allowed; allowed: an integer >= {least}")
+    if not (np.isfinite(outer) and 0 < inner < outer):
+        raise InputError(f"inner = {inner!r}, outer = {outer!r} are not allowed; allowed: 0 < inner < outer")
+    r = np.linspace(inner, outer, n_radial + 1)
+    t = np.linspace(0.0, 2 * np.pi, n_theta + 1)
+    R, T = np.meshgrid(r, t, indexing="ij")  # node (i, j) = i (n_theta + 1) + j
+    pts = np.column_stack([(R * np.cos(T)).ravel(), (R * np.sin(T)).ravel()])
+    pts[np.isclose(T.ravel(), 2 * np.pi), 1] = -0.0  # the end face exactly on the ray, as the start
+    m = n_theta + 1
+    i, j = np.meshgrid(np.arange(n_radial), np.arange(n_theta), indexing="ij")
+    a, b = (i * m + j).ravel(), ((i + 1) * m + j).ravel()
+    c, d = b + 1, a + 1
+    cells = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
+    node = np.arange(len(pts)).reshape(n_radial + 1, m)
+    sets = {"inner": node[0], "outer": node[-1], "slit_start": node[:, 0], "slit_end": node[:, -1]}
+    sets["boundary"] = np.unique(np.concatenate(list(sets.values())))
+    return Mesh(pts, cells, sets, pattern="slit-annulus")
+
+
 def node_set_dofs(mesh: Mesh, name: str, dof_names) -> tuple:
     """``((node, dof), ...)`` for every node of a set: the ``extra_fixed`` of a Model.
 

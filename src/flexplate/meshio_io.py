@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, MeshError
-from .mesh import Mesh
+from .mesh import Mesh, boundary_edges
 
 SURFACE_CELLS = ("triangle", "quad")
 SET_CELLS = ("vertex", "line", "line3")
@@ -287,14 +287,6 @@ def boundary_nodes(cells) -> np.ndarray:
     e = np.sort(np.stack([cells, np.roll(cells, -1, axis=1)], axis=2).reshape(-1, 2), axis=1)
     u, c = np.unique(e, axis=0, return_counts=True)
     return np.unique(u[c == 1].ravel())
-
-
-def boundary_edges(cells) -> np.ndarray:
-    """Edges (as node pairs, in cell order) that belong to exactly one cell."""
-    cells = np.asarray(cells)
-    d = np.stack([cells, np.roll(cells, -1, axis=1)], axis=2).reshape(-1, 2)
-    _, inv, c = np.unique(np.sort(d, axis=1), axis=0, return_inverse=True, return_counts=True)
-    return d[c[inv.ravel()] == 1]
 
 
 # -- writing -----------------------------------------------------------------------

@@ -124,8 +124,10 @@ def _modal_mesh(args):
         mesh = read_mesh(args.mesh)
         cls = element_class(args.element or (default_triangle(mesh) if mesh.cell_type == "triangle" else "ancf-tp"))
         a, b = mesh.size
-        label = f"{args.mesh} ({mesh.n_cells} {mesh.cell_type}s)"
-        mesh_json = {"file": args.mesh, "nodes": mesh.n_nodes, "cells": mesh.n_cells, "cell_type": mesh.cell_type}
+        slit = f", a slit of {len(mesh.slit_pairs)} coincident node pairs" if len(mesh.slit_pairs) else ""
+        label = f"{args.mesh} ({mesh.n_cells} {mesh.cell_type}s{slit})"
+        mesh_json = {"file": args.mesh, "nodes": mesh.n_nodes, "cells": mesh.n_cells, "cell_type": mesh.cell_type,
+                     "slit_pairs": mesh.slit_pairs.tolist()}
         return mesh, cls, (a, b), label, mesh_json
     from ..mesh import DEFAULT_PATTERN
 

@@ -58,8 +58,13 @@ def _name_clash(name: str, kind: str, earlier) -> str | None:
 # -- running -------------------------------------------------------------------------------
 def _mesh_info(spec):
     m = spec.mesh
-    return {"nodes": m.n_nodes, "cells": m.n_cells, "cell_type": m.cell_type, "pattern": m.pattern,
+    info = {"nodes": m.n_nodes, "cells": m.n_cells, "cell_type": m.cell_type, "pattern": m.pattern,
             "source": spec.geometry.get("file") or spec.geometry["type"]}
+    if len(m.slit_pairs):
+        info["slit_pairs"] = m.slit_pairs.tolist()
+        info["note"] = (f"{len(m.slit_pairs)} pair(s) of coincident nodes on the boundary, not joined by a cell: "
+                        "a slit or crack, the plate is cut there (merge them in the mesh to join it)")
+    return info
 
 
 def _header(spec, a, model):
