@@ -139,3 +139,55 @@ subproblem = "transverse"
     assert main(["run", str(tmp_path / "m.toml"), "--out", str(tmp_path / "out"), "--quiet"]) == 0
     doc = json.loads((tmp_path / "out" / "modes.json").read_text())
     assert len(doc["mesh"]["slit_pairs"]) == 3 and "a slit or crack" in doc["mesh"]["note"]
+
+
+def _gmsh_cracked_square(path):
+    """A unit square with an edge crack from (0, 0.5) to (0.5, 0.5), opened by Gmsh's Crack
+    plugin (its mouth, a point on the boundary, opened too)."""
+    import gmsh
+
+    gmsh.initialize(["-noenv"])
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.add("crack")
+        occ = gmsh.model.occ
+        square, line = occ.addRectangle(0, 0, 0, 1, 1), occ.addLine(occ.addPoint(0, 0.5, 0), occ.addPoint(0.5, 0.5, 0))
+        occ.fragment([(2, square)], [(1, line)])
+        occ.synchronize()
+        com = {c: occ.getCenterOfMass(1, c) for _, c in gmsh.model.getEntities(1)}
+        crack = [c for c, x in com.items() if abs(x[1] - 0.5) < 1e-9 and x[0] < 0.3]
+        mouth = [p for _, p in gmsh.model.getEntities(0) if np.allclose(gmsh.model.getValue(0, p, [])[:2], [0, 0.5])]
+        g_crack = gmsh.model.addPhysicalGroup(1, crack, name="crack")
+        g_mouth = gmsh.model.addPhysicalGroup(0, mouth, name="mouth")
+        gmsh.model.addPhysicalGroup(2, [s for _, s in gmsh.model.getEntities(2)], name="plate")
+        gmsh.option.setNumber("Mesh.MeshSizeMax", 0.1)
+        gmsh.model.mesh.generate(2)
+        gmsh.plugin.setNumber("Crack", "Dimension", 1)
+        gmsh.plugin.setNumber("Crack", "PhysicalGroup", g_crack)
+        gmsh.plugin.setNumber("Crack", "OpenBoundaryPhysicalGroup", g_mouth)
+        gmsh.plugin.run("Crack")
+        gmsh.option.setNumber("Mesh.MshFileVersion", 2.2)
+        gmsh.write(str(path))
+    finally:
+        gmsh.finalize()
+
+
+def test_a_crack_from_gmsh_opens_under_tension(tmp_path):
+    """Gmsh's Crack plugin: its duplicated nodes are the slit's pairs, all on the crack; pulled
+    apart across it (y0 held, a tension on y1) the crack's faces open, the tip (not duplicated)
+    excepted, and more towards the mouth."""
+    pytest.importorskip("gmsh")
+    from flexplate.loads import EdgeLoad, evaluate_loads
+    from flexplate.meshio_io import read_mesh
+
+    _gmsh_cracked_square(tmp_path / "crack.msh")
+    m = read_mesh(tmp_path / "crack.msh")
+    assert len(m.slit_pairs) >= 4
+    a, b = m.slit_pairs.T
+    np.testing.assert_array_equal(m.nodes[a], m.nodes[b])
+    assert np.allclose(m.nodes[a, 1], 0.5) and m.nodes[a, 0].max() < 0.5
+    model = Model(m, "dkt-batoz", SEC, bc="FFFF", subproblem="inplane", node_set_bcs={"y0": "C"})
+    f, _ = evaluate_loads(model, [EdgeLoad("y1", (0.0, 1.0e6, 0.0))], model.q0)
+    u = linear_static(model, f).reshape(-1, 6)
+    opening = np.abs(u[a, 1] - u[b, 1])
+    assert np.all(opening > 0) and opening[np.argmin(m.nodes[a, 0])] == opening.max()
