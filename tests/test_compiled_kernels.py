@@ -105,7 +105,9 @@ def test_flexplate_kernels_selects_the_path(monkeypatch):
     monkeypatch.setenv("FLEXPLATE_KERNELS", "numpy")
     assert not compiled.enabled()
     monkeypatch.setenv("FLEXPLATE_KERNELS", "compiled")
-    assert compiled.enabled()
+    assert compiled.enabled() and compiled.enabled(1)
+    monkeypatch.delenv("FLEXPLATE_KERNELS")  # auto: the NumPy kernel for calls over fewer cells
+    assert compiled.enabled(compiled.MIN_CELLS) and not compiled.enabled(compiled.MIN_CELLS - 1)
     monkeypatch.setenv("FLEXPLATE_KERNELS", "fortran")
-    with pytest.raises(InputError, match=r"FLEXPLATE_KERNELS = 'fortran' is not allowed; allowed: compiled, numpy"):
+    with pytest.raises(InputError, match=r"FLEXPLATE_KERNELS = 'fortran' is not allowed; allowed: auto, compiled, numpy"):
         compiled.enabled()

@@ -149,7 +149,7 @@ def test_the_period_error_is_second_order_in_dt():
     tip = mesh.node_set("x1")[0] * 9 + 2
     errs = []
     for n in (20, 40):
-        r = integrate(m, DynamicSettings(dt=T / n, t_end=2 * T, scheme="energy-momentum", tol=1e-12), v0=v0)
+        r = integrate(m, DynamicSettings(dt=T / n, t_end=3 * T, scheme="energy-momentum", tol=1e-12), v0=v0)
         z = np.array([q[tip] for q in r.q]) - m.q0[tip]
         t = np.array(r.t)
         up = np.nonzero((z[:-1] < 0) & (z[1:] >= 0))[0]  # upward zero crossings, interpolated

@@ -73,6 +73,13 @@ def test_a_duplicate_inside_the_plate_is_refused():
         Mesh(x, cells)
 
 
+def test_a_seam_between_parts_meshed_apart_is_refused():
+    """Two triangles meeting along a diagonal whose nodes are doubled: two parts, not a slit."""
+    x = np.array([(0, 0), (1, 0), (1, 1), (0, 1), (0, 0), (1, 1)], float)
+    with pytest.raises(MeshError, match="on two parts of the mesh that meet only there.*merge them"):
+        Mesh(x, [[0, 1, 2], [4, 5, 3]])
+
+
 MSH = """$MeshFormat
 2.2 0 8
 $EndMeshFormat

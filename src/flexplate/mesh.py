@@ -140,8 +140,8 @@ class Mesh:
 
     def _check_duplicate_nodes(self):
         """Nodes closer than 1e-12 times the mesh size: a slit (or crack) when both lie on boundary
-        edges and no cell edge joins them (kept, ``slit_pairs``); otherwise duplicates, an
-        unjoined seam inside the plate, refused."""
+        edges of one connected part and no cell edge joins them (kept, ``slit_pairs``); otherwise
+        duplicates, refused: an unjoined seam between parts meshed apart, or a node inside."""
         from scipy.spatial import cKDTree
 
         tol = 1e-12 * float(np.max(np.ptp(self.nodes, axis=0)))
@@ -154,10 +154,14 @@ class Mesh:
             a, b = self.cells.ravel(), np.roll(self.cells, -1, axis=1).ravel()
             n = np.int64(len(self.nodes))
             joined = np.isin(pairs[:, 0] * n + pairs[:, 1], np.minimum(a, b) * n + np.maximum(a, b))
-            ok = on_boundary[pairs[:, 0]] & on_boundary[pairs[:, 1]] & ~joined
+            part = _node_parts(self.cells, len(self.nodes))
+            same = part[pairs[:, 0]] == part[pairs[:, 1]]
+            ok = on_boundary[pairs[:, 0]] & on_boundary[pairs[:, 1]] & ~joined & same
             if not ok.all():
-                i, j = (int(v) for v in pairs[np.argmin(ok)])
-                where = "an edge of a cell joins them" if joined[np.argmin(ok)] else "not both on the boundary"
+                k = int(np.argmin(ok))
+                i, j = (int(v) for v in pairs[k])
+                where = ("an edge of a cell joins them" if joined[k] else "not both on the boundary"
+                         if not (on_boundary[i] and on_boundary[j]) else "on two parts of the mesh that meet only there")
                 raise MeshError(
                     f"nodes {i} and {j} are duplicates (distance {np.linalg.norm(self.nodes[i] - self.nodes[j]):.3g} "
                     f"<= 1e-12 x mesh size, {where}; {int((~ok).sum())} such pair(s) in all): merge them so that the "
@@ -354,3 +358,13 @@ def boundary_edges(cells) -> np.ndarray:
     d = np.stack([cells, np.roll(cells, -1, axis=1)], axis=2).reshape(-1, 2)
     _, inv, c = np.unique(np.sort(d, axis=1), axis=0, return_inverse=True, return_counts=True)
     return d[c[inv.ravel()] == 1]
+
+
+def _node_parts(cells, n_nodes: int) -> np.ndarray:
+    """The connected part (a label) of every node, through the cells' edges."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    a, b = np.asarray(cells).ravel(), np.roll(cells, -1, axis=1).ravel()
+    graph = sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(n_nodes, n_nodes))
+    return connected_components(graph, directed=False)[1]

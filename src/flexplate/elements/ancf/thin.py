@@ -152,7 +152,7 @@ class ANCFThinPlate(ANCFPlate):
 
     # -- energy, force, tangent ---------------------------------------------------------------
     def _kernel(self, q, want_tangent=True):
-        if compiled.enabled():
+        if compiled.enabled(self.mesh.n_cells):
             return self._compiled_kernel(q, want_tangent)
         return field_kernel(self.Phi, self._vectors(q), self._point_kernel, want_tangent)
 

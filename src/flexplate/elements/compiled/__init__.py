@@ -5,8 +5,8 @@ Each module here holds one element's kernel as one function that loops over the 
 place of its NumPy kernel when :func:`enabled`. The NumPy kernels stay the reference: the
 tests check the two equal to 1e-12 relative (tests/test_compiled_kernels.py).
 
-``FLEXPLATE_KERNELS=numpy`` selects the reference path; ``compiled`` (the default) the
-compiled one, when Numba imports (else the NumPy path, silently: Numba is a dependency, but
+``FLEXPLATE_KERNELS=numpy`` selects the reference path; ``compiled`` the compiled one, when
+Numba imports; ``auto`` (the default) the compiled one for calls over ``MIN_CELLS`` cells or more (else the NumPy path, silently: Numba is a dependency, but
 a platform without its wheels still runs). The compiled functions are cached on disk
 (``cache=True``): the first call of a fresh install compiles (docs/performance.md#compile).
 """
@@ -18,15 +18,24 @@ from functools import cache
 
 from ...errors import InputError
 
-CHOICES = ("compiled", "numpy")
+CHOICES = ("auto", "compiled", "numpy")
+
+#: ``auto``: a call over fewer cells runs the NumPy kernel. Loading Numba and its cached kernels
+#: costs a process about 0.3 s, the kernel of such a call well under a millisecond in NumPy (a
+#: modal analysis of a uniform mesh evaluates one cell per translation class)
+MIN_CELLS = 8
 
 
-def enabled() -> bool:
-    """True when the compiled kernels are selected (``FLEXPLATE_KERNELS``) and Numba imports."""
-    choice = os.environ.get("FLEXPLATE_KERNELS", "compiled").strip().lower() or "compiled"
+def enabled(n_cells: int | None = None) -> bool:
+    """True when a kernel call over ``n_cells`` cells runs compiled: ``FLEXPLATE_KERNELS`` is
+    ``compiled``, or ``auto`` (the default) and the call has at least ``MIN_CELLS`` cells (or
+    ``n_cells`` is None); and Numba imports."""
+    choice = os.environ.get("FLEXPLATE_KERNELS", "auto").strip().lower() or "auto"
     if choice not in CHOICES:
         raise InputError(f"FLEXPLATE_KERNELS = {choice!r} is not allowed; allowed: {', '.join(CHOICES)}")
-    return choice == "compiled" and _numba_imports()
+    if choice == "numpy" or (choice == "auto" and n_cells is not None and n_cells < MIN_CELLS):
+        return False
+    return _numba_imports()
 
 
 @cache
