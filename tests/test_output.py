@@ -347,6 +347,18 @@ def test_view_animates_a_series_into_a_gif(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "Traceback" not in err[0], (args, err)
     assert not (tmp_path / "x.mp4").exists() and not (tmp_path / "x.png").exists()
+    # the default output beside the series is flexplate's: a second view replaces it; a user's file
+    # of that name is left alone (one line, exit 2), and an --out given is the user's choice
+    assert main(["view", str(pvd)]) == 0
+    mine = out / "pendulum-curvature.gif"
+    mine.write_bytes(b"the user's own file")
+    capsys.readouterr()
+    assert main(["view", str(pvd), "--field", "curvature"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "exists and was not written by flexplate; it is left alone" in err[0]
+    assert mine.read_bytes() == b"the user's own file"
+    assert main(["view", str(pvd), "--field", "curvature", "--out", str(mine)]) == 0
+    assert mine.read_bytes()[:3] == b"GIF"
 
 
 def test_view_writes_an_mp4_where_ffmpeg_is_installed(tmp_path):

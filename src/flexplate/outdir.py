@@ -141,3 +141,21 @@ class OutputFolder:
         if gone:
             self._save(owned - set(gone))
         return gone
+
+
+def claim_beside(path) -> Path:
+    """A default output written beside its input (``flexplate view``): refuse to replace a file
+    there that flexplate did not write; the caller records it with :func:`record_beside`."""
+    path = Path(path)
+    folder = OutputFolder(path.parent, lock=False)
+    if (path.exists() or path.is_symlink()) and path.name not in folder.owned():
+        raise InputError(f"{str(path)!r} exists and was not written by flexplate; it is left alone: move it, "
+                         "or give --out")
+    return path
+
+
+def record_beside(path) -> None:
+    """Note a default output as flexplate's (its folder's manifest), so that a later run may
+    replace it."""
+    path = Path(path)
+    OutputFolder(path.parent, lock=False).record([path.name])

@@ -77,15 +77,22 @@ def animate(series, out=None, field: str | None = None, fps: float = 10.0, dpi: 
     """Render every step of the collection ``series`` (a ``.pvd``) into ``out`` (``.gif`` or
     ``.mp4``; default ``<stem>.gif`` beside it, ``<stem>-<NAME>.gif`` with ``field``).
 
-    Returns the file written (atomically; a device or pipe is written through).
+    Returns the file written (atomically; a device or pipe is written through). The default
+    output beside the series is refused when a file of its name exists that flexplate did not
+    write (``outdir.claim_beside``); an ``out`` given is the caller's choice.
     """
     import matplotlib.animation as animation
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3-D projection)
 
     series = Path(series)
-    if out is None:
-        out = series.with_name(f"{series.stem}-{field.partition(':')[0]}.gif" if field else f"{series.stem}.gif")
+    beside = out is None
+    if beside:
+        from ..outdir import claim_beside
+
+        # before the rendering: a file of that name flexplate did not write stays
+        out = claim_beside(series.with_name(f"{series.stem}-{field.partition(':')[0]}.gif" if field
+                                            else f"{series.stem}.gif"))
     out = Path(out)
     writer_name = WRITERS.get(out.suffix.lower())
     if writer_name is None:
@@ -137,4 +144,9 @@ def animate(series, out=None, field: str | None = None, fps: float = 10.0, dpi: 
     with tempfile.TemporaryDirectory(prefix=".flexplate-anim.") as tmp:
         tmp_file = Path(tmp) / f"frames{out.suffix.lower()}"
         anim.save(str(tmp_file), writer=writer, dpi=dpi)
-        return write_text(out, tmp_file.read_bytes())
+        written = write_text(out, tmp_file.read_bytes())
+    if beside:
+        from ..outdir import record_beside
+
+        record_beside(written)
+    return written

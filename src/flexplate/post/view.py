@@ -183,9 +183,17 @@ def render(result, mode: int | None = None, out=None, dpi: int = 120, field: str
     equal_axes(ax, D.min(0), D.max(0))
     ax.set_title(_title(path, key, mode) + (f"  (x{scale:.3g})" if scale != 1.0 else "")
                  + (f", coloured by {label}" if field else ""), fontsize=9)
-    if out is None:
+    beside = out is None
+    if beside:
+        from ..outdir import claim_beside
+
         stem = f"{path.stem}-mode{mode}" if key != "displacement" else path.stem
-        out = path.with_name(f"{stem}-{field.partition(':')[0]}.png" if field else f"{stem}.png")
+        out = claim_beside(path.with_name(f"{stem}-{field.partition(':')[0]}.png" if field else f"{stem}.png"))
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
-    return write_text(out, buf.getvalue())
+    written = write_text(out, buf.getvalue())
+    if beside:
+        from ..outdir import record_beside
+
+        record_beside(written)
+    return written
