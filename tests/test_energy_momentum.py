@@ -108,6 +108,7 @@ def _drift(res):
             np.abs(L - L[0]).max() / np.linalg.norm(L[0]))
 
 
+@pytest.mark.slow
 def test_a_free_plate_keeps_energy_and_momenta_where_generalized_alpha_drifts():
     m, v0 = _thrown()
     em = integrate(m, DynamicSettings(dt=0.01, t_end=3.0, scheme="energy-momentum", tol=1e-11), v0=v0)
@@ -134,6 +135,7 @@ def test_ten_thousand_steps_keep_energy_and_momenta():
     assert dE <= 1e-10 and dP <= 1e-10 and dL <= 1e-9, (dE, dP, dL)
 
 
+@pytest.mark.slow
 def test_the_period_error_is_second_order_in_dt():
     """A cantilever strip's small first bending vibration: the period against the modal one,
     at two steps (the midpoint rule's phase error ~ (omega dt)^2 / 12)."""
@@ -194,6 +196,7 @@ def _model_file(tmp_path, name, t_end, **edits):
     return path
 
 
+@pytest.mark.slow
 def test_free_hub_with_joints_keeps_its_energy_over_four_times_its_t_end(tmp_path, capsys):
     """examples/multibody/free_hub.toml (a hub on a revolute joint, a strip welded to it, no loads)
     by the energy-momentum scheme to 4 s: the joints' rows are quadratic, their forces workless."""

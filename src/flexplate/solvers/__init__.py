@@ -41,6 +41,7 @@ backend in this process (the command line's ``--solver``).
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 
 import numpy as np
@@ -99,7 +100,10 @@ def asymmetry(A) -> float:
     return float(abs(D.data).max() / scale) if scale > 0 else 0.0
 
 
+@functools.cache
 def _importable(module: str) -> bool:
+    # once per process: resolving "auto" asks for every factorization, and a module search
+    # (find_spec) costs ~0.2 ms, 5 % of a small energy-momentum step
     try:
         return importlib.util.find_spec(module) is not None
     except (ImportError, ValueError):

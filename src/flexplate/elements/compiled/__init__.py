@@ -20,10 +20,10 @@ from ...errors import InputError
 
 CHOICES = ("auto", "compiled", "numpy")
 
-#: ``auto``: a call over fewer cells runs the NumPy kernel. Loading Numba and its cached kernels
-#: costs a process about 0.3 s, the kernel of such a call well under a millisecond in NumPy (a
-#: modal analysis of a uniform mesh evaluates one cell per translation class)
-MIN_CELLS = 8
+#: ``auto``: a call over fewer cells (one) runs the NumPy kernel. Loading Numba and its cached
+#: kernels costs a process about 0.3 s, the kernel of one cell 0.3 ms in NumPy (a modal analysis
+#: of a uniform mesh evaluates one cell per translation class)
+MIN_CELLS = 2
 
 
 def enabled(n_cells: int | None = None) -> bool:
