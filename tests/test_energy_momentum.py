@@ -205,7 +205,7 @@ def test_free_hub_with_joints_keeps_its_energy_over_four_times_its_t_end(tmp_pat
     assert "dynamic (energy-momentum), 400 steps" in capsys.readouterr().out
     doc = json.loads((tmp_path / "out" / "free_hub.json").read_text())
     assert doc["settings"]["scheme"] == "energy-momentum"
-    assert doc["energy"]["max_drift"] <= 1e-9 * doc["energy"]["initial"] * 1e2  # 1e-7 relative at tol 1e-9
+    assert doc["energy"]["max_drift"] <= 1e-7 * doc["energy"]["initial"]  # at the default tol 1e-9
     assert doc["energy"]["initial"] > 0.1
 
 

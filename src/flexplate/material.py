@@ -98,6 +98,11 @@ class Section:
         ``length`` L [m] [rad/s]: a simply supported square of side L vibrates first at twice it."""
         return math.pi**2 * math.sqrt(self.D / (self.material.rho * self.thickness * length**4))
 
+    def frequency_scale(self, length: float, kind: str = "transverse") -> float:
+        """The scale of modes of ``kind`` [rad/s]: :meth:`Material.membrane_frequency` for
+        ``"inplane"``, :meth:`bending_frequency` for the others."""
+        return self.material.membrane_frequency(length) if kind == "inplane" else self.bending_frequency(length)
+
     def plane_stress(self):
         """Plane-stress matrix D2 of Eq. (41) [Pa], acting on (e_xx, e_yy, 2 e_xy)."""
         import numpy as np

@@ -160,8 +160,12 @@ class Mesh:
             if not ok.all():
                 k = int(np.argmin(ok))
                 i, j = (int(v) for v in pairs[k])
-                where = ("an edge of a cell joins them" if joined[k] else "not both on the boundary"
-                         if not (on_boundary[i] and on_boundary[j]) else "on two parts of the mesh that meet only there")
+                if joined[k]:
+                    where = "an edge of a cell joins them"
+                elif not (on_boundary[i] and on_boundary[j]):
+                    where = "not both on the boundary"
+                else:
+                    where = "on two parts of the mesh that meet only there"
                 raise MeshError(
                     f"nodes {i} and {j} are duplicates (distance {np.linalg.norm(self.nodes[i] - self.nodes[j]):.3g} "
                     f"<= 1e-12 x mesh size, {where}; {int((~ok).sum())} such pair(s) in all): merge them so that the "

@@ -147,10 +147,7 @@ def claim_beside(path) -> Path:
     """A default output written beside its input (``flexplate view``): refuse to replace a file
     there that flexplate did not write; the caller records it with :func:`record_beside`."""
     path = Path(path)
-    folder = OutputFolder(path.parent, lock=False)
-    if (path.exists() or path.is_symlink()) and path.name not in folder.owned():
-        raise InputError(f"{str(path)!r} exists and was not written by flexplate; it is left alone: move it, "
-                         "or give --out")
+    OutputFolder(path.parent, lock=False).claim([path.name])
     return path
 
 

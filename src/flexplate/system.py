@@ -134,12 +134,11 @@ class PlateSystem:
         return f, K, Ct
 
     def mean_forces(self, q0, q1, v0, v1, t, want_tangent):
-        """The forces of one step of the energy-momentum scheme from ``q0`` to ``q1``:
-        ``(f, S)`` with ``f`` = the discrete gradient of the strain energy + the damping at the
-        mean velocity - the loads at the mean state and the mid time ``t``, and ``S`` (with
-        ``want_tangent``) its derivative in ``q1`` (the discrete gradient's to first order in the step,
-        ``- lam K_ext(q_mid) / 2``);
-        the damping's ``C0 / h`` is the caller's (it knows h)."""
+        """The forces of one step of the energy-momentum scheme from ``q0`` to ``q1``: ``(f, S)``,
+        ``f`` the discrete gradient of the strain energy plus the damping at the mean velocity
+        minus the loads at the mean state and the mid time ``t``; with ``want_tangent`` its
+        derivative ``S`` in ``q1`` (the discrete gradient's, without its correction's, and
+        ``-lam K_ext(q_mid) / 2``), else None. The damping's ``C0 / h`` is the caller's."""
         model = self.model
         qm = 0.5 * (q0 + q1)
         fe, Ke = evaluate_loads(model, self._moving_terms, qm) if self._moving_terms else (np.zeros_like(qm), None)

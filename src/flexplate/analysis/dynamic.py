@@ -401,7 +401,7 @@ def _grid_step(sysm, red, prescribe, mon, settings: DynamicSettings, coef, jac, 
         if settings.scheme == "energy-momentum":
             # the joints' rows hold on the positions, and the scheme keeps their forces workless:
             # no velocity projection (it would take energy out)
-            out = em_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings)
+            out = em_step(sysm, red, prescribe, q, v, a, t, h, settings)
         else:
             out = _generalized_alpha_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings, jac)
         why = (sysm.last_failure or "Newton did not converge") if out is None else mon.try_accept(out, t + h, h)

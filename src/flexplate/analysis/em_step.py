@@ -15,8 +15,9 @@ forces do no work. Newton's matrix ``2 M / h^2 + dDG/dq1 + H(mu) / 2 + C0 / h`` 
 gradient's derivative without that of its Gonzalez correction, ``elements.ancf.gram``) is
 factorized at the step's first iterate and kept while the residual contracts.
 
-The step returns what ``alpha_step._step`` returns: the accelerations are the step's mean
-``(v1 - v0) / h``.
+The step returns what ``alpha_step._step`` returns, with the step's mean acceleration
+``(v1 - v0) / h`` and, in the place of the supports' power, their work over the step (the mean
+reaction times the mean velocity times h: ``EnergyMonitor(step_work=True)``).
 """
 
 from __future__ import annotations
@@ -60,13 +61,12 @@ class _Iterate:
     """The step's equations at one iterate ``q1``: the residual on all and on the free
     coordinates, its norm relative to the step's scale, the constraints."""
 
-    def __init__(self, sysm, red, prescribe, q, v, t, h, q1, lam, want_tangent):
+    def __init__(self, sysm, red, prescribe, M, q, v, t, h, q1, lam, want_tangent):
         t1, tm = t + h, t + 0.5 * h
         v1 = 2.0 * (q1 - q) / h - v
-        a1 = (v1 - v) / h
-        prescribe(t1, q1, v1, a1)
+        # the prescribed coordinates' positions and rates at t1 (their accelerations are the mean's)
+        prescribe(t1, q1, v1, np.empty_like(v1))
         self.q1, self.v1, self.a1 = q1, v1, (v1 - v) / h
-        M = sysm.mass(q)
         # a diverging iterate may overflow or degenerate: the isfinite test of the caller fails the step
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             self.f, self.S = sysm.mean_forces(q, q1, v, self.v1, tm, want_tangent)
@@ -80,10 +80,10 @@ class _Iterate:
             self.nc = 0.0 if self.con is None else float(np.linalg.norm(self.con[0]) / max(1.0, np.abs(q1).max()))
 
 
-def em_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, jac=None, full: bool = False):
-    """One step from ``(q, v)`` at ``t`` to ``t + h``: ``(q1, v1, a1, a1, iterations, M, support
-    work, constraints at q1, multipliers)``, or None when Newton does not converge (the step is
-    cut). ``coef``, ``abar``, ``jac`` and ``full`` belong to generalized-alpha and are unused.
+def em_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
+    """One step from ``(q, v)`` at ``t`` to ``t + h`` (``a``: the last step's mean acceleration,
+    for the first guess): ``(q1, v1, a1, a1, iterations, M, support work, constraints at q1,
+    multipliers)``, or None when Newton does not converge (the step is cut).
 
     A correction that makes the residual grow more than tenfold is halved (up to six times)
     before the iterate is taken: from the predictor of a fast deformation the stiff membrane
@@ -92,7 +92,7 @@ def em_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings,
     M = sysm.mass(q)
     con0 = sysm.constraints(q, t)
     lam = None if con0 is None else np.zeros(con0[1].shape[0])
-    it_ = _Iterate(sysm, red, prescribe, q, v, t, h, q + h * v + 0.5 * h * h * a, lam, True)
+    it_ = _Iterate(sysm, red, prescribe, M, q, v, t, h, q + h * v + 0.5 * h * h * a, lam, True)
     scale = max(np.linalg.norm(red.vector(M @ it_.a1)), np.linalg.norm(red.vector(it_.f)),
                 np.linalg.norm(red.vector(M @ it_.v1)) / h, 1e-300)
     hist: list[float] = []
@@ -109,7 +109,7 @@ def em_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings,
         fresh = solve is None or (len(hist) >= 2 and hist[-1] > _KEEP * hist[-2])
         if not done and fresh:
             if it_.S is None:
-                it_ = _Iterate(sysm, red, prescribe, q, v, t, h, it_.q1, lam, True)
+                it_ = _Iterate(sysm, red, prescribe, M, q, v, t, h, it_.q1, lam, True)
             con_mat = None if it_.con is None else (it_.con[0], it_.con_m[1], it_.con_m[2])
             try:
                 solve = _em_matrix(red, M, it_.S, con_mat, lam, h, sysm.C0, s)
@@ -128,7 +128,7 @@ def em_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings,
         lam_new = lam if dl is None else lam + dl
         step = 1.0
         for _ in range(6):
-            nxt = _Iterate(sysm, red, prescribe, q, v, t, h, it_.q1 + step * red.expand(dq), lam_new, False)
+            nxt = _Iterate(sysm, red, prescribe, M, q, v, t, h, it_.q1 + step * red.expand(dq), lam_new, False)
             if np.isfinite(nxt.nr) and nxt.nr / scale + nxt.nc <= 10.0 * hist[-1]:
                 break
             step *= 0.5

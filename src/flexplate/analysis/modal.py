@@ -170,9 +170,7 @@ def _rigid_fraction(Z, vec):
 def _reference_omega(model: Model, kind: str) -> float:
     """The frequency scale of the rigid-mode threshold [rad/s]: the section's bending (or
     membrane) frequency over the plate's extent along its first axis."""
-    a = model.mesh.size[0]
-    s = model.section
-    return s.material.membrane_frequency(a) if kind == "inplane" else s.bending_frequency(a)
+    return model.section.frequency_scale(model.mesh.size[0], kind)
 
 
 def modal(model: Model, settings: ModalSettings = ModalSettings(), q=None, extra_stiffness=None) -> ModalResult:

@@ -67,9 +67,8 @@ def _normalized(model, omega, kinds) -> list[float]:
     """Each omega over the section's frequency scale on the rectangle's length a (bending:
     pi^2 sqrt(D / (rho h a^4)), in-plane modes: sqrt(E / (rho a^2 (1 - nu^2)))): the column
     Omega of a generated rectangle, the normalization of the paper's tables."""
-    a, s = model.mesh.size[0], model.section
-    return [float(o) / (s.material.membrane_frequency(a) if k == "inplane" else s.bending_frequency(a))
-            for o, k in zip(omega, kinds, strict=True)]
+    a = model.mesh.size[0]
+    return [float(o) / model.section.frequency_scale(a, k) for o, k in zip(omega, kinds, strict=True)]
 
 
 def _modes_table(rows, normalized: bool = True):

@@ -205,11 +205,7 @@ class Multibody(PlateSystem):
         qp, vp = q[: self.n_plate], v[: self.n_plate]
         f, K, Ct = super().forces(qp, vp, t, want_tangent, load_factor)
         nb = 12 * len(self.bodies)
-        fb = np.zeros(nb)
-        if self.gravity is not None:
-            lt = self.lam_t(t) if load_factor is None else float(load_factor)  # the bodies' weight as the plate's
-            for k, b in enumerate(self.bodies):
-                fb[12 * k : 12 * k + 3] = -lt * b.mass * np.asarray(self.gravity)
+        fb = self._body_weights(self.lam_t(t) if load_factor is None else float(load_factor))
         Kb = None
         if self.spin is not None and self.bodies:
             # centrifugal load on the bodies: V = 1/2 Omega^2 q^T (Mb (x) P) q on (x, d1, d2, d3)
@@ -223,15 +219,21 @@ class Multibody(PlateSystem):
         pad = lambda A: None if A is None else sp.block_diag([A, sp.csr_matrix((nb, nb))], format="csr")  # noqa
         return f, K, pad(Ct)
 
+    def _body_weights(self, lt: float) -> np.ndarray:
+        """The generalized force of the bodies' weight (on their positions) at load factor ``lt``,
+        the plate's."""
+        fb = np.zeros(12 * len(self.bodies))
+        if self.gravity is not None:
+            for k, b in enumerate(self.bodies):
+                fb[12 * k : 12 * k + 3] = -lt * b.mass * np.asarray(self.gravity)
+        return fb
+
     def mean_forces(self, q0, q1, v0, v1, t, want_tangent):
         """``PlateSystem.mean_forces`` of the plate, with the bodies' weight (constant: exact)."""
         n = self.n_plate
         f, S = super().mean_forces(q0[:n], q1[:n], v0[:n], v1[:n], t, want_tangent)
         nb = 12 * len(self.bodies)
-        fb = np.zeros(nb)
-        if self.gravity is not None:
-            for k, b in enumerate(self.bodies):
-                fb[12 * k : 12 * k + 3] = -self.lam_t(t) * b.mass * np.asarray(self.gravity)
+        fb = self._body_weights(self.lam_t(t))
         if S is not None:
             S = sp.block_diag([S, sp.csr_matrix((nb, nb))], format="csr")
         return np.concatenate([f, fb]), S

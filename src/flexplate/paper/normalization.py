@@ -21,5 +21,5 @@ def omega_n(model) -> float:
 def Omega(model, result) -> np.ndarray:
     """The paper's Omega of each mode of ``result`` (a ``ModalResult``) by its kind: omega over
     omega_n for in-plane modes, over omega_0 for the others."""
-    w0, wn = omega0(model), omega_n(model)
-    return np.array([o / (wn if k == "inplane" else w0) for o, k in zip(result.omega, result.kind, strict=True)])
+    a = model.mesh.size[0]
+    return np.array([o / model.section.frequency_scale(a, k) for o, k in zip(result.omega, result.kind, strict=True)])

@@ -137,7 +137,7 @@ class RitzResult:
         from ..material import Material, Section
 
         sec = Section(Material(E=E, nu=nu, rho=rho), h)
-        ref = sec.bending_frequency(a) if self.kind == "transverse" else sec.material.membrane_frequency(a)
+        ref = sec.frequency_scale(a, self.kind)
         return np.asarray(self.Omega) * ref
 
     def f(self, E: float, nu: float, rho: float, h: float, a: float) -> np.ndarray:

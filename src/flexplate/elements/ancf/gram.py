@@ -82,9 +82,8 @@ def discrete_gradient(Phi: np.ndarray, e0: np.ndarray, e1: np.ndarray, wt: np.nd
     X0, X1 = Phi @ e0[:, None], Phi @ e1[:, None]
     P0, P1 = gram(X0), gram(X1)
     dP = P1 - P0
-    W0, _ = gram_energy(P0, wt, Dm, Db, p)
-    W1, _ = gram_energy(P1, wt, Dm, Db, p)
-    _, sig = gram_energy(0.5 * (P0 + P1), wt, Dm, Db, p)
+    # the ends' energies and the mean's stresses in one batched evaluation
+    (W0, W1, _), (_, _, sig) = gram_energy(np.stack([P0, P1, 0.5 * (P0 + P1)]), wt[None], Dm, Db, p)
     dd = np.einsum("...ij,...ij->...", dP, dP)
     size = np.einsum("...ij,...ij->...", P0 + P1, P0 + P1)
     big = dd > (_SMALL**2) * size
@@ -96,21 +95,16 @@ def discrete_gradient(Phi: np.ndarray, e0: np.ndarray, e1: np.ndarray, wt: np.nd
     return (np.swapaxes(Phi.reshape(n, P * M, A), 1, 2) @ dX.reshape(n, P * M, 3)).reshape(n, 3 * A)
 
 
-def _pairs() -> tuple[np.ndarray, np.ndarray]:
+def _pairs() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The 15 symmetric unit perturbations ``E_kj`` of a 5 x 5 Gram matrix, (15, 5, 5), and the
-    factor that turns ``d sigma`` along each into ``2 d sigma / d Pi_kj``."""
-    E, fac = [], []
-    for k in range(5):
-        for j in range(k, 5):
-            e = np.zeros((5, 5))
-            e[k, j] = e[j, k] = 1.0
-            E.append(e)
-            fac.append(2.0 if k == j else 1.0)
-    return np.array(E), np.array(fac)
+    factor that turns ``d sigma`` along each into ``2 d sigma / d Pi_kj``; and the index pairs."""
+    k, j = np.triu_indices(5)
+    E = np.zeros((len(k), 5, 5))
+    E[np.arange(len(k)), k, j] = E[np.arange(len(k)), j, k] = 1.0
+    return E, np.where(k == j, 2.0, 1.0), k, j
 
 
-_E, _FAC = _pairs()
-_KJ = [(k, j) for k in range(5) for j in range(k, 5)]
+_E, _FAC, _K, _J = _pairs()
 
 
 def discrete_gradient_tangent(Phi, e0, e1, wt, Dm, Db, p) -> np.ndarray:
@@ -124,19 +118,16 @@ def discrete_gradient_tangent(Phi, e0, e1, wt, Dm, Db, p) -> np.ndarray:
     X0, X1 = Phi @ e0[:, None], Phi @ e1[:, None]
     Xm = 0.5 * (X0 + X1)
     Pb = 0.5 * (gram(X0) + gram(X1))
-    _, sig = gram_energy(Pb, wt, Dm, Db, p)
     step = 1e-6 * np.sqrt(np.einsum("...ij,...ij->...", Pb, Pb))[..., None, None]  # (n, P, 1, 1)
     Ep = _E[:, None, None] * step[None]  # (15, n, P, 5, 5)
-    _, sp_ = gram_energy(Pb[None] + Ep, wt[None], Dm, Db, p)
-    _, sm_ = gram_energy(Pb[None] - Ep, wt[None], Dm, Db, p)
+    # the mean's stresses and the 2 x 15 perturbed ones in one batched evaluation
+    _, s_all = gram_energy(np.concatenate([Pb[None], Pb[None] + Ep, Pb[None] - Ep]), wt[None], Dm, Db, p)
+    sig, sp_, sm_ = s_all[0], s_all[1:16], s_all[16:]
     dsig = (sp_ - sm_) / (2.0 * step[None]) * _FAC[:, None, None, None, None]  # (15, n, P, 5, 5): 2 C_ml(kj)
     n, P, M, A = Phi.shape
     # the material part J[(m, c), (k, d)] = sum_l sum_j 2 C_mlkj Xm[l, c] X1[j, d]
     C2 = np.zeros((n, P, M, M, M, M))  # (m, l, k, j)
-    for s_, (k, j) in enumerate(_KJ):
-        C2[:, :, :, :, k, j] = dsig[s_]
-        if k != j:
-            C2[:, :, :, :, j, k] = dsig[s_]
+    C2[..., _K, _J] = C2[..., _J, _K] = np.moveaxis(dsig, 0, -1)
     # one (m k) x (l j) times (l j) x (c d) product per point (einsum over six indices, or
     # batches of 5 x 5 products, are far slower)
     Cr = np.swapaxes(C2, 3, 4).reshape(n, P, M * M, M * M)
