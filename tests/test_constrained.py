@@ -298,3 +298,48 @@ def test_spinning_strip_as_a_system_equals_gyroscopic_modal():
         from flexplate.analysis.dynamic import DynamicSettings, integrate
 
         integrate(mb, DynamicSettings(dt=0.01, t_end=0.01))
+
+
+@pytest.mark.parametrize("dense", [True, False])
+def test_welded_strip_in_a_turning_frame_has_the_clamped_strips_gyroscopic_modes(dense):
+    """A strip welded along x = 0 to a hub held in the frame turning at W about z, with its Coriolis
+    coupling: the complex modes on the weld rows' constraint surface, dense on the null-space basis
+    or by sparse shift-invert Arnoldi on the saddle point, equal those of the strip clamped by
+    eliminating the same coordinates (gyroscopic_modal about its centrifugal equilibrium), and every
+    shape satisfies the weld rows."""
+    from flexplate.analysis.modal import gyroscopic_modal
+    from flexplate.loads import Centrifugal
+
+    mesh = rectangle_quads(6, 1, 1.0, 0.1)
+    plate = Model(mesh, "ancf-tp", Section(Material(1.0e5, 0.0, 1.0), 0.01), "FFFF", "full")
+    hub = RigidBody(1.0, (0.05, 0.05, 0.1), position=(-0.1, 0.05, 0.0))
+    W = 3.0
+    mb = Multibody(plate, bodies=[hub], joints=[Fixed(int(n), 0) for n in mesh.node_set("x0")],
+                   prescribed_bodies={0}, spin=(W, (0, 0, 1)))
+    eq = equilibrium(mb, NewtonSettings(n_steps=2))
+    r = system_modal(mb, eq.q, eq.mu, SystemModalSettings(n_modes=6, gyroscopic_dense_limit=10**6 if dense else 0))
+    names = plate.kernel.dof_names
+    clamped = Model(mesh, "ancf-tp", plate.section, "FFFF", "full",
+                    tuple((int(p), nm) for p in mesh.node_set("x0") for nm in names))
+    eqc = equilibrium(Multibody(clamped, spin=(W, (0, 0, 1))), NewtonSettings(n_steps=2))
+    _, Kc = Centrifugal(W).evaluate(clamped, eqc.q)
+    ref = gyroscopic_modal(clamped, (0.0, 0.0, W), n_modes=6, q=eqc.q, extra_stiffness=-Kc)
+    assert r.omega == pytest.approx(ref.omega, rel=1e-8)
+    assert r.rigid_modes == 0 and r.unstable_modes == 0 and r.dofs == clamped.n_free
+    G = mb.constraints(eq.q, 0.0)[1]
+    assert np.abs(G @ r.shapes).max() <= 1e-10 * np.abs(r.shapes).max()
+
+
+def test_turning_hub_free_on_its_axle_sparse_gyroscopic_modes_equal_the_dense_ones():
+    """The same strip on a hub free to spin on its axle: the spin is one rigid mode, and the sparse
+    shift-invert modes equal the dense null-space ones."""
+    mesh = rectangle_quads(6, 1, 1.0, 0.1)
+    plate = Model(mesh, "ancf-tp", Section(Material(1.0e5, 0.0, 1.0), 0.01), "FFFF", "full")
+    hub = RigidBody(1.0, (0.05, 0.05, 0.1))
+    joints = [Revolute(0, (0, 0, 0), (0, 0, 1))] + [Fixed(int(n), 0) for n in mesh.node_set("x0")]
+    mb = Multibody(plate, bodies=[hub], joints=joints, spin=(3.0, (0, 0, 1)))
+    eq = equilibrium(mb, NewtonSettings(n_steps=2))
+    dense, sparse = (system_modal(mb, eq.q, eq.mu, SystemModalSettings(n_modes=6, gyroscopic_dense_limit=lim))
+                     for lim in (10**6, 0))
+    assert sparse.omega == pytest.approx(dense.omega, rel=1e-8)
+    assert dense.rigid_modes == sparse.rigid_modes == 1 and dense.dofs == sparse.dofs

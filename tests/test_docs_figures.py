@@ -177,7 +177,35 @@ def test_the_undamped_hub_in_the_docs_is_the_benchmark():
     hu = _bench("hub_undamped")
     data = json.loads((ROOT / "bench" / "hub_undamped.json").read_text())
     assert _block("dynamics.md", "hub-undamped") == hu.table(data)
-    assert [r["rho_inf"] for r in data["runs"]] == list(hu.RHOS)
+    assert [(r["scheme"], r["rho_inf"]) for r in data["runs"]] == list(hu.RUNS)
+
+
+def test_the_spinning_system_modes_in_the_docs_are_the_benchmark():
+    """docs/performance.md, modes of a spinning plate with joints: the block is bench/system_modes.json,
+    and the largest case's sparse frequencies are re-computed (the CPU seconds are not)."""
+    sm = _bench("system_modes")
+    data = json.loads((ROOT / "bench" / "system_modes.json").read_text())
+    assert _block("performance.md", "system-modes") == sm.block(data)
+    last = data["runs"][-1]
+    assert last["path"] == "sparse" and last["coordinates"] >= 1374 and last["max_rel_diff"] < 1e-8
+    omega, _, n = sm.modes(last["nx"], "sparse")
+    assert n == last["coordinates"] and omega == pytest.approx(last["omega"], rel=1e-9)
+
+
+@pytest.mark.slow
+def test_the_undamped_hubs_width_strain_grows_as_documented():
+    """docs/dynamics.md#long-runs, the cause: run undamped by generalized-alpha to 8 s, the strip's
+    width strain is the energy-momentum scheme's (its physical value) to 7 s and then grows, as
+    bench/hub_undamped.json has it (re-run here; the same figures to round-off amplified by the growth)."""
+    hu = _bench("hub_undamped")
+    data = json.loads((ROOT / "bench" / "hub_undamped.json").read_text())
+    ga = hu.run("generalized-alpha", 1.0, 8.0)
+    em = next(r for r in data["runs"] if r["scheme"] == "energy-momentum")
+    ref = data["runs"][0]
+    got = [c["eyy_max"] for c in ga["seconds"]]
+    assert got == pytest.approx([c["eyy_max"] for c in ref["seconds"][:8]], rel=1e-3)
+    assert got[:6] == pytest.approx([c["eyy_max"] for c in em["seconds"][:6]], rel=1e-3)
+    assert got[7] > 5 * em["seconds"][7]["eyy_max"]
 
 
 def test_the_reports_verdict_in_the_docs_is_the_screenshots():

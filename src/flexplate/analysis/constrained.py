@@ -20,8 +20,12 @@ Modes about an equilibrium at rest::
 on the null space of the constraint Jacobian: densely through an orthonormal basis of
 that null space, or (large systems) by shift-invert Lanczos whose operator solves the
 saddle-point system ``[[K + H - sigma M, G^T], [G, 0]] [x, y] = [M v, 0]``; its range lies
-in the null space, so every Krylov vector satisfies the constraints. Gyroscopic terms
-vanish at rest; about a moving state they would make the modes complex (not covered).
+in the null space, so every Krylov vector satisfies the constraints.
+
+Seen in a turning frame (``Multibody(spin=...)``) the Coriolis matrix ``C`` makes the modes
+complex, ``(K + H + lam C + lam^2 M) phi = 0`` with ``G phi = 0``: densely on the null-space
+basis, or by shift-invert Arnoldi on its first-order form whose operator solves the sparse
+saddle point ``[[K + H + sigma C + sigma^2 M, G^T], [G, 0]]`` (one LU).
 """
 
 from __future__ import annotations
@@ -327,7 +331,8 @@ class SystemModalSettings:
         the multipliers, the joints' geometric stiffness depend on it).
     shift : float or None
         Shift sigma [rad^2/s^2] of the sparse shift-invert solve; default below zero by
-        1e-3 of the diagonal stiffness scale, so rigid modes do not make it singular.
+        1e-3 of the diagonal stiffness scale, so rigid modes do not make it singular. With
+        the Coriolis coupling the eigenvalue shift is ``-sqrt(|shift|)`` [1/s].
     rigid_tol : float
         Modes with ``|omega^2| <= rigid_tol * max_i(K_ii / M_ii)`` are rigid (the default is a
         few thousand times the round-off of that scale: a pendulum hanging from a stiff plate
@@ -337,8 +342,13 @@ class SystemModalSettings:
         Up to this many free coordinates, solve densely on a null-space basis.
     coriolis : bool
         For a system seen in a turning frame (``Multibody(spin=...)``): with its Coriolis
-        coupling (``Multibody.gyroscopic``), a quadratic eigenproblem (dense only) whose
-        modes are complex; False: without it.
+        coupling (``Multibody.gyroscopic``), a quadratic eigenproblem whose modes are complex;
+        False: without it.
+    gyroscopic_dense_limit : int
+        With the Coriolis coupling, up to this many free coordinates solve densely (the
+        first-order pencil is twice the size and not symmetric); above, sparse shift-invert
+        Arnoldi about ``-omega_1 / 2``, ``omega_1`` the lowest elastic frequency without the
+        coupling.
     """
 
     n_modes: int = 10
@@ -347,6 +357,7 @@ class SystemModalSettings:
     rigid_tol: float = 1e-12
     dense_limit: int = 1500
     coriolis: bool = True
+    gyroscopic_dense_limit: int = 400
 
     def __post_init__(self):
         if isinstance(self.n_modes, bool) or not isinstance(self.n_modes, (int, np.integer)) or self.n_modes < 1:
@@ -409,7 +420,7 @@ def system_modal(system, q, mu=None, settings: SystemModalSettings = SystemModal
     scale = float(np.max(np.abs(Kf.diagonal()) / np.where(dM > 0, dM, np.inf)))
     tol = settings.rigid_tol * scale
     if getattr(system, "spin", None) is not None and settings.coriolis:
-        return _gyroscopic_modes(system, q, red, Kf, Mf, Gf, settings, tol)
+        return _gyroscopic_modes(system, q, red, Kf, Mf, Gf, settings, scale, tol)
     if red.n_free <= settings.dense_limit:
         Z = sl.null_space(Gf.toarray()) if Gf.shape[0] else np.eye(red.n_free)
         A, B = Z.T @ (Kf @ Z), Z.T @ (Mf @ Z)
@@ -427,25 +438,69 @@ def system_modal(system, q, mu=None, settings: SystemModalSettings = SystemModal
     return SystemModes(w2, omega, shapes, int(rigid.sum()), int((w2 < 0).sum()), dofs)
 
 
-def _gyroscopic_modes(system, q, red, Kf, Mf, Gf, settings, tol):
-    """``(K + lam C + lam^2 M) phi = 0`` on the constraint null space (dense), ``lam = i omega``:
+def _gyroscopic_modes(system, q, red, Kf, Mf, Gf, settings, scale, tol):
+    """``(K + lam C + lam^2 M) phi = 0`` on the constraint surface ``G phi = 0``, ``lam = i omega``:
     ``omega2`` are ``-lam^2`` of the upper half plane (complex shapes)."""
-    if red.n_free > settings.dense_limit:
-        raise InputError(f"modes with the Coriolis coupling are solved densely: {red.n_free} free coordinates "
-                         f"exceed dense_limit = {settings.dense_limit}; allowed: raise dense_limit, or coriolis = False")
     from .modal import quadratic_eig_dense, upper_half_modes
 
     C = red.matrix(system.gyroscopic(q))
-    Z = sl.null_space(Gf.toarray()) if Gf.shape[0] else np.eye(red.n_free)
-    A, B, Cz = Z.T @ (Kf @ Z), Z.T @ (Mf @ Z), Z.T @ (C @ Z)
-    B = (B + B.T) / 2
-    lam, V = quadratic_eig_dense((A + A.T) / 2, Cz, B)
+    if red.n_free <= settings.gyroscopic_dense_limit:
+        Z = sl.null_space(Gf.toarray()) if Gf.shape[0] else np.eye(red.n_free)
+        A, B, Cz = Z.T @ (Kf @ Z), Z.T @ (Mf @ Z), Z.T @ (C @ Z)
+        B = (B + B.T) / 2
+        lam, V = quadratic_eig_dense((A + A.T) / 2, Cz, B)
+        V, dofs = Z @ V, Z.shape[1]  # B-normal V: Z V is M-normal
+    else:
+        lam, V, dofs = _sparse_gyroscopic(Kf, Mf, C, Gf, settings, scale, tol)
     wtol = np.sqrt(max(tol, 0.0)) + 1e3 * np.sqrt(np.finfo(float).eps) * np.sqrt(max(np.abs(lam).max(initial=0.0), 1.0))
-    lam, V, n_rigid = upper_half_modes(lam, V, B, wtol, settings.n_modes)  # B-normal: Z V is M-normal
-    shapes = red.expand(Z @ V)
+    lam, V, n_rigid = upper_half_modes(lam, V, Mf, wtol, settings.n_modes)
+    shapes = red.expand(V)
     omega = np.abs(lam.imag)
     unstable = int(np.sum(lam.real > wtol))
-    return SystemModes(omega**2, np.where(lam.real > wtol, np.nan, omega), shapes, n_rigid, unstable, Z.shape[1])
+    return SystemModes(omega**2, np.where(lam.real > wtol, np.nan, omega), shapes, n_rigid, unstable, dofs)
+
+
+def _sparse_gyroscopic(Kf, Mf, C, Gf, settings, scale, tol):
+    """Shift-invert Arnoldi on ``[[0, I], [-K, -C]] z = lam [[I, 0], [0, M]] z`` restricted to
+    ``G z_1 = G z_2 = 0``: ``(lam, phi, dofs)``. The operator's solve is the saddle point of
+    ``P(sigma) = K + sigma C + sigma^2 M`` and ``G``; its first block lies on the constraint
+    surface, so after two applications every Krylov vector does (the start vector is taken
+    there), and the directions off it are mapped to zero (infinite eigenvalues, never wanted)."""
+    n, m = Kf.shape[0], Gf.shape[0]
+    if settings.shift is not None:
+        sigma = -np.sqrt(abs(float(settings.shift)))
+    else:
+        # the lowest elastic frequency without the coupling sets the scale of the wanted ones
+        w2, _, _ = _sparse_modes(Kf, Mf, Gf, SystemModalSettings(n_modes=1), scale, tol)
+        w2 = w2[np.abs(w2) > tol]
+        sigma = -0.5 * np.sqrt(np.abs(w2[0])) if w2.size else -1.0
+    P = (Kf + sigma * C + sigma**2 * Mf).tocsc()
+    A = sp.bmat([[P, Gf.T], [Gf, None]], format="csc") if m else P
+    try:
+        lu_solve = factorize_lu(A)
+    except RuntimeError:
+        raise SingularSystemError("the constrained pencil K + H + sigma C + sigma^2 M is singular on the "
+                                  "constraint surface: redundant joints, or choose another shift") from None
+    CsM = (C + sigma * Mf).tocsr()
+
+    def op(y):
+        y1, y2 = y[:n], y[n:]
+        z1 = -lu_solve(np.concatenate([Mf @ y2 + CsM @ y1, np.zeros(m)]))[:n]
+        return np.concatenate([z1, y1 + sigma * z1])
+
+    L = spla.LinearOperator((2 * n, 2 * n), matvec=op, dtype=float)
+    v0 = op(op(np.random.default_rng(0).standard_normal(2 * n)))
+    rank = _rank(Gf)
+    k = min(2 * (n - rank) - 2, 2 * (settings.n_modes + 8))
+    theta, Zv = spla.eigs(L, k=k, which="LM", v0=v0)
+    ok = np.abs(theta) > 1e-12 * np.abs(theta).max()
+    return sigma + 1.0 / theta[ok], Zv[:n, ok], n - rank
+
+
+def _rank(Gf) -> int:
+    """The number of independent constraint rows (dense rank where affordable, else all rows)."""
+    m, n = Gf.shape
+    return int(np.linalg.matrix_rank(Gf.toarray())) if m and m * n <= 4e7 else m
 
 
 def _sparse_modes(Kf, Mf, Gf, settings, scale, tol):
@@ -470,5 +525,4 @@ def _sparse_modes(Kf, Mf, Gf, settings, scale, tol):
     order = np.argsort(lam)
     lam, vecs = lam[order], vecs[:, order]
     vecs = vecs / np.sqrt(np.einsum("ik,ik->k", vecs, Mf @ vecs))
-    rank = np.linalg.matrix_rank(Gf.toarray()) if m and m * n <= 4e7 else m
-    return lam, vecs, n - rank
+    return lam, vecs, n - _rank(Gf)
