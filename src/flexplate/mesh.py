@@ -142,10 +142,8 @@ class Mesh:
         """Nodes closer than 1e-12 times the mesh size: a slit (or crack) when both lie on boundary
         edges of one connected part and no cell edge joins them (kept, ``slit_pairs``); otherwise
         duplicates, refused: an unjoined seam between parts meshed apart, or a node inside."""
-        from scipy.spatial import cKDTree
-
         tol = 1e-12 * float(np.max(np.ptp(self.nodes, axis=0)))
-        pairs = cKDTree(self.nodes).query_pairs(tol, output_type="ndarray")
+        pairs = close_pairs(self.nodes, tol)
         slits = np.zeros((0, 2), dtype=np.int64)
         if len(pairs):
             pairs = np.sort(pairs, axis=1)
@@ -354,6 +352,42 @@ def from_arrays(nodes, cells, node_sets: Mapping[str, np.ndarray] | None = None,
         for name, col, val in (("x0", 0, lo[0]), ("x1", 0, hi[0]), ("y0", 1, lo[1]), ("y1", 1, hi[1])):
             sets.setdefault(name, np.nonzero(np.abs(nodes[:, col] - val) <= t)[0])
     return Mesh(nodes, cells, sets)
+
+
+#: a direction no structured grid is aligned with (the sweep's groups stay small)
+_SWEEP = np.array([0.7548776662466927, 0.5698402909980532, 0.3239635045390787])
+_SWEEP /= np.linalg.norm(_SWEEP)
+
+
+def close_pairs(points, tol: float) -> np.ndarray:
+    """Index pairs ``(i, j)``, ``i < j``, of points at most ``tol`` apart (Euclidean), ``(m, 2)``.
+
+    A sweep along one direction: two points within ``tol`` are within ``tol`` along it, so each
+    pair lies in a run of the sorted projections whose consecutive gaps are at most ``tol``; those
+    runs are checked pairwise. Without ``scipy.spatial`` (a tenth of a second to import, more than
+    the check of a mesh of thousands of nodes); a run of more than 64 points (an adversarial
+    layout) is handed to its k-d tree.
+    """
+    pts = np.asarray(points, float)
+    p = pts @ _SWEEP[: pts.shape[1]]
+    order = np.argsort(p, kind="stable")
+    gap = np.diff(p[order]) <= tol
+    if not gap.any():
+        return np.zeros((0, 2), dtype=np.int64)
+    # runs of consecutive sorted points joined by small gaps
+    edge = np.diff(np.concatenate([[0], gap.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1) + 1
+    if (ends - starts).max() > 64:
+        from scipy.spatial import cKDTree
+
+        return np.asarray(cKDTree(pts).query_pairs(tol, output_type="ndarray"), dtype=np.int64).reshape(-1, 2)
+    out = []
+    for a, b in zip(starts, ends):
+        idx = order[a:b]
+        d = np.linalg.norm(pts[idx, None, :] - pts[None, idx, :], axis=-1)
+        i, j = np.nonzero(np.triu(d <= tol, 1))
+        out.append(np.sort(np.stack([idx[i], idx[j]], axis=1), axis=1))
+    return np.concatenate(out).astype(np.int64)
 
 
 def boundary_edges(cells) -> np.ndarray:
