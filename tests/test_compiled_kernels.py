@@ -111,3 +111,26 @@ def test_flexplate_kernels_selects_the_path(monkeypatch):
     monkeypatch.setenv("FLEXPLATE_KERNELS", "fortran")
     with pytest.raises(InputError, match=r"FLEXPLATE_KERNELS = 'fortran' is not allowed; allowed: auto, compiled, numpy"):
         compiled.enabled()
+
+
+def test_strain_energy_after_a_force_evaluation_is_that_states():
+    """The energy a time step records comes from the force evaluation of the same state when
+    there was one: equal to a fresh evaluation, and recomputed for any other state (the memo
+    is keyed by the coordinates' values, not by the array)."""
+    from flexplate.material import Material, Section
+    from flexplate.mesh import rectangle_quads
+    from flexplate.model import Model
+
+    el = Model(rectangle_quads(3, 2, 1.0, 0.5), "ancf-tp", Section(Material(1e5, 0.3, 1.0), 0.01), "FFFF", "full").kernel
+    rng = np.random.default_rng(5)
+    q0 = el.initial_coordinates()
+    qa, qb = q0 + 1e-2 * rng.standard_normal(q0.shape), q0 + 1e-2 * rng.standard_normal(q0.shape)
+    fresh_a, fresh_b = el._kernel(qa, False)[0], el._kernel(qb, False)[0]
+    el.internal_force(qa)
+    assert np.array_equal(el.strain_energy(qa), fresh_a)
+    assert np.array_equal(el.strain_energy(qb), fresh_b)
+    q = qa.copy()
+    el.force_and_tangent(q)
+    q[0] += 1e-3  # the caller's array changed in place after the evaluation
+    assert np.array_equal(el.strain_energy(q), el._kernel(q, False)[0])
+    assert not np.array_equal(el.strain_energy(q), fresh_a)

@@ -277,17 +277,27 @@ class ANCFPlate(RigidMotionsFromTransform, Element):
     # energy, force and tangent come together from one kernel ``_kernel(q, want_tangent)``
     # returning (W, f, K) per cell, so that the three derive from one expression
     def strain_energy(self, q):
+        # a time step records the energy of the iterate whose force it evaluated last: that
+        # evaluation computed it already (one kernel pass in five of a modified-Newton step)
+        last = self.__dict__.get("_last_energy")
+        if last is not None and last[0].shape == np.shape(q) and np.array_equal(last[0], q):
+            return last[1].copy()
         return self._kernel(q, want_tangent=False)[0]
 
     def internal_force(self, q):
-        return self._kernel(q, want_tangent=False)[1]
+        return self._remember(q, self._kernel(q, want_tangent=False))[1]
 
     def tangent(self, q):
-        return self._kernel(q)[2]
+        return self._remember(q, self._kernel(q))[2]
 
     def force_and_tangent(self, q):
-        _, f, K = self._kernel(q)
+        _, f, K = self._remember(q, self._kernel(q))
         return f, K
+
+    def _remember(self, q, out):
+        """``out`` of ``_kernel(q)``, its cells' energies kept with a copy of ``q``."""
+        self.__dict__["_last_energy"] = (np.array(q, dtype=float, copy=True), out[0])
+        return out
 
     def __init__(self, mesh, section, mass_rule="exact"):
         super().__init__(mesh, section)
