@@ -46,6 +46,19 @@ class Problem(Protocol):
         ...
 
 
+def scaled_to_speed(phi, u, A):
+    """``phi`` (a mode shape) scaled so that the fastest row of its translations ``u`` (n, 3) moves
+    at speed A [m/s], the largest translation component positive; and that row. ``(None, None)``
+    if nothing moves. A mode's initial velocity of a given amplitude (model files'
+    ``initial_velocity = {mode = k, amplitude = A}``)."""
+    speed = np.linalg.norm(u, axis=1)
+    at = int(np.argmax(speed))
+    if not speed[at] > 0:
+        return None, None
+    c = u.flat[int(np.argmax(np.abs(u)))]
+    return phi * (A / speed[at]) * (1.0 if c > 0 else -1.0), at
+
+
 def rigid_velocity(model: Model, q, omega, v_origin=(0.0, 0.0, 0.0), origin=(0.0, 0.0, 0.0)):
     """Coordinate velocity of the rigid motion ``v = v_origin + omega x (x - origin)`` at ``q``."""
     return require(model.kernel, RigidKinematics, "rigid velocities").rigid_rates(q, omega, v_origin, origin)

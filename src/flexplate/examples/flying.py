@@ -28,8 +28,7 @@ def _thrown(element: str, mesh: int):
     from ..material import Material, Section
     from ..mesh import rectangle_quads, rectangle_triangles
     from ..model import Model
-    from ..modelfile.runners.dynamic import _scaled_to_speed
-    from ..system import rigid_velocity
+    from ..system import rigid_velocity, scaled_to_speed
 
     cls = element_class(element)
     m = rectangle_triangles(mesh, pattern="diamond") if cls.cell_type == "triangle" else rectangle_quads(mesh)
@@ -39,7 +38,7 @@ def _thrown(element: str, mesh: int):
     # the first elastic mode (the free square's twist), its fastest node at 1 m/s: as the model
     # file's initial_velocity = {..., mode = 1, amplitude = 1.0} (examples/flying-plate.toml)
     phi = modal(model, ModalSettings(n_modes=1)).shapes[:, 0]
-    twist, _ = _scaled_to_speed(phi, model.kernel.node_translations(phi), 1.0)
+    twist, _ = scaled_to_speed(phi, model.kernel.node_translations(phi), 1.0)
     return model, v0 + twist
 
 

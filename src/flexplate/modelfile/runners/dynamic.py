@@ -11,6 +11,7 @@ import numpy as np
 
 from ...elements.base import DiscreteGradient, NodeRotations, capable
 from ...errors import AnalysisFailure, ElementMeshError, FlexplateError, InputError
+from ...system import scaled_to_speed
 from ..bodies import _nearest_nodes
 from ..checks import _check_loads, _check_output_packages
 from ..output import _csv, _header, _write, reaction_files, reaction_rows, selected_fields
@@ -390,7 +391,7 @@ def _modal_velocity(src, path, model, iv, solver):
                         f"{len(r.omega)} elastic{of} mode(s) (allowed: mode <= {len(r.omega)})"
                         if r.omega.size else f"{k} is not allowed; the block's model has no elastic{of} modes")
     phi = r.shapes[:, k - 1]
-    v, node = _scaled_to_speed(phi, model.kernel.node_translations(phi), A)
+    v, node = scaled_to_speed(phi, model.kernel.node_translations(phi), A)
     if v is None:
         raise src.error(f"{path}.mode", f"mode {k} moves no node (rotations only): it cannot be scaled to a "
                         "nodal translation speed")
@@ -401,17 +402,6 @@ def _modal_velocity(src, path, model, iv, solver):
             "note": "velocity A phi / max_n |u_n(phi)|: A the largest nodal translation speed [m/s] (at node); "
                     "linear free vibration u = v0 sin(omega t) / omega"}
     return v, info
-
-
-def _scaled_to_speed(phi, u, A):
-    """``phi`` scaled so that the fastest row of its translations ``u`` (n, 3) moves at speed A,
-    the largest translation component positive; and that row. ``(None, None)`` if nothing moves."""
-    speed = np.linalg.norm(u, axis=1)
-    at = int(np.argmax(speed))
-    if not speed[at] > 0:
-        return None, None
-    c = u.flat[int(np.argmax(np.abs(u)))]
-    return phi * (A / speed[at]) * (1.0 if c > 0 else -1.0), at
 
 
 def _system_modal_velocity(src, path, system, iv, body_names):
@@ -440,7 +430,7 @@ def _system_modal_velocity(src, path, system, iv, body_names):
     n = system.n_plate
     u = np.vstack([system.model.kernel.node_translations(phi[:n])]
                   + [phi[system.body_slice(i)][:3][None] for i in range(len(body_names))])
-    v, at = _scaled_to_speed(phi, u, A)
+    v, at = scaled_to_speed(phi, u, A)
     if v is None:
         raise src.error(f"{path}.mode", f"mode {k} translates no plate node and no body's centre (rotations "
                         "only): it cannot be scaled to a translation speed")
