@@ -54,6 +54,26 @@ def test_ancf_tp_compiled_kernel_equals_the_numpy_kernel(monkeypatch, curvature,
         assert K2 is None and np.array_equal(W2, W1) and np.array_equal(f2, f1)
 
 
+@pytest.mark.parametrize("element", ["ancf-fp", "ancf-fp-nl"])
+@pytest.mark.parametrize("gauss", [None, (3, 2)])
+def test_ancf_fp_compiled_kernel_equals_the_numpy_kernel(monkeypatch, element, gauss):
+    """The fully parametrized plates (the isotropic 3-D law and the decoupled plane-stress one),
+    with the default 4 x 4 x 3 points and a reduced rule; and their rigid motions strain free."""
+    from flexplate.elements.base import element_class
+
+    el = element_class(element)(rectangle_quads(4, 3, 1.0, 0.7), SEC, gauss=gauss)
+    for name, q in _states(el, np.random.default_rng(11)).items():
+        (W0, f0, K0), (W1, f1, K1) = _both(el, q, monkeypatch)
+        for what, a, b in (("energy", W0, W1), ("force", f0, f1), ("tangent", K0, K1)):
+            assert _rel(a, b) < 1e-12, (name, what, _rel(a, b))
+        (W2, f2, K2) = el._kernel(q, want_tangent=False)
+        assert K2 is None and np.array_equal(W2, W1) and np.array_equal(f2, f1)
+    Q = Rotation.from_rotvec((0.3, -1.2, 2.0)).as_matrix()
+    W, f, _ = el._kernel(el.rigid_transform(el.initial_coordinates(), Q, (1.0, 2.0, 3.0)))
+    K0 = el._kernel(el.initial_coordinates())[2]
+    assert np.abs(W).max() < 1e-25 and np.abs(f).max() < 1e-10 * np.abs(K0).max()
+
+
 def test_the_compiled_kernel_keeps_rigid_motions_strain_free(monkeypatch):
     """An invariance of its own: a rigid motion of the reference has zero energy and force."""
     el = ANCFThinPlate(rectangle_quads(3, 2, 1.0, 0.5), SEC)

@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import compiled
 from ..base import register
 from .green import add_geometric, field_kernel, green_kernel, green_strains, isotropic_voigt, linear_green_stress
 from .shape import ANCFPlate, gauss_square, mapped_bilinear, mapped_cubic
@@ -132,7 +133,20 @@ class ANCFFullPlate(ANCFPlate):
         return E @ self.D.T, E, zeta * h / 2, wz * h / 2, (w[None, :] * self.maps.detJ[:, None], xy)
 
     def _kernel(self, q, want_tangent=True):
+        if compiled.enabled(self.mesh.n_cells):
+            return self._compiled_kernel(q, want_tangent)
         return field_kernel(self.Phi, self._vectors(q), self._point_kernel, want_tangent)
+
+    def _compiled_kernel(self, q, want_tangent):
+        """``_kernel`` by the compiled kernel (elements.compiled.ancf_full), equal to round-off."""
+        from ..compiled import ancf_full as jit
+
+        n, k = self.mesh.n_cells, 3 * self.n_vectors
+        W, f = np.empty(n), np.empty((n, k))
+        K = np.empty((n, k, k)) if want_tangent else np.empty((1, k, k))
+        jit.cells(self.Phi, np.ascontiguousarray(self._vectors(q)), np.ascontiguousarray(self.weights),
+                  np.ascontiguousarray(self.D, dtype=float), want_tangent, W, f, K, compiled.threads_for(n))
+        return W, f, K if want_tangent else None
 
     def _point_kernel(self, cells, X, want_tangent):
         """Eq. (37) at the points: X = (r_x, r_y, r_z) rows."""
