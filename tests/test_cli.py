@@ -197,3 +197,36 @@ def test_example_shows_its_progress_and_quiet_silences_it(capsys, monkeypatch):
     assert len(err) >= 16 and all(line.startswith("elastica: ") for line in err) and "load factor 1" in err[-1]
     assert main(["example", "elastica", "--element", "dkt-batoz", "--mesh", "4", "--quiet"]) in (0, 1)
     assert capsys.readouterr().err == ""
+
+
+def test_commands_run_with_one_blas_thread_unless_told(monkeypatch, capsys):
+    """A command's BLAS threads (threadpoolctl): one by default, FLEXPLATE_BLAS_THREADS's number,
+    the user's own OPENBLAS_NUM_THREADS (or OMP_, MKL_) left alone; a bad value is one line, exit 2."""
+    from threadpoolctl import threadpool_info
+
+    import flexplate.cli as cli
+
+    seen = []
+
+    def probe(args):
+        seen.append(max(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"))
+        return 0
+
+    monkeypatch.setattr(cli, "_COMMANDS", tuple((n, add, probe if n == "ritz" else cmd) for n, add, cmd in cli._COMMANDS))
+    for k in cli._BLAS_ENV + ("FLEXPLATE_BLAS_THREADS",):
+        monkeypatch.delenv(k, raising=False)
+    before = max(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")
+    assert main(["ritz"]) == 0 and seen[-1] == 1
+    monkeypatch.setenv("FLEXPLATE_BLAS_THREADS", "2")
+    assert main(["ritz"]) == 0 and seen[-1] == 2
+    monkeypatch.setenv("FLEXPLATE_BLAS_THREADS", "auto")
+    assert main(["ritz"]) == 0 and seen[-1] == before
+    monkeypatch.delenv("FLEXPLATE_BLAS_THREADS")
+    monkeypatch.setenv("OMP_NUM_THREADS", "2")
+    assert main(["ritz"]) == 0 and seen[-1] == before
+    capsys.readouterr()
+    monkeypatch.setenv("FLEXPLATE_BLAS_THREADS", "0")
+    assert main(["ritz"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "FLEXPLATE_BLAS_THREADS = '0' is not allowed" in err[0]
+    assert max(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas") == before

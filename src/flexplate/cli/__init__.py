@@ -60,6 +60,36 @@ def _check_outputs(args):
     return None
 
 
+#: environment variables by which a user sets the BLAS threads himself (left as they are)
+_BLAS_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS")
+
+
+def _blas_threads() -> int | None:
+    """The BLAS threads of a command: ``FLEXPLATE_BLAS_THREADS`` (a whole number >= 1, or
+    ``auto``: the BLAS library's own choice); unset, one thread unless one of ``_BLAS_ENV`` is set.
+
+    One by default: flexplate's dense operations are small (a mode's projection on the rigid
+    motions, Rayleigh-Ritz blocks, element matrices), and threaded OpenBLAS spinning on a busy
+    machine made ``flexplate modal --mesh 32`` take 1.7x the CPU seconds (docs/performance.md).
+    """
+    import os
+
+    from ..errors import InputError
+
+    raw = os.environ.get("FLEXPLATE_BLAS_THREADS", "").strip().lower()
+    if raw == "":
+        return None if any(os.environ.get(k) for k in _BLAS_ENV) else 1
+    if raw == "auto":
+        return None
+    try:
+        n = int(raw)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise InputError(f"FLEXPLATE_BLAS_THREADS = {raw!r} is not allowed; allowed: a whole number >= 1, or auto")
+    return n
+
+
 def main(argv=None) -> int:
     """Run ``flexplate`` with the arguments ``argv`` (default ``sys.argv[1:]``).
 
@@ -76,10 +106,12 @@ def main(argv=None) -> int:
     if bad is not None:
         return bad
     run = {name: cmd for name, _, cmd in _COMMANDS}[args.command]
+    from ..solvers.threads import limit_blas_threads
+
     try:
         # every result is checked for finiteness where it is made: NumPy's warnings would only
         # precede the one line that says what went wrong
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"), limit_blas_threads(_blas_threads()):
             return run(args)
     except FlexplateError as exc:
         print(f"flexplate: error: {exc}", file=sys.stderr)

@@ -1,0 +1,103 @@
+"""Issue 21: the pendulum and free hub examples run 100 periods by the energy-momentum scheme.
+
+    python bench/em_long.py [--json bench/em_long.json] [--docs]
+
+examples/pendulum.toml (a plate pinned at a corner, falling from horizontal: the period of its
+swing) and examples/multibody/free_hub.toml (a strip welded to a hub turning freely on its axle:
+the period of the hub's turn), each run with ``scheme = "energy-momentum"`` (all else as shipped)
+to ``PERIODS`` periods, estimated from a first run of ``t_end``, then counted in the long run
+(pendulum: sign changes of the swing's x velocity at the far corner, two per period; hub: turns of
+the tip about the axle). Recorded: the periods run, the largest energy the integration created
+``max |E - E0 - W| / scale`` (the run's own balance, docs/dynamics.md#long-runs), the largest
+drift of the conserved angular momentum (the hub: ``Lz``), CPU seconds. docs/dynamics.md renders
+the table (the em-long block); tests/test_docs_figures.py checks the rendering.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import re
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
+
+from flexplate import modelfile  # noqa: E402
+
+PERIODS = 100
+#: (example, name of its analysis, estimated period [s])
+CASES = (("examples/pendulum.toml", "pendulum", 2.3), ("examples/multibody/free_hub.toml", "free_hub", np.pi))
+
+
+def _run(path: str, name: str, t_end: float) -> tuple[dict, dict, float]:
+    text = (ROOT / path).read_text()
+    text = re.sub(r"^t_end\s*=.*$", f"t_end = {t_end!r}\nscheme = \"energy-momentum\"", text, count=1, flags=re.M)
+    text = re.sub(r"^rho_inf\s*=.*\n", "", text, count=1, flags=re.M)
+    text = re.sub(r'^output\s*=.*$', 'output = ["json", "csv"]', text, count=1, flags=re.M)
+    t0 = time.process_time()
+    with tempfile.TemporaryDirectory() as tmp:
+        model = Path(tmp) / Path(path).name
+        model.write_text(text)
+        modelfile.run_file(model, Path(tmp) / "out", quiet=True, echo=lambda s: None)
+        doc = json.loads((Path(tmp) / "out" / f"{name}.json").read_text())
+        rows = list(csv.DictReader(open(Path(tmp) / "out" / f"{name}.csv")))
+    cols = {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+    return doc, cols, time.process_time() - t0
+
+
+def periods(name: str, cols: dict) -> float:
+    """Periods in the record: the pendulum's swings (sign changes of the far corner's x velocity,
+    two per period), the hub's turns (the tip's angle about the axle)."""
+    nodes = [k[:-2] for k in cols if k.startswith("node") and k.endswith("_x")]
+    if name == "pendulum":
+        # the plate's centre (the second recorded node) swings along the diagonal through the pin
+        c = nodes[1]
+        d = (cols[c + "_x"] + cols[c + "_y"]) / np.sqrt(2.0)
+        return float(np.sum(np.sign(d[1:]) != np.sign(d[:-1])) / 2)
+    x, y = cols[nodes[0] + "_x"], cols[nodes[0] + "_y"]
+    return float(abs(np.unwrap(np.arctan2(y, x))[-1] - np.arctan2(y[0], x[0])) / (2 * np.pi))
+
+
+def run(path: str, name: str, period: float) -> dict:
+    doc, cols, cpu = _run(path, name, round(PERIODS * period, 2))
+    e = doc["energy"]
+    L = cols["Lz"]
+    return {"example": path, "t_end": round(PERIODS * period, 2), "periods": periods(name, cols), "steps": len(cols["t"]) - 1,
+            "created_max": e["created_max"], "energy_scale": e["scale"],
+            "Lz_drift": float(np.abs(L - L[0]).max() / max(np.abs(L).max(), 1e-300)), "cpu_seconds": round(cpu, 1)}
+
+
+def table(data: dict) -> str:
+    out = ["| example | t_end | steps | periods run | energy created at most (of its scale) | "
+           "largest drift of L_z (relative) | CPU s |", "|---|---:|---:|---:|---:|---:|---:|"]
+    for r in data["runs"]:
+        out.append(f"| `{r['example']}` | {r['t_end']:.4g} s | {r['steps']} | {r['periods']:.1f} | "
+                   f"{r['created_max']:.2g} | {r['Lz_drift']:.2g} | {r['cpu_seconds']:g} |")
+    return "\n".join(out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--json", default=str(ROOT / "bench" / "em_long.json"))
+    ap.add_argument("--docs", action="store_true")
+    args = ap.parse_args(argv)
+    if not args.docs:
+        data = {"runs": [run(p, n, T) for p, n, T in CASES]}
+        Path(args.json).write_text(json.dumps(data, indent=1) + "\n")
+    data = json.loads(Path(args.json).read_text())
+    import _common
+
+    _common.render_block(ROOT / "docs" / "dynamics.md", "em-long", table(data))
+    print(table(data))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
