@@ -202,11 +202,13 @@ def draw(name: str, src: Path | None) -> Path:
     return out
 
 
-def checks(src: Path | None) -> dict:
-    """Every example with every element it supports: ``{name: {element: [check, ...]}}`` (or, when
-    the run fails, ``{"error": "..."}`` in place of the list)."""
+def checks(src: Path | None, names=None) -> dict:
+    """Every example (or those named) with every element it supports: ``{name: {element: [check, ...]}}``
+    (or, when the run fails, ``{"error": "..."}`` in place of the list)."""
     out: dict = {}
     for name, ex in registry().items():
+        if names and name not in names:
+            continue
         out[name] = {}
         for el in ex.elements:
             try:
@@ -249,15 +251,29 @@ def example_table(data: dict, name: str) -> str:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("names", nargs="*", help="examples (default all)")
+    ap.add_argument("names", nargs="*", help="examples (default all; with --table --json: re-run these, keep the others)")
     ap.add_argument("--from", dest="src", default=None, help="folder of <name>-<element>.json results to reuse")
     ap.add_argument("--table", action="store_true", help="print the markdown table of every example and element")
+    ap.add_argument("--docs", action="store_true", help="render docs/dynamics.md's checks blocks from --json and stop")
     ap.add_argument("--json", default=None, help="with --table: also write the checks to this file "
                     "(bench/examples.json, which docs/dynamics.md's table is made from)")
     args = ap.parse_args(argv)
     src = Path(args.src) if args.src else None
+    if args.docs:
+        import _common
+
+        data = json.loads(Path(args.json or ROOT / "bench" / "examples.json").read_text())
+        doc = ROOT / "docs" / "dynamics.md"
+        _common.render_block(doc, "checks:all", table(data))
+        for name in data:
+            _common.render_block(doc, f"checks:{name}", example_table(data, name))
+        return 0
     if args.table:
-        data = checks(src)
+        data = checks(src, args.names)
+        if args.names and args.json and Path(args.json).exists():
+            # the named examples re-run, the others kept, in the registry's order
+            old = json.loads(Path(args.json).read_text())
+            data = {n: data.get(n, old.get(n)) for n in registry() if n in data or n in old}
         if args.json:
             Path(args.json).write_text(json.dumps(data, indent=1, default=float) + "\n")
         print(table(data))
