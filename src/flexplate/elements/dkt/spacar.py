@@ -58,6 +58,7 @@ import numpy as np
 
 from ...errors import InputError
 from ...rotations import rotate_with_derivatives
+from .. import compiled
 from ..base import Element, register
 from .inertia import DKTInertia
 
@@ -303,6 +304,10 @@ class DKTSpacar(DKTInertia, Element):
         )
 
     def strain_energy(self, q):
+        if compiled.enabled(self.mesh.n_cells):
+            from ..compiled import dkt
+
+            return dkt.kernel(self, q, False)[0]
         eps = self.strains(q)
         W = 0.5 * np.einsum("ni,ni->n", eps, self._stress(eps))
         if self.drilling:
@@ -372,6 +377,10 @@ class DKTSpacar(DKTInertia, Element):
         return f, K + Hz.reshape(n, 18, 18)
 
     def _kernel(self, q, want_tangent=True):
+        if compiled.enabled(self.mesh.n_cells):  # the same, compiled (elements.compiled.dkt)
+            from ..compiled import dkt
+
+            return dkt.kernel(self, q, want_tangent)[1:]
         r, _ = self._split(q)
         (ez, G, H), = self._triad(q, order=2 if want_tangent else 1)
         l = self._edges(r)
