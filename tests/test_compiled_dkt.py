@@ -1,0 +1,131 @@
+"""The compiled (Numba) kernels of the large-rotation triangles equal the NumPy reference kernels.
+
+``dkt-spacar`` and ``dkt-batoz``: energy, force and tangent per cell, to 1e-12 relative, for every
+drilling option, at random states about the reference, at large rotations (near pi, and in
+re-based frames) and at rotation vectors beyond the series limit of the exponential map; the
+result does not depend on the thread count; ``FLEXPLATE_KERNELS`` selects the path. The NumPy
+kernels are checked against finite differences of the energy (tests/test_dkt_element.py), so
+this closes the chain.
+"""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from flexplate.elements import compiled
+from flexplate.elements.dkt.batoz import DKTBatoz
+from flexplate.elements.dkt.spacar import DKTSpacar
+from flexplate.material import Material, Section
+from flexplate.mesh import Mesh, rectangle_triangles
+
+pytest.importorskip("numba")
+
+SEC = Section(Material(2.0e5, 0.3, 7.8), 0.02)
+ELEMENTS = [DKTSpacar, DKTBatoz]
+DRILLING = [1.0, 0.0, 0.01]
+
+
+def _rel(a, b):
+    return np.abs(a - b).max() / np.abs(a).max()
+
+
+def _kernels(el, q, monkeypatch, choice):
+    monkeypatch.setenv("FLEXPLATE_KERNELS", choice)
+    f, K = el.force_and_tangent(q)
+    return el.strain_energy(q), f, K, el.internal_force(q)
+
+
+def _states(el, rng):
+    """A perturbed reference; a large rigid rotation of a deformed state; a rotation by nearly pi;
+    rotation vectors of 2.5-3 rad (beyond the series limit 2 of the exponential map)."""
+    q0 = el.initial_coordinates()
+    deformed = q0 + 0.05 * rng.standard_normal(q0.shape)
+    axis = rng.standard_normal(3)
+    near_pi = Rotation.from_rotvec(3.1 * axis / np.linalg.norm(axis)).as_matrix()
+    big = q0 + 0.02 * rng.standard_normal(q0.shape)
+    psi = big.reshape(-1, 6)[:, 3:]
+    psi += 2.75 * (v := rng.standard_normal(psi.shape)) / np.linalg.norm(v, axis=1, keepdims=True)
+    return {"perturbed": q0 + 0.02 * rng.standard_normal(q0.shape),
+            "rotated": el.rigid_transform(deformed, Rotation.from_rotvec(2.0 * axis).as_matrix(), (3.0, -1.0, 2.0)),
+            "near pi": el.rigid_transform(deformed, near_pi, (0.0, 0.0, 0.0)),
+            "beyond the series": big}
+
+
+def _assert_equal(el, q, monkeypatch, label):
+    ref = _kernels(el, q, monkeypatch, "numpy")
+    out = _kernels(el, q, monkeypatch, "compiled")
+    for what, a, b in zip(("energy", "force", "tangent", "force alone"), ref, out):
+        assert _rel(a, b) < 1e-12, (el.name, el.drilling, label, what, _rel(a, b))
+    assert np.abs(ref[0]).max() > 0 and np.abs(ref[1]).max() > 0  # a state that strains
+
+
+@pytest.mark.parametrize("cls", ELEMENTS)
+@pytest.mark.parametrize("drilling", DRILLING)
+def test_compiled_dkt_kernel_equals_the_numpy_kernel(monkeypatch, cls, drilling):
+    el = cls(rectangle_triangles(3, 2, 1.0, 0.7, pattern="/"), SEC, drilling=drilling)
+    for label, q in _states(el, np.random.default_rng(11)).items():
+        _assert_equal(el, q, monkeypatch, label)
+
+
+@pytest.mark.parametrize("cls", ELEMENTS)
+def test_compiled_dkt_kernel_equals_the_numpy_kernel_in_rebased_frames(monkeypatch, cls):
+    """``NodeRotations``: after a re-base (frames turned, rotation vectors zeroed) both kernels
+    read the element's current frames."""
+    el = cls(rectangle_triangles(2, 3, 0.8, 1.0, pattern="diamond"), SEC)
+    rng = np.random.default_rng(5)
+    q0 = el.initial_coordinates()
+    q = el.rigid_transform(q0 + 0.05 * rng.standard_normal(q0.shape), Rotation.from_rotvec((1.0, -2.0, 0.5)).as_matrix(),
+                           (1.0, 1.0, 0.0))
+    q1, frames = el.rebase(q)
+    el.set_state(frames)
+    assert not np.allclose(el.frames, el.frames0)
+    _assert_equal(el, q1, monkeypatch, "rebased")
+    _assert_equal(el, q1 + 0.02 * rng.standard_normal(q1.shape), monkeypatch, "rebased, perturbed")
+
+
+@pytest.mark.parametrize("cls", ELEMENTS)
+def test_the_compiled_dkt_kernel_keeps_rigid_motions_strain_free(monkeypatch, cls):
+    """An invariance of its own: a rigid motion of the reference has no energy and no force."""
+    el = cls(rectangle_triangles(3, 3, pattern="/"), SEC)
+    monkeypatch.setenv("FLEXPLATE_KERNELS", "compiled")
+    Q = Rotation.from_rotvec((0.3, -1.2, 2.9)).as_matrix()
+    q = el.rigid_transform(el.initial_coordinates(), Q, (1.0, 2.0, 3.0))
+    _, K0 = el.force_and_tangent(el.initial_coordinates())
+    assert np.abs(el.strain_energy(q)).max() < 1e-20 * np.abs(K0).max()
+    assert np.abs(el.internal_force(q)).max() < 1e-10 * np.abs(K0).max()
+
+
+def test_the_dkt_result_does_not_depend_on_the_thread_count():
+    from flexplate.elements.compiled import dkt
+
+    el = DKTSpacar(rectangle_triangles(5, 4, pattern="/"), SEC)
+    q = _states(el, np.random.default_rng(3))["rotated"]
+    cn, L, Sm, Sb, kd, Wr, Wi = dkt._arrays(el)
+    x, n, m = np.ascontiguousarray(el.gather(q)), el.mesh.n_cells, el.mesh.n_nodes
+    psi = np.ascontiguousarray(q.reshape(-1, 6)[:, 3:])
+    out = []
+    for nt in (1, 2, 7):
+        E, dE, ddE = np.empty((m, 3, 3)), np.empty((m, 3, 3, 3)), np.empty((m, 3, 3, 3, 3))
+        dkt.node_axes(psi, el.frames, dkt.COEFFS, dkt.LIMIT, 2, E, dE, ddE, nt)
+        W, f, K = np.empty(n), np.empty((n, 18)), np.empty((n, 18, 18))
+        dkt.cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, True, True, W, f, K, nt)
+        out.append((E, dE, ddE, W, f, K))
+    for other in out[1:]:
+        assert all(np.array_equal(a, b) for a, b in zip(out[0], other))
+
+
+def test_flexplate_kernels_selects_the_dkt_path(monkeypatch):
+    """``numpy`` never calls the compiled kernel; ``auto`` calls it from ``MIN_CELLS`` cells on."""
+    from flexplate.elements.compiled import dkt
+
+    calls = []
+    real = dkt.kernel
+    monkeypatch.setattr(dkt, "kernel", lambda *a: calls.append(1) or real(*a))
+    one = DKTSpacar(Mesh(np.array([[0.0, 0.0], [1.0, 0.0], [0.2, 0.9]]), np.array([[0, 1, 2]])), SEC)
+    two = DKTSpacar(rectangle_triangles(1, pattern="/"), SEC)
+    assert two.mesh.n_cells == compiled.MIN_CELLS
+    for el, choice, expected in ((one, "auto", 0), (two, "auto", 1), (two, "numpy", 0), (one, "compiled", 1)):
+        monkeypatch.setenv("FLEXPLATE_KERNELS", choice)
+        calls.clear()
+        el.force_and_tangent(el.initial_coordinates() + 1e-3)
+        assert len(calls) == expected, (el.mesh.n_cells, choice)
