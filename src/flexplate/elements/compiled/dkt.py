@@ -132,7 +132,7 @@ def node_axes(psi, frames, coef, limit, order, E, dE, ddE, nt=1):
             _node(psi[v], frames[v], coef, limit, order, cf, g1, dg1, y, dy, ddy, E[v], dE[v], ddE[v] if order > 1 else ddE[0])
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _strains(nd, x, E, L, r, l, eps):
     """Positions ``r``, edges ``l`` and strains ``eps`` (9,) of the cell of nodes ``nd``."""
     for p in range(3):
@@ -145,112 +145,184 @@ def _strains(nd, x, E, L, r, l, eps):
             ll += l[e, d] * l[e, d]
         eps[e] = (ll - L[e] * L[e]) / (2 * L[e])
     for k in range(6):
-        ez = E[nd[_NODE[k]], 2]
-        eps[3 + k] = _SIGN[k] * (ez[0] * l[_EDGE[k], 0] + ez[1] * l[_EDGE[k], 1] + ez[2] * l[_EDGE[k], 2])
+        v, e = nd[_NODE[k]], _EDGE[k]
+        eps[3 + k] = _SIGN[k] * (E[v, 2, 0] * l[e, 0] + E[v, 2, 1] * l[e, 1] + E[v, 2, 2] * l[e, 2])
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
-def _jacobian(nd, dE, E, L, l, D):
-    """``D = d eps / dx`` (9, 18), coordinates ``6 node + dof``."""
-    D[:] = 0.0
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _rows(nd, E, dE, L, l, gm, gb, hb):
+    """The strain gradients in the edge and rotation coordinates ``y = (l_0, l_1, l_2, psi_0,
+    psi_1, psi_2)``: ``d eps_e / d l_e = gm[e]``, ``d eps_3+k / d l_EDGE[k] = gb[k]`` and
+    ``d eps_3+k / d psi_NODE[k] = hb[k]`` (every other entry zero)."""
     for e in range(3):
-        p, m = 6 * _PLUS[e], 6 * _MINUS[e]
         for d in range(3):
-            g = l[e, d] / L[e]
-            D[e, p + d] += g
-            D[e, m + d] -= g
+            gm[e, d] = l[e, d] / L[e]
     for k in range(6):
-        e, c, s = _EDGE[k], _NODE[k], _SIGN[k]
-        p, m = 6 * _PLUS[e], 6 * _MINUS[e]
-        ez, G = E[nd[c], 2], dE[nd[c], 2]
+        e, s = _EDGE[k], _SIGN[k]
+        v = nd[_NODE[k]]  # (indices, not views: a view costs Numba a reference count)
         for d in range(3):
-            D[3 + k, p + d] += s * ez[d]
-            D[3 + k, m + d] -= s * ez[d]
-            D[3 + k, 6 * c + 3 + d] += s * (l[e, 0] * G[0, d] + l[e, 1] * G[1, d] + l[e, 2] * G[2, d])
+            gb[k, d] = s * E[v, 2, d]
+            hb[k, d] = s * (l[e, 0] * dE[v, 2, 0, d] + l[e, 1] * dE[v, 2, 1, d] + l[e, 2] * dE[v, 2, 2, d])
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
-def _geometric(nd, dE, ddE, L, l, sig, Kc):
-    """``K += sum_i s_i d2 eps_i / dx2`` (the second term of Eq. 18)."""
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _material(Sm, Sb, gm, gb, hb, SV, Ky):
+    """``Ky = D^T S D`` in the coordinates ``y`` (18 x 18, overwritten): the membrane rows have
+    three entries, the bending rows six, so ``SV = S D`` (a 9 x 18 scratch) and then
+    ``D^T SV`` row by row over the nonzero entries only."""
+    SV[:] = 0.0
+    for a in range(3):
+        for b in range(3):
+            s = Sm[a, b]
+            for d in range(3):
+                SV[a, 3 * b + d] += s * gm[b, d]
+    for a in range(6):
+        for b in range(6):
+            s = Sb[a, b]
+            eb, rb = 3 * _EDGE[b], 9 + 3 * _NODE[b]
+            for d in range(3):
+                SV[3 + a, eb + d] += s * gb[b, d]
+                SV[3 + a, rb + d] += s * hb[b, d]
+    Ky[:] = 0.0
+    for a in range(3):
+        for d in range(3):
+            g = gm[a, d]
+            for y in range(9):
+                Ky[3 * a + d, y] += g * SV[a, y]
+    for a in range(6):
+        ea, ra = 3 * _EDGE[a], 9 + 3 * _NODE[a]
+        for d in range(3):
+            g, h = gb[a, d], hb[a, d]
+            for y in range(18):
+                v = SV[3 + a, y]
+                Ky[ea + d, y] += g * v
+                Ky[ra + d, y] += h * v
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _geometric(nd, dE, ddE, L, l, sig, Ky):
+    """``Ky += sum_i s_i d2 eps_i / dy2`` (the second term of Eq. 18) in the coordinates ``y``."""
     for e in range(3):
         c = sig[e] / L[e]
-        p, m = 6 * _PLUS[e], 6 * _MINUS[e]
         for d in range(3):
-            Kc[p + d, p + d] += c
-            Kc[m + d, m + d] += c
-            Kc[p + d, m + d] -= c
-            Kc[m + d, p + d] -= c
+            Ky[3 * e + d, 3 * e + d] += c
     for k in range(6):
-        e, c, sk = _EDGE[k], _NODE[k], _SIGN[k] * sig[3 + k]
-        p, m, rc = 6 * _PLUS[e], 6 * _MINUS[e], 6 * c + 3
-        G, H = dE[nd[c], 2], ddE[nd[c], 2]
-        for a in range(3):
-            for i in range(3):
-                g = sk * G[a, i]
-                Kc[p + a, rc + i] += g
-                Kc[m + a, rc + i] -= g
-                Kc[rc + i, p + a] += g
-                Kc[rc + i, m + a] -= g
+        e, sk = 3 * _EDGE[k], _SIGN[k] * sig[3 + k]
+        rc = 9 + 3 * _NODE[k]
+        v, b = nd[_NODE[k]], _EDGE[k]
+        l0, l1, l2 = l[b, 0], l[b, 1], l[b, 2]
         for i in range(3):
+            for a in range(3):
+                g = sk * dE[v, 2, a, i]
+                Ky[e + a, rc + i] += g
+                Ky[rc + i, e + a] += g
             for j in range(3):
-                Kc[rc + i, rc + j] += sk * (l[e, 0] * H[0, i, j] + l[e, 1] * H[1, i, j] + l[e, 2] * H[2, i, j])
+                Ky[rc + i, rc + j] += sk * (l0 * ddE[v, 2, 0, i, j] + l1 * ddE[v, 2, 1, i, j] + l2 * ddE[v, 2, 2, i, j])
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
-def _drilling(nd, E, dE, ddE, l, kd, Wr, Wi, want_tangent, fc, Kc, A, Wl, Dz):
-    """Drilling energy ``kd/2 sum_i phi_i^2`` of the cell; its force into ``fc`` and (with
-    ``want_tangent``) its tangent into ``Kc``, both added. Returns the energy."""
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _drill_node(i, v, E, dE, l, Wr, Wi, zr, zi):
+    """``z_i`` of cell node ``i`` (node ``v``) and ``dz_i / dy / z_i`` into ``zr + i zi`` (18,):
+    the edges ``dz_i / dl_a = w_ia t_i``, the node's rotation ``dz_i / dpsi_i = Wl . dt_i``
+    (``t = ex - i ey``, ``Wl = sum_a w_ia l_a``). Returns ``(z, 1 / z, Wl_0, Wl_1, Wl_2)``."""
+    w0 = 0.0 + 0.0j
+    w1 = 0.0 + 0.0j
+    w2 = 0.0 + 0.0j
+    for a in range(3):
+        w = Wr[i, a] + 1j * Wi[i, a]
+        w0 += w * l[a, 0]
+        w1 += w * l[a, 1]
+        w2 += w * l[a, 2]
+    z = (E[v, 0, 0] - 1j * E[v, 1, 0]) * w0 + (E[v, 0, 1] - 1j * E[v, 1, 1]) * w1 + (E[v, 0, 2] - 1j * E[v, 1, 2]) * w2
+    # 1 / z by its conjugate (Numba's complex division guards against overflow, at several
+    # times the cost); z = 0 at a degenerate iterate only: non-finite, the Newton step is cut
+    zz = z.real * z.real + z.imag * z.imag
+    u = z.real / zz - 1j * (z.imag / zz)
+    for a in range(3):
+        w = (Wr[i, a] + 1j * Wi[i, a]) * u
+        for d in range(3):
+            g = w * (E[v, 0, d] - 1j * E[v, 1, d])
+            zr[3 * a + d], zi[3 * a + d] = g.real, g.imag
+    for j in range(3):
+        g = (w0 * (dE[v, 0, 0, j] - 1j * dE[v, 1, 0, j]) + w1 * (dE[v, 0, 1, j] - 1j * dE[v, 1, 1, j])
+             + w2 * (dE[v, 0, 2, j] - 1j * dE[v, 1, 2, j])) * u
+        zr[9 + 3 * i + j], zi[9 + 3 * i + j] = g.real, g.imag
+    return z, u, w0, w1, w2
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _drilling(nd, E, dE, ddE, l, kd, Wr, Wi, want_tangent, fy, Ky, zr, zi, idx):
+    """Drilling energy ``kd/2 sum_i phi_i^2`` of the cell (returned); its force added to ``fy``
+    and, with ``want_tangent``, its tangent ``kd dphi dphi^T + kd phi d2phi`` to ``Ky``,
+    ``d2phi = Im(d2z / z - dz dz^T / z^2)``, over the 12 coordinates each ``z_i`` depends on."""
     Wc = 0.0
     for i in range(3):
         v = nd[i]
-        for p in range(3):
-            A[p] = 0.0
-        for a in range(3):
-            w = Wr[i, a] + 1j * Wi[i, a]
-            A[_PLUS[a]] += w
-            A[_MINUS[a]] -= w
-        z = 0.0 + 0.0j
-        for cc in range(3):
-            acc = 0.0 + 0.0j
-            for a in range(3):
-                acc += (Wr[i, a] + 1j * Wi[i, a]) * l[a, cc]
-            Wl[cc] = acc
-            z += (E[v, 0, cc] - 1j * E[v, 1, cc]) * acc
+        z, u, w0, w1, w2 = _drill_node(i, v, E, dE, l, Wr, Wi, zr, zi)
         phi = math.atan2(z.imag, z.real)
         Wc += 0.5 * kd * phi * phi
         kphi = kd * phi
-        for x in range(18):
-            Dz[x] = 0.0
-        for p in range(3):
-            for d in range(3):
-                Dz[6 * p + d] = A[p] * (E[v, 0, d] - 1j * E[v, 1, d]) / z
+        for t in range(9):
+            idx[t] = t
         for j in range(3):
-            acc = 0.0 + 0.0j
-            for cc in range(3):
-                acc += Wl[cc] * (dE[v, 0, cc, j] - 1j * dE[v, 1, cc, j])
-            Dz[6 * i + 3 + j] = acc / z
-        for x in range(18):
-            fc[x] += kphi * Dz[x].imag
+            idx[9 + j] = 9 + 3 * i + j
+        for t in range(12):
+            fy[idx[t]] += kphi * zi[idx[t]]
         if not want_tangent:
             continue
-        for x in range(18):
-            for y in range(18):
-                Kc[x, y] += kd * Dz[x].imag * Dz[y].imag - kphi * (Dz[x] * Dz[y]).imag
-        cz = kphi / z
-        ri = 6 * i + 3
-        for p in range(3):
+        # kd Im_x Im_y - kphi Im(g_x g_y) = Im_x (kd Im_y - kphi Re_y) - Re_x (kphi Im_y)
+        for s in range(12):
+            x = idx[s]
+            a, b = zi[x], zr[x]
+            for t in range(12):
+                y = idx[t]
+                Ky[x, y] += a * (kd * zi[y] - kphi * zr[y]) - b * (kphi * zi[y])
+        cz = kphi * u
+        ri = 9 + 3 * i
+        for a in range(3):
+            ca = cz * (Wr[i, a] + 1j * Wi[i, a])
             for cc in range(3):
                 for j in range(3):
-                    B = (cz * A[p] * (dE[v, 0, cc, j] - 1j * dE[v, 1, cc, j])).imag
-                    Kc[6 * p + cc, ri + j] += B
-                    Kc[ri + j, 6 * p + cc] += B
+                    B = (ca * (dE[v, 0, cc, j] - 1j * dE[v, 1, cc, j])).imag
+                    Ky[3 * a + cc, ri + j] += B
+                    Ky[ri + j, 3 * a + cc] += B
         for j in range(3):
             for k in range(3):
-                acc = 0.0 + 0.0j
-                for cc in range(3):
-                    acc += Wl[cc] * (ddE[v, 0, cc, j, k] - 1j * ddE[v, 1, cc, j, k])
-                Kc[ri + j, ri + k] += (cz * acc).imag
+                acc = (w0 * (ddE[v, 0, 0, j, k] - 1j * ddE[v, 1, 0, j, k])
+                       + w1 * (ddE[v, 0, 1, j, k] - 1j * ddE[v, 1, 1, j, k])
+                       + w2 * (ddE[v, 0, 2, j, k] - 1j * ddE[v, 1, 2, j, k]))
+                Ky[ri + j, ri + k] += (cz * acc).imag
     return Wc
+
+
+# the coordinates of y per element coordinate 6 node + dof: a node's position enters the edge
+# it heads (+) and the edge it tails (-); a rotation is its own coordinate (second index -1)
+_Y_PLUS = np.array([3 * 1 + 0, 3 * 1 + 1, 3 * 1 + 2, 9, 10, 11, 3 * 2 + 0, 3 * 2 + 1, 3 * 2 + 2, 12, 13, 14,
+                    0, 1, 2, 15, 16, 17])
+_Y_MINUS = np.array([3 * 2 + 0, 3 * 2 + 1, 3 * 2 + 2, -1, -1, -1, 0, 1, 2, -1, -1, -1, 3, 4, 5, -1, -1, -1])
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _to_nodes(fy, Ky, want_tangent, fc, Kc, Kx):
+    """``f = T^T fy``, ``K = T^T Ky T``: from the coordinates ``y`` to the cell's, ``l_a = r_PLUS[a]
+    - r_MINUS[a]``; ``Kx`` an 18 x 18 scratch."""
+    for x in range(18):
+        p, m = _Y_PLUS[x], _Y_MINUS[x]
+        fc[x] = fy[p] - fy[m] if m >= 0 else fy[p]
+    if not want_tangent:
+        return
+    for x in range(18):
+        p, m = _Y_PLUS[x], _Y_MINUS[x]
+        if m >= 0:
+            for y in range(18):
+                Kx[x, y] = Ky[p, y] - Ky[m, y]
+        else:
+            for y in range(18):
+                Kx[x, y] = Ky[p, y]
+    for x in range(18):
+        for y in range(18):
+            p, m = _Y_PLUS[y], _Y_MINUS[y]
+            Kc[x, y] = Kx[x, p] - Kx[x, m] if m >= 0 else Kx[x, p]
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
@@ -264,29 +336,31 @@ def cells(cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tang
     n = x.shape[0]
     nt = max(1, min(nt, n))
     for t in prange(nt):
-        r = np.empty((3, 3))
-        l = np.empty((3, 3))
-        eps = np.empty(9)
-        sig = np.empty(9)
-        D = np.empty((9, 18))
-        SD = np.empty((9, 18))
-        A = np.empty(3, dtype=np.complex128)
-        Wl = np.empty(3, dtype=np.complex128)
-        Dz = np.empty(18, dtype=np.complex128)
+        sc = np.empty((9, 3))  # r, l, gm
+        b6 = np.empty((12, 3))  # gb, hb
+        v9 = np.empty((2, 9))  # eps, sig
+        fy = np.empty(18)
+        zz = np.empty((2, 18))
+        idx = np.empty(12, dtype=np.int64)
+        SV = np.empty((9, 18))
+        Ky = np.empty((18, 18))
+        Kx = np.empty((18, 18))
         for c in range(t * n // nt, (t + 1) * n // nt):
             W[c] = _cell(cells_nodes[c], x[c], E, dE, ddE, L[c], Sm[c], Sb[c], kd[c], Wr[c], Wi[c], drilling,
-                         want_tangent, f[c], K[c] if want_tangent else K[0], r, l, eps, sig, D, SD, A, Wl, Dz)
+                         want_tangent, f[c], K[c] if want_tangent else K[0], sc, b6, v9, fy, zz, idx, SV, Ky, Kx)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _cell(nd, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, fc, Kc, r, l, eps, sig, D, SD, A, Wl, Dz):
-    """One cell: returns its energy, writes its force ``fc`` and (``want_tangent``) tangent ``Kc``."""
+def _cell(nd, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, fc, Kc, sc, b6, v9, fy, zz, idx, SV,
+          Ky, Kx):
+    """One cell: returns its energy, writes its force ``fc`` and (``want_tangent``) tangent ``Kc``,
+    computed in the edge and rotation coordinates ``y`` (each strain depends on one edge)."""
+    r, l, gm = sc[0:3], sc[3:6], sc[6:9]
+    gb, hb = b6[0:6], b6[6:12]
+    eps, sig = v9[0], v9[1]
     _strains(nd, x, E, L, r, l, eps)
     for a in range(3):
-        acc = 0.0
-        for b in range(3):
-            acc += Sm[a, b] * eps[b]
-        sig[a] = acc
+        sig[a] = Sm[a, 0] * eps[0] + Sm[a, 1] * eps[1] + Sm[a, 2] * eps[2]
     for a in range(6):
         acc = 0.0
         for b in range(6):
@@ -296,35 +370,20 @@ def _cell(nd, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, fc, 
     for a in range(9):
         Wc += eps[a] * sig[a]
     Wc *= 0.5
-    _jacobian(nd, dE, E, L, l, D)
-    for y in range(18):
-        acc = 0.0
-        for a in range(9):
-            acc += D[a, y] * sig[a]
-        fc[y] = acc
+    _rows(nd, E, dE, L, l, gm, gb, hb)
+    fy[:] = 0.0
+    for d in range(3):
+        for e in range(3):
+            fy[3 * e + d] += sig[e] * gm[e, d]
+        for k in range(6):
+            fy[3 * _EDGE[k] + d] += sig[3 + k] * gb[k, d]
+            fy[9 + 3 * _NODE[k] + d] += sig[3 + k] * hb[k, d]
     if want_tangent:
-        # D^T S D, the membrane and bending blocks of S apart
-        for y in range(18):
-            for a in range(3):
-                acc = 0.0
-                for b in range(3):
-                    acc += Sm[a, b] * D[b, y]
-                SD[a, y] = acc
-            for a in range(6):
-                acc = 0.0
-                for b in range(6):
-                    acc += Sb[a, b] * D[3 + b, y]
-                SD[3 + a, y] = acc
-        for u in range(18):
-            for y in range(u, 18):
-                acc = 0.0
-                for a in range(9):
-                    acc += D[a, u] * SD[a, y]
-                Kc[u, y] = acc
-                Kc[y, u] = acc
-        _geometric(nd, dE, ddE, L, l, sig, Kc)
+        _material(Sm, Sb, gm, gb, hb, SV, Ky)
+        _geometric(nd, dE, ddE, L, l, sig, Ky)
     if drilling:
-        Wc += _drilling(nd, E, dE, ddE, l, kd, Wr, Wi, want_tangent, fc, Kc, A, Wl, Dz)
+        Wc += _drilling(nd, E, dE, ddE, l, kd, Wr, Wi, want_tangent, fy, Ky, zz[0], zz[1], idx)
+    _to_nodes(fy, Ky, want_tangent, fc, Kc, Kx)
     return Wc
 
 
