@@ -129,3 +129,26 @@ def test_flexplate_kernels_selects_the_dkt_path(monkeypatch):
         calls.clear()
         el.force_and_tangent(el.initial_coordinates() + 1e-3)
         assert len(calls) == expected, (el.mesh.n_cells, choice)
+
+
+def _inertia(el, q, v, g, monkeypatch, choice):
+    monkeypatch.setenv("FLEXPLATE_KERNELS", choice)
+    return (el.mass(q), el.convective_force(q, v), el.convective_tangent(q, v), *el.gravity_force(q, g))
+
+
+@pytest.mark.parametrize("cls", ELEMENTS)
+def test_compiled_dkt_inertia_equals_the_numpy_inertia(monkeypatch, cls):
+    """Mass (26), convective force (28) and its velocity tangent, gravity force and its stiffness,
+    at every state of the kernel test and in re-based frames."""
+    el = cls(rectangle_triangles(3, 2, 1.0, 0.7, pattern="diamond"), SEC)
+    rng = np.random.default_rng(13)
+    states = _states(el, rng)
+    q1, frames = el.rebase(states["rotated"])
+    for label, q in [*states.items(), ("rebased", q1)]:
+        if label == "rebased":
+            el.set_state(frames)
+        v = rng.standard_normal(q.shape)
+        ref = _inertia(el, q, v, (0.3, -1.0, -9.81), monkeypatch, "numpy")
+        out = _inertia(el, q, v, (0.3, -1.0, -9.81), monkeypatch, "compiled")
+        for what, a, b in zip(("mass", "convective", "convective tangent", "gravity", "gravity stiffness"), ref, out):
+            assert np.abs(a).max() > 0 and _rel(a, b) < 1e-12, (label, what, _rel(a, b))

@@ -11,6 +11,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import compiled
+
+
+def _jit(el, q, want, v=None, g=None):
+    """The terms of ``want`` (mass, convective force, its tangent, gravity) by the compiled
+    kernel (elements.compiled.dkt), or None: the NumPy path."""
+    if not compiled.enabled(el.mesh.n_cells):
+        return None
+    from ..compiled import dkt
+
+    return dkt.inertia_terms(el, q, want, v, g)
+
 
 class DKTInertia:
     """The inertia and load terms of :class:`~flexplate.elements.dkt.spacar.DKTSpacar` (a mixin:
@@ -34,12 +46,16 @@ class DKTInertia:
         return np.swapaxes(A.reshape(n, 27, -1), 1, 2) @ WB
 
     def mass(self, q):
+        if (jit := _jit(self, q, (True, False, False, False))) is not None:
+            return jit[0]
         _, dt, _ = self._tangent_vectors(q, order=1)
         C = self._C(dt)
         return self._slot_product(C, C)
 
     def convective_force(self, q, v):
         """Eq. (28) as ``C^T W (d2q/dx2 [v, v])``, (n_cells, 18)."""
+        if (jit := _jit(self, q, (False, True, False, False), v)) is not None:
+            return jit[1]
         _, dt, ddt = self._tangent_vectors(q, order=2)
         C = self._C(dt)
         w = self.gather(v).reshape(-1, 3, 6)[..., 3:]  # psi-dot per cell node
@@ -50,6 +66,8 @@ class DKTInertia:
 
     def gravity_force(self, q, g):
         """``f = C^T W g_slots``: the rotation rows depend on the tangents (21)."""
+        if (jit := _jit(self, q, (False, False, False, True), g=g)) is not None:
+            return jit[3]
         _, dt, ddt = self._tangent_vectors(q, order=2)
         C = self._C(dt)
         gs = np.zeros((len(dt), 3, 3, 3))
@@ -103,6 +121,8 @@ class DKTInertia:
 
     def convective_tangent(self, q, v):
         """dh/dv = 2 C^T W d2q/dx2[v, .] (the gyroscopic matrix), (n_cells, 18, 18)."""
+        if (jit := _jit(self, q, (False, False, True, False), v)) is not None:
+            return jit[2]
         _, dt, ddt = self._tangent_vectors(q, order=2)
         C = self._C(dt)
         w = self.gather(v).reshape(-1, 3, 6)[..., 3:]
