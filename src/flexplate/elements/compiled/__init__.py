@@ -3,7 +3,7 @@
 Each module here holds one element's kernel as one function that loops over the cells
 (``prange``) and their Gauss points with small fixed-size arrays; the element calls it in
 place of its NumPy kernel when :func:`enabled`. The NumPy kernels stay the reference: the
-tests check the two equal to 1e-12 relative (tests/test_compiled_kernels.py).
+tests check the two equal to 1e-12 relative (tests/test_compiled_kernels.py, tests/test_compiled_dkt.py).
 
 ``FLEXPLATE_KERNELS=numpy`` selects the reference path; ``compiled`` the compiled one, when
 Numba imports; ``auto`` (the default) the compiled one for calls over ``MIN_CELLS`` cells or more (else the NumPy path, silently: Numba is a dependency, but

@@ -270,13 +270,16 @@ def _drilling(nd, E, dE, ddE, l, kd, Wr, Wi, want_tangent, fy, Ky, zr, zi, idx):
             fy[idx[t]] += kphi * zi[idx[t]]
         if not want_tangent:
             continue
-        # kd Im_x Im_y - kphi Im(g_x g_y) = Im_x (kd Im_y - kphi Re_y) - Re_x (kphi Im_y)
+        # kd Im_x Im_y - kphi Im(g_x g_y) = Im_x (kd Im_y - kphi Re_y) - Re_x (kphi Im_y), symmetric
         for s in range(12):
             x = idx[s]
             a, b = zi[x], zr[x]
-            for t in range(12):
+            for t in range(s, 12):
                 y = idx[t]
-                Ky[x, y] += a * (kd * zi[y] - kphi * zr[y]) - b * (kphi * zi[y])
+                val = a * (kd * zi[y] - kphi * zr[y]) - b * (kphi * zi[y])
+                Ky[x, y] += val
+                if t != s:
+                    Ky[y, x] += val
         cz = kphi * u
         ri = 9 + 3 * i
         for a in range(3):
@@ -425,6 +428,31 @@ def _slot_product(Wm, A, B, out):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _mass_product(Wm, C, out):
+    """``out = sum_ab W_ab C_a^T C_b`` (18 x 18, overwritten): :func:`_slot_product` of the mass,
+    symmetric, with the identity blocks of the position slots."""
+    out[:] = 0.0
+    for a in range(9):
+        oa, ka = 6 * (a // 3) + (0 if a % 3 == 0 else 3), a % 3
+        for b in range(a, 9):
+            w = Wm[a, b]
+            ob, kb = 6 * (b // 3) + (0 if b % 3 == 0 else 3), b % 3
+            for k in range(3):
+                for m in range(3):
+                    if ka == 0 and kb == 0:
+                        v = w if k == m else 0.0
+                    elif ka == 0:
+                        v = w * C[b, k, m]
+                    elif kb == 0:
+                        v = w * C[a, m, k]
+                    else:
+                        v = w * (C[a, 0, k] * C[b, 0, m] + C[a, 1, k] * C[b, 1, m] + C[a, 2, k] * C[b, 2, m])
+                    out[oa + k, ob + m] += v
+                    if b != a:
+                        out[ob + m, oa + k] += v
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _slot_force(Wm, A, qs, out):
     """``out = sum_ab W_ab A_a^T qs_b`` (18,), overwritten: slot vectors ``qs`` (9, 3)."""
     out[:] = 0.0
@@ -500,7 +528,7 @@ def inertia(cells_nodes, dE, ddE, TC, Wm, w, g, want, M, h, dh, fg, Kg, nt=1):
             nd = cells_nodes[c]
             _slot_blocks(nd, dE, ddE, TC[c], order, Cb, ddt)
             if want[0]:
-                _slot_product(Wm[c], Cb, Cb, M[c])
+                _mass_product(Wm[c], Cb, M[c])
             if want[1] or want[2]:
                 _convective_slots(ddt, w[c], qs, Qb)
                 if want[1]:
@@ -524,16 +552,30 @@ def _arrays(el):
     return a
 
 
+#: nodes up to which an element keeps the axes of its last state (a Newton iteration evaluates
+#: the stiffness, the mass, the convective and the gravity terms at one state): 650 bytes a node
+CACHED_NODES = 20000
+
+
 def axes(el, q, order):
     """``(E, dE, ddE)``: the rotated base axes of the element's nodes at ``q`` and their
-    psi-derivatives (``ddE`` a dummy for ``order`` 1), in the element's current frames."""
+    psi-derivatives (``ddE`` a dummy for ``order`` 1), in the element's current frames; those
+    of the last call again when ``q`` and the frames are the same (read-only)."""
     from . import threads_for
 
-    psi = np.ascontiguousarray(np.asarray(q, dtype=float).reshape(-1, 6)[:, 3:])
-    m = len(psi)
+    x = np.asarray(q, dtype=float).reshape(-1, 6)
+    m = len(x)
+    last = el.__dict__.get("_compiled_axes")
+    if last is not None and last[0] >= order and last[2] is el.frames and np.array_equal(last[1], x) and \
+            np.array_equal(last[3], el.frames):
+        return last[4]
+    psi = np.ascontiguousarray(x[:, 3:])
     E, dE = np.empty((m, 3, 3)), np.empty((m, 3, 3, 3))
     ddE = np.empty((m if order > 1 else 1, 3, 3, 3, 3))
-    node_axes(psi, np.ascontiguousarray(el.frames, dtype=float), COEFFS, LIMIT, order, E, dE, ddE, threads_for(m))
+    frames = np.ascontiguousarray(el.frames, dtype=float)
+    node_axes(psi, frames, COEFFS, LIMIT, order, E, dE, ddE, threads_for(m))
+    if m <= CACHED_NODES:
+        el._compiled_axes = (order, x.copy(), el.frames, np.array(el.frames, dtype=float), (E, dE, ddE))
     return E, dE, ddE
 
 
