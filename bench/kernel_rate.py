@@ -3,8 +3,8 @@
 ``python bench/kernel_rate.py [--whatif] [--only ELEMENT[,ELEMENT...]]`` prints JSON rows. The kernel is
 evaluated the way ``Model`` evaluates it (chunks of cells), at a deformed state. ``--only`` times the
 named elements only (e.g. ``--only ancf-tp,ancf-fp``; same sizes as the full run); ``--force`` times
-the internal force alone. ``FLEXPLATE_KERNELS=numpy`` times the NumPy reference kernels where an
-element has a compiled one.
+the internal force alone; ``--drilling A`` the DKT with the drilling factor A (default 1).
+``FLEXPLATE_KERNELS=numpy`` times the NumPy reference kernels where an element has a compiled one.
 ``--whatif`` also times the DKT with its two three-operand ``einsum`` calls
 (``D^T S D``) routed through ``einsum(..., optimize=True)``: a measurement of
 the recommended change, made by wrapping ``numpy`` inside the benchmark only.
@@ -19,13 +19,14 @@ import numpy as np
 import _common  # noqa: F401
 
 
-def rate(element, n, repeat=2, module_patch=None, force_only=False):
+def rate(element, n, repeat=2, module_patch=None, force_only=False, options=None):
     from flexplate.material import Material, Section
     from flexplate.mesh import rectangle_quads, rectangle_triangles
     from flexplate.model import Model
 
     mesh = rectangle_triangles(n, pattern="/") if element.startswith("dkt") else rectangle_quads(n)
-    m = Model(mesh, element, Section(Material(1.0, 0.3, 1.0), 0.01), "FFFF", "full")
+    m = Model(mesh, element, Section(Material(1.0, 0.3, 1.0), 0.01), "FFFF", "full",
+              element_options=options if element.startswith("dkt") and options else {})
     q = m.q0 + 1e-3 * np.random.default_rng(0).standard_normal(m.q0.shape)
     nd = len(m.element.dof_names)
     chunks = m._chunks() if m.chunked else [(slice(None), np.arange(mesh.n_nodes), m.kernel)]
@@ -62,7 +63,11 @@ if __name__ == "__main__":
             sys.exit(f"--only: unknown element {unknown[0]!r}; allowed: {', '.join(sizes)}")
         sizes = {e: sizes[e] for e in names}
     force_only = "--force" in sys.argv
-    rows = [rate(e, n, force_only=force_only) for e, n in sizes.items()]
+    options = {"drilling": float(sys.argv[sys.argv.index("--drilling") + 1])} if "--drilling" in sys.argv else None
+    rows = [rate(e, n, force_only=force_only, options=options) for e, n in sizes.items()]
+    if options:
+        for r in rows:
+            r.update(options)
     if "--whatif" in sys.argv:
         from flexplate.elements.dkt import spacar as dkt_spacar
 
