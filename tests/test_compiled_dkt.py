@@ -97,7 +97,7 @@ def test_the_compiled_dkt_kernel_keeps_rigid_motions_strain_free(monkeypatch, cl
 
 def test_the_dkt_result_does_not_depend_on_the_thread_count():
     """Stiffness and inertia kernels, bit for bit, on 1, 2 and 7 threads."""
-    from flexplate.elements.compiled import dkt
+    from flexplate.elements.compiled import dkt, dkt_inertia
 
     el = DKTSpacar(rectangle_triangles(5, 4, pattern="/"), SEC)
     q = _states(el, np.random.default_rng(3))["rotated"]
@@ -110,11 +110,11 @@ def test_the_dkt_result_does_not_depend_on_the_thread_count():
         dkt.node_axes(psi, el.frames, dkt.COEFFS, dkt.LIMIT, 2, E, dE, ddE, nt)
         W, f, K = np.empty(n), np.empty((n, 18)), np.empty((n, 18, 18))
         dkt.cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, True, True, W, f, K, nt)
-        TC, Wm = dkt._inertia_arrays(el)
+        TC, Wm = dkt_inertia._inertia_arrays(el)
         inertia = [np.empty((n, 18, 18)), np.empty((n, 18)), np.empty((n, 18, 18)), np.empty((n, 18)),
                    np.empty((n, 18, 18))]
         w = np.ascontiguousarray(x.reshape(-1, 3, 6)[..., 3:])
-        dkt.inertia(cn, dE, ddE, TC, Wm, w, np.array([0.0, 1.0, -9.81]), np.ones(4, dtype=np.bool_), *inertia, nt)
+        dkt_inertia.inertia(cn, dE, ddE, TC, Wm, w, np.array([0.0, 1.0, -9.81]), np.ones(4, dtype=np.bool_), *inertia, nt)
         out.append((E, dE, ddE, W, f, K, *inertia))
     for other in out[1:]:
         assert all(np.array_equal(a, b) for a, b in zip(out[0], other))

@@ -15,8 +15,7 @@ Two passes: :func:`node_axes` rotates the three base axes of every node and diff
 twice in its rotation vector (``rotations.rotate_with_derivatives`` with the base frame applied),
 once per node rather than once per cell node; :func:`cells` evaluates each cell alone, in
 ``prange`` over one contiguous range of cells per thread, so the result does not depend on the
-thread count. :func:`inertia` does the mass (26), the convective force (28) and its velocity
-tangent of ``elements.dkt.inertia`` in one pass.
+thread count. The inertia terms are in ``compiled.dkt_inertia``.
 """
 
 from __future__ import annotations
@@ -282,19 +281,24 @@ def _drilling(nd, E, dE, ddE, l, kd, Wr, Wi, want_tangent, fy, Ky, zr, zi, idx):
                     Ky[y, x] += val
         cz = kphi * u
         ri = 9 + 3 * i
+        # Im(c x) = c.re x.im + c.im x.re, with t = ex - i ey: the real arithmetic of the blocks
         for a in range(3):
             ca = cz * (Wr[i, a] + 1j * Wi[i, a])
+            cr, ci = ca.real, ca.imag
             for cc in range(3):
                 for j in range(3):
-                    B = (ca * (dE[v, 0, cc, j] - 1j * dE[v, 1, cc, j])).imag
+                    B = ci * dE[v, 0, cc, j] - cr * dE[v, 1, cc, j]
                     Ky[3 * a + cc, ri + j] += B
                     Ky[ri + j, 3 * a + cc] += B
+        c0, c1, c2 = cz * w0, cz * w1, cz * w2
         for j in range(3):
-            for k in range(3):
-                acc = (w0 * (ddE[v, 0, 0, j, k] - 1j * ddE[v, 1, 0, j, k])
-                       + w1 * (ddE[v, 0, 1, j, k] - 1j * ddE[v, 1, 1, j, k])
-                       + w2 * (ddE[v, 0, 2, j, k] - 1j * ddE[v, 1, 2, j, k]))
-                Ky[ri + j, ri + k] += (cz * acc).imag
+            for k in range(j, 3):
+                val = (c0.imag * ddE[v, 0, 0, j, k] - c0.real * ddE[v, 1, 0, j, k]
+                       + c1.imag * ddE[v, 0, 1, j, k] - c1.real * ddE[v, 1, 1, j, k]
+                       + c2.imag * ddE[v, 0, 2, j, k] - c2.real * ddE[v, 1, 2, j, k])
+                Ky[ri + j, ri + k] += val
+                if k != j:
+                    Ky[ri + k, ri + j] += val
     return Wc
 
 
@@ -390,155 +394,6 @@ def _cell(nd, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, fc, 
     return Wc
 
 
-# -- inertia (elements.dkt.inertia) ------------------------------------------------------------
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _slot_blocks(nd, dE, ddE, TC, order, Cb, ddt):
-    """``C = dq/dx`` of Eq. (24) as one 3 x 3 block per slot ``3 i + s`` (node i; s = 0 its
-    position: identity on its position, s = 1, 2 the edge tangents (21): ``dt`` on its rotation)
-    into ``Cb`` (9, 3, 3); with ``order`` 2 the tangents' second derivatives ``ddt`` (3, 2, 3, 3, 3)."""
-    Cb[:] = 0.0
-    for i in range(3):
-        v = nd[i]
-        for d in range(3):
-            Cb[3 * i, d, d] = 1.0
-        for s in range(2):
-            al, be = TC[i, s, 0], TC[i, s, 1]
-            for c in range(3):
-                for j in range(3):
-                    Cb[3 * i + 1 + s, c, j] = al * dE[v, 0, c, j] + be * dE[v, 1, c, j]
-                    if order > 1:
-                        for k in range(3):
-                            ddt[i, s, c, j, k] = al * ddE[v, 0, c, j, k] + be * ddE[v, 1, c, j, k]
-
-
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _slot_product(Wm, A, B, out):
-    """``out = sum_ab W_ab A_a^T B_b`` (18 x 18, overwritten) over the slots' 3 x 3 blocks, slot
-    ``3 i + s`` on the coordinates ``6 i`` (s = 0) or ``6 i + 3`` (s = 1, 2)."""
-    out[:] = 0.0
-    for a in range(9):
-        oa = 6 * (a // 3) + (0 if a % 3 == 0 else 3)
-        for b in range(9):
-            w = Wm[a, b]
-            ob = 6 * (b // 3) + (0 if b % 3 == 0 else 3)
-            for k in range(3):
-                for m in range(3):
-                    acc = A[a, 0, k] * B[b, 0, m] + A[a, 1, k] * B[b, 1, m] + A[a, 2, k] * B[b, 2, m]
-                    out[oa + k, ob + m] += w * acc
-
-
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _mass_product(Wm, C, out):
-    """``out = sum_ab W_ab C_a^T C_b`` (18 x 18, overwritten): :func:`_slot_product` of the mass,
-    symmetric, with the identity blocks of the position slots."""
-    out[:] = 0.0
-    for a in range(9):
-        oa, ka = 6 * (a // 3) + (0 if a % 3 == 0 else 3), a % 3
-        for b in range(a, 9):
-            w = Wm[a, b]
-            ob, kb = 6 * (b // 3) + (0 if b % 3 == 0 else 3), b % 3
-            for k in range(3):
-                for m in range(3):
-                    if ka == 0 and kb == 0:
-                        v = w if k == m else 0.0
-                    elif ka == 0:
-                        v = w * C[b, k, m]
-                    elif kb == 0:
-                        v = w * C[a, m, k]
-                    else:
-                        v = w * (C[a, 0, k] * C[b, 0, m] + C[a, 1, k] * C[b, 1, m] + C[a, 2, k] * C[b, 2, m])
-                    out[oa + k, ob + m] += v
-                    if b != a:
-                        out[ob + m, oa + k] += v
-
-
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _slot_force(Wm, A, qs, out):
-    """``out = sum_ab W_ab A_a^T qs_b`` (18,), overwritten: slot vectors ``qs`` (9, 3)."""
-    out[:] = 0.0
-    for a in range(9):
-        oa = 6 * (a // 3) + (0 if a % 3 == 0 else 3)
-        for c in range(3):
-            acc = 0.0
-            for b in range(9):
-                acc += Wm[a, b] * qs[b, c]
-            for k in range(3):
-                out[oa + k] += A[a, c, k] * acc
-
-
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _convective_slots(ddt, wc, qs, Qb):
-    """The tangents' accelerations ``qs = d2t[w, w]`` of the rates ``wc`` (3 nodes, 3) per slot
-    (zero on the positions), and their w-derivative blocks ``Qb = 2 d2t[w, .]``."""
-    qs[:] = 0.0
-    Qb[:] = 0.0
-    for i in range(3):
-        for s in range(2):
-            for cc in range(3):
-                acc = 0.0
-                for j in range(3):
-                    r = 0.0
-                    for k in range(3):
-                        r += ddt[i, s, cc, j, k] * wc[i, k]
-                    Qb[3 * i + 1 + s, cc, j] = 2.0 * r
-                    acc += r * wc[i, j]
-                qs[3 * i + 1 + s, cc] = acc
-
-
-@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _gravity(Wm, Cb, ddt, g, qs, fc, Kc):
-    """``fc = C^T W g_slots`` and its stiffness ``Kc``, the tangents' second derivatives
-    against the slot weights of gravity."""
-    qs[:] = 0.0
-    for i in range(3):
-        for d in range(3):
-            qs[3 * i, d] = g[d]
-    _slot_force(Wm, Cb, qs, fc)
-    Kc[:] = 0.0
-    for i in range(3):
-        for s in range(2):
-            a = 3 * i + 1 + s
-            for cc in range(3):
-                acc = 0.0
-                for b in range(9):
-                    acc += Wm[a, b] * qs[b, cc]
-                for j in range(3):
-                    for k in range(3):
-                        Kc[6 * i + 3 + j, 6 * i + 3 + k] += acc * ddt[i, s, cc, j, k]
-
-
-@njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def inertia(cells_nodes, dE, ddE, TC, Wm, w, g, want, M, h, dh, fg, Kg, nt=1):
-    """The DKT's inertia terms of every cell, written in place, those asked for by ``want``
-    (mass, convective force, convective tangent, gravity): the mass ``M = C^T W C`` (26), the
-    convective force ``h = C^T W (d2q/dx2 [v, v])`` (28) and its velocity tangent
-    ``dh/dv = 2 C^T W d2q/dx2 [v, .]``, the gravity force ``fg = C^T W g_slots`` and its stiffness
-    ``Kg``. ``w`` (n, 3, 3) the rotation rates per cell node, ``g`` (3,) the gravity; ``TC``
-    (n, 3, 2, 2) the tangent coefficients (21), ``Wm`` (n, 9, 9) the slot weights (27). An
-    output not asked for may be a one-cell dummy."""
-    n = cells_nodes.shape[0]
-    nt = max(1, min(nt, n))
-    order = 2 if (want[1] or want[2] or want[3]) else 1
-    for t in prange(nt):
-        Cb = np.empty((9, 3, 3))
-        Qb = np.empty((9, 3, 3))
-        ddt = np.empty((3, 2, 3, 3, 3))
-        qs = np.empty((9, 3))
-        for c in range(t * n // nt, (t + 1) * n // nt):
-            nd = cells_nodes[c]
-            _slot_blocks(nd, dE, ddE, TC[c], order, Cb, ddt)
-            if want[0]:
-                _mass_product(Wm[c], Cb, M[c])
-            if want[1] or want[2]:
-                _convective_slots(ddt, w[c], qs, Qb)
-                if want[1]:
-                    _slot_force(Wm[c], Cb, qs, h[c])
-                if want[2]:
-                    _slot_product(Wm[c], Cb, Qb, dh[c])
-            if want[3]:
-                _gravity(Wm[c], Cb, ddt, g, qs, fg[c], Kg[c])
-
-
 # -- the element's side ------------------------------------------------------------------------
 def _arrays(el):
     """The element's constant cell arrays, contiguous, made on its first compiled call."""
@@ -592,33 +447,3 @@ def kernel(el, q, want_tangent):
     K = np.empty((n if want_tangent else 1, 18, 18))
     cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, bool(el.drilling), want_tangent, W, f, K, threads_for(n))
     return W, f, K if want_tangent else None
-
-
-def inertia_terms(el, q, want, v=None, g=None):
-    """The inertia terms of ``elements.dkt.inertia`` asked for by ``want`` (mass, convective
-    force, convective tangent, gravity force): ``(M, h, dh/dv, (fg, Kg))`` per cell, None where
-    not asked."""
-    from . import threads_for
-
-    cn = _arrays(el)[0]
-    TC, Wm = _inertia_arrays(el)
-    n = len(cn)
-    order = 2 if (want[1] or want[2] or want[3]) else 1
-    _, dE, ddE = axes(el, q, order)
-    w = np.zeros((1, 3, 3)) if v is None else np.ascontiguousarray(el.gather(v).reshape(-1, 3, 6)[..., 3:])
-    gv = np.zeros(3) if g is None else np.asarray(g, dtype=float).reshape(3)
-    out = [np.empty((n if want[k] else 1,) + shape) for k, shape in ((0, (18, 18)), (1, (18,)), (2, (18, 18)),
-                                                                       (3, (18,)), (3, (18, 18)))]
-    inertia(cn, dE, ddE, TC, Wm, w, gv, np.array(want, dtype=np.bool_), *out, threads_for(n))
-    M, h, dh, fg, Kg = out
-    return (M if want[0] else None, h if want[1] else None, dh if want[2] else None,
-            (fg, Kg) if want[3] else None)
-
-
-def _inertia_arrays(el):
-    a = el.__dict__.get("_compiled_inertia")
-    if a is None:
-        a = (np.ascontiguousarray(el.tangent_coefficients, dtype=float),
-             np.ascontiguousarray(el.mass_coefficients, dtype=float))
-        el._compiled_inertia = a
-    return a

@@ -16,12 +16,12 @@ from .. import compiled
 
 def _jit(el, q, want, v=None, g=None):
     """The terms of ``want`` (mass, convective force, its tangent, gravity) by the compiled
-    kernel (elements.compiled.dkt), or None: the NumPy path."""
+    kernel (elements.compiled.dkt_inertia), or None: the NumPy path."""
     if not compiled.enabled(el.mesh.n_cells):
         return None
-    from ..compiled import dkt
+    from ..compiled import dkt_inertia
 
-    return dkt.inertia_terms(el, q, want, v, g)
+    return dkt_inertia.inertia_terms(el, q, want, v, g)
 
 
 class DKTInertia:
