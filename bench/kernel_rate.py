@@ -30,9 +30,10 @@ def rate(element, n, repeat=2, module_patch=None, force_only=False, options=None
     q = m.q0 + 1e-3 * np.random.default_rng(0).standard_normal(m.q0.shape)
     nd = len(m.element.dof_names)
     chunks = m._chunks() if m.chunked else [(slice(None), np.arange(mesh.n_nodes), m.kernel)]
-    qn = q.reshape(-1, nd)
     best_w = best_c = np.inf
-    for _ in range(repeat):
+    for k in range(repeat):
+        # a new state every repeat: a kernel may keep what it computed for the last state (the DKT's axes)
+        qn = (q + 1e-9 * k).reshape(-1, nd)
         t, c = time.perf_counter(), time.process_time()
         for _, nodes, ck in chunks:
             (ck.internal_force if force_only else ck.force_and_tangent)(qn[nodes].ravel())

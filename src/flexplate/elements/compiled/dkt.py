@@ -85,7 +85,7 @@ def _node(psi, Rb, coef, limit, order, cf, g1, dg1, y, dy, ddy, E, dE, ddE):
                 dg2 = (pv if k == i else 0.0) + (psi[k] if i == m else 0.0) - (2.0 * psi[i] if k == m else 0.0)
                 dy[k, i] = c * psi[i] * g1[k] + a * dg1[k, i] + d * psi[i] * g2 + b * dg2
                 if order > 1:
-                    for j in range(3):
+                    for j in range(i, 3):  # symmetric in (i, j)
                         dg2j = (pv if k == j else 0.0) + (psi[k] if j == m else 0.0) - \
                             (2.0 * psi[j] if k == m else 0.0)
                         dij = 1.0 if i == j else 0.0
@@ -95,6 +95,7 @@ def _node(psi, Rb, coef, limit, order, cf, g1, dg1, y, dy, ddy, E, dE, ddE):
                                         + c * (dg1[k, i] * psi[j] + dg1[k, j] * psi[i])
                                         + (f * psi[i] * psi[j] + d * dij) * g2
                                         + d * (dg2 * psi[j] + dg2j * psi[i]) + b * ddg2)
+                        ddy[k, j, i] = ddy[k, i, j]
         for r in range(3):
             acc = 0.0
             for k in range(3):
@@ -106,11 +107,12 @@ def _node(psi, Rb, coef, limit, order, cf, g1, dg1, y, dy, ddy, E, dE, ddE):
                     acc += Rb[r, k] * dy[k, i]
                 dE[m, r, i] = acc
                 if order > 1:
-                    for j in range(3):
+                    for j in range(i, 3):
                         acc = 0.0
                         for k in range(3):
                             acc += Rb[r, k] * ddy[k, i, j]
                         ddE[m, r, i, j] = acc
+                        ddE[m, r, j, i] = acc
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
