@@ -134,52 +134,52 @@ def node_axes(psi, frames, coef, limit, order, E, dE, ddE, nt=1):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _strains(nd, x, E, L, r, l, eps):
-    """Positions ``r``, edges ``l`` and strains ``eps`` (9,) of the cell of nodes ``nd``."""
+def _strains(c, cn, x, E, L, r, l, eps):
+    """Positions ``r``, edges ``l`` and strains ``eps`` (9,) of cell ``c`` (nodes ``cn[c]``)."""
     for p in range(3):
         for d in range(3):
-            r[p, d] = x[6 * p + d]
+            r[p, d] = x[c, 6 * p + d]
     for e in range(3):
         ll = 0.0
         for d in range(3):
             l[e, d] = r[_PLUS[e], d] - r[_MINUS[e], d]
             ll += l[e, d] * l[e, d]
-        eps[e] = (ll - L[e] * L[e]) / (2 * L[e])
+        eps[e] = (ll - L[c, e] * L[c, e]) / (2 * L[c, e])
     for k in range(6):
-        v, e = nd[_NODE[k]], _EDGE[k]
+        v, e = cn[c, _NODE[k]], _EDGE[k]
         eps[3 + k] = _SIGN[k] * (E[v, 2, 0] * l[e, 0] + E[v, 2, 1] * l[e, 1] + E[v, 2, 2] * l[e, 2])
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _rows(nd, E, dE, L, l, gm, gb, hb):
+def _rows(c, cn, E, dE, L, l, gm, gb, hb):
     """The strain gradients in the edge and rotation coordinates ``y = (l_0, l_1, l_2, psi_0,
     psi_1, psi_2)``: ``d eps_e / d l_e = gm[e]``, ``d eps_3+k / d l_EDGE[k] = gb[k]`` and
     ``d eps_3+k / d psi_NODE[k] = hb[k]`` (every other entry zero)."""
     for e in range(3):
         for d in range(3):
-            gm[e, d] = l[e, d] / L[e]
+            gm[e, d] = l[e, d] / L[c, e]
     for k in range(6):
         e, s = _EDGE[k], _SIGN[k]
-        v = nd[_NODE[k]]  # (indices, not views: a view costs Numba a reference count)
+        v = cn[c, _NODE[k]]  # (indices, not views: a view costs Numba a reference count)
         for d in range(3):
             gb[k, d] = s * E[v, 2, d]
             hb[k, d] = s * (l[e, 0] * dE[v, 2, 0, d] + l[e, 1] * dE[v, 2, 1, d] + l[e, 2] * dE[v, 2, 2, d])
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _material(Sm, Sb, gm, gb, hb, SV, Ky):
+def _material(c, Sm, Sb, gm, gb, hb, SV, Ky):
     """``Ky = D^T S D`` in the coordinates ``y`` (18 x 18, overwritten): the membrane rows have
     three entries, the bending rows six, so ``SV = S D`` (a 9 x 18 scratch) and then
     ``D^T SV`` row by row over the nonzero entries only."""
     SV[:] = 0.0
     for a in range(3):
         for b in range(3):
-            s = Sm[a, b]
+            s = Sm[c, a, b]
             for d in range(3):
                 SV[a, 3 * b + d] += s * gm[b, d]
     for a in range(6):
         for b in range(6):
-            s = Sb[a, b]
+            s = Sb[c, a, b]
             eb, rb = 3 * _EDGE[b], 9 + 3 * _NODE[b]
             for d in range(3):
                 SV[3 + a, eb + d] += s * gb[b, d]
@@ -201,16 +201,16 @@ def _material(Sm, Sb, gm, gb, hb, SV, Ky):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _geometric(nd, dE, ddE, L, l, sig, Ky):
+def _geometric(c0, cn, dE, ddE, L, l, sig, Ky):
     """``Ky += sum_i s_i d2 eps_i / dy2`` (the second term of Eq. 18) in the coordinates ``y``."""
     for e in range(3):
-        c = sig[e] / L[e]
+        c = sig[e] / L[c0, e]
         for d in range(3):
             Ky[3 * e + d, 3 * e + d] += c
     for k in range(6):
         e, sk = 3 * _EDGE[k], _SIGN[k] * sig[3 + k]
         rc = 9 + 3 * _NODE[k]
-        v, b = nd[_NODE[k]], _EDGE[k]
+        v, b = cn[c0, _NODE[k]], _EDGE[k]
         l0, l1, l2 = l[b, 0], l[b, 1], l[b, 2]
         for i in range(3):
             for a in range(3):
@@ -222,7 +222,7 @@ def _geometric(nd, dE, ddE, L, l, sig, Ky):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _drill_node(i, v, E, dE, l, Wr, Wi, zr, zi):
+def _drill_node(c, i, v, E, dE, l, Wr, Wi, zr, zi):
     """``z_i`` of cell node ``i`` (node ``v``) and ``dz_i / dy / z_i`` into ``zr + i zi`` (18,):
     the edges ``dz_i / dl_a = w_ia t_i``, the node's rotation ``dz_i / dpsi_i = Wl . dt_i``
     (``t = ex - i ey``, ``Wl = sum_a w_ia l_a``). Returns ``(z, 1 / z, Wl_0, Wl_1, Wl_2)``."""
@@ -230,7 +230,7 @@ def _drill_node(i, v, E, dE, l, Wr, Wi, zr, zi):
     w1 = 0.0 + 0.0j
     w2 = 0.0 + 0.0j
     for a in range(3):
-        w = Wr[i, a] + 1j * Wi[i, a]
+        w = Wr[c, i, a] + 1j * Wi[c, i, a]
         w0 += w * l[a, 0]
         w1 += w * l[a, 1]
         w2 += w * l[a, 2]
@@ -240,7 +240,7 @@ def _drill_node(i, v, E, dE, l, Wr, Wi, zr, zi):
     zz = z.real * z.real + z.imag * z.imag
     u = z.real / zz - 1j * (z.imag / zz)
     for a in range(3):
-        w = (Wr[i, a] + 1j * Wi[i, a]) * u
+        w = (Wr[c, i, a] + 1j * Wi[c, i, a]) * u
         for d in range(3):
             g = w * (E[v, 0, d] - 1j * E[v, 1, d])
             zr[3 * a + d], zi[3 * a + d] = g.real, g.imag
@@ -252,14 +252,14 @@ def _drill_node(i, v, E, dE, l, Wr, Wi, zr, zi):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _drilling(nd, E, dE, ddE, l, kd, Wr, Wi, want_tangent, fy, Ky, zr, zi, idx):
+def _drilling(c, cn, E, dE, ddE, l, kd, Wr, Wi, want_tangent, fy, Ky, zr, zi, idx):
     """Drilling energy ``kd/2 sum_i phi_i^2`` of the cell (returned); its force added to ``fy``
     and, with ``want_tangent``, its tangent ``kd dphi dphi^T + kd phi d2phi`` to ``Ky``,
     ``d2phi = Im(d2z / z - dz dz^T / z^2)``, over the 12 coordinates each ``z_i`` depends on."""
     Wc = 0.0
     for i in range(3):
-        v = nd[i]
-        z, u, w0, w1, w2 = _drill_node(i, v, E, dE, l, Wr, Wi, zr, zi)
+        v = cn[c, i]
+        z, u, w0, w1, w2 = _drill_node(c, i, v, E, dE, l, Wr, Wi, zr, zi)
         phi = math.atan2(z.imag, z.real)
         Wc += 0.5 * kd * phi * phi
         kphi = kd * phi
@@ -285,7 +285,7 @@ def _drilling(nd, E, dE, ddE, l, kd, Wr, Wi, want_tangent, fy, Ky, zr, zi, idx):
         ri = 9 + 3 * i
         # Im(c x) = c.re x.im + c.im x.re, with t = ex - i ey: the real arithmetic of the blocks
         for a in range(3):
-            ca = cz * (Wr[i, a] + 1j * Wi[i, a])
+            ca = cz * (Wr[c, i, a] + 1j * Wi[c, i, a])
             cr, ci = ca.real, ca.imag
             for cc in range(3):
                 for j in range(3):
@@ -312,12 +312,12 @@ _Y_MINUS = np.array([3 * 2 + 0, 3 * 2 + 1, 3 * 2 + 2, -1, -1, -1, 0, 1, 2, -1, -
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _to_nodes(fy, Ky, want_tangent, fc, Kc, Kx):
+def _to_nodes(c, fy, Ky, want_tangent, f, K, Kx):
     """``f = T^T fy``, ``K = T^T Ky T``: from the coordinates ``y`` to the cell's, ``l_a = r_PLUS[a]
     - r_MINUS[a]``; ``Kx`` an 18 x 18 scratch."""
     for x in range(18):
         p, m = _Y_PLUS[x], _Y_MINUS[x]
-        fc[x] = fy[p] - fy[m] if m >= 0 else fy[p]
+        f[c, x] = fy[p] - fy[m] if m >= 0 else fy[p]
     if not want_tangent:
         return
     for x in range(18):
@@ -331,7 +331,7 @@ def _to_nodes(fy, Ky, want_tangent, fc, Kc, Kx):
     for x in range(18):
         for y in range(18):
             p, m = _Y_PLUS[y], _Y_MINUS[y]
-            Kc[x, y] = Kx[x, p] - Kx[x, m] if m >= 0 else Kx[x, p]
+            K[c, x, y] = Kx[x, p] - Kx[x, m] if m >= 0 else Kx[x, p]
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
@@ -345,41 +345,39 @@ def cells(cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tang
     n = x.shape[0]
     nt = max(1, min(nt, n))
     for t in prange(nt):
-        sc = np.empty((9, 3))  # r, l, gm
-        b6 = np.empty((12, 3))  # gb, hb
-        v9 = np.empty((2, 9))  # eps, sig
+        r, l, gm = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+        gb, hb = np.empty((6, 3)), np.empty((6, 3))
+        eps, sig = np.empty(9), np.empty(9)
         fy = np.empty(18)
-        zz = np.empty((2, 18))
+        zr, zi = np.empty(18), np.empty(18)
         idx = np.empty(12, dtype=np.int64)
         SV = np.empty((9, 18))
         Ky = np.empty((18, 18))
         Kx = np.empty((18, 18))
         for c in range(t * n // nt, (t + 1) * n // nt):
-            W[c] = _cell(cells_nodes[c], x[c], E, dE, ddE, L[c], Sm[c], Sb[c], kd[c], Wr[c], Wi[c], drilling,
-                         want_tangent, f[c], K[c] if want_tangent else K[0], sc, b6, v9, fy, zz, idx, SV, Ky, Kx)
+            W[c] = _cell(c, cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f, K,
+                         r, l, gm, gb, hb, eps, sig, fy, zr, zi, idx, SV, Ky, Kx)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _cell(nd, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, fc, Kc, sc, b6, v9, fy, zz, idx, SV,
-          Ky, Kx):
-    """One cell: returns its energy, writes its force ``fc`` and (``want_tangent``) tangent ``Kc``,
-    computed in the edge and rotation coordinates ``y`` (each strain depends on one edge)."""
-    r, l, gm = sc[0:3], sc[3:6], sc[6:9]
-    gb, hb = b6[0:6], b6[6:12]
-    eps, sig = v9[0], v9[1]
-    _strains(nd, x, E, L, r, l, eps)
+def _cell(c, cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f, K, r, l, gm, gb, hb, eps, sig, fy,
+          zr, zi, idx, SV, Ky, Kx):
+    """Cell ``c``: returns its energy, writes its force ``f[c]`` and (``want_tangent``) tangent
+    ``K[c]``, computed in the edge and rotation coordinates ``y`` (each strain depends on one
+    edge). Indices, not views (``x[c]``): a view costs Numba a reference count."""
+    _strains(c, cn, x, E, L, r, l, eps)
     for a in range(3):
-        sig[a] = Sm[a, 0] * eps[0] + Sm[a, 1] * eps[1] + Sm[a, 2] * eps[2]
+        sig[a] = Sm[c, a, 0] * eps[0] + Sm[c, a, 1] * eps[1] + Sm[c, a, 2] * eps[2]
     for a in range(6):
         acc = 0.0
         for b in range(6):
-            acc += Sb[a, b] * eps[3 + b]
+            acc += Sb[c, a, b] * eps[3 + b]
         sig[3 + a] = acc
     Wc = 0.0
     for a in range(9):
         Wc += eps[a] * sig[a]
     Wc *= 0.5
-    _rows(nd, E, dE, L, l, gm, gb, hb)
+    _rows(c, cn, E, dE, L, l, gm, gb, hb)
     fy[:] = 0.0
     for d in range(3):
         for e in range(3):
@@ -388,11 +386,11 @@ def _cell(nd, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, fc, 
             fy[3 * _EDGE[k] + d] += sig[3 + k] * gb[k, d]
             fy[9 + 3 * _NODE[k] + d] += sig[3 + k] * hb[k, d]
     if want_tangent:
-        _material(Sm, Sb, gm, gb, hb, SV, Ky)
-        _geometric(nd, dE, ddE, L, l, sig, Ky)
+        _material(c, Sm, Sb, gm, gb, hb, SV, Ky)
+        _geometric(c, cn, dE, ddE, L, l, sig, Ky)
     if drilling:
-        Wc += _drilling(nd, E, dE, ddE, l, kd, Wr, Wi, want_tangent, fy, Ky, zz[0], zz[1], idx)
-    _to_nodes(fy, Ky, want_tangent, fc, Kc, Kx)
+        Wc += _drilling(c, cn, E, dE, ddE, l, kd[c], Wr, Wi, want_tangent, fy, Ky, zr, zi, idx)
+    _to_nodes(c, fy, Ky, want_tangent, f, K, Kx)
     return Wc
 
 
