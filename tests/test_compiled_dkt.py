@@ -158,3 +158,25 @@ def test_compiled_dkt_inertia_equals_the_numpy_inertia(monkeypatch, cls):
         out = _inertia(el, q, v, (0.3, -1.0, -9.81), monkeypatch, "compiled")
         for what, a, b in zip(("mass", "convective", "convective tangent", "gravity", "gravity stiffness"), ref, out):
             assert np.abs(a).max() > 0 and _rel(a, b) < 1e-12, (label, what, _rel(a, b))
+
+
+@pytest.mark.parametrize("cls", ELEMENTS)
+def test_compiled_dkt_rotating_frame_terms_equal_the_numpy_ones(monkeypatch, cls):
+    """The Coriolis matrix and the field quadratic (the centrifugal potential with its gradient
+    and Hessian) of a spinning frame, at large rotations and in re-based frames."""
+    el = cls(rectangle_triangles(2, 3, 0.7, 1.0, pattern="/"), SEC)
+    rng = np.random.default_rng(17)
+    omega = np.array([0.4, -1.3, 2.2])
+    n = omega / np.linalg.norm(omega)
+    P = 4.84 * (np.eye(3) - np.outer(n, n))  # Omega^2 times the projection normal to the spin axis
+    states = _states(el, rng)
+    q1, frames = el.rebase(states["near pi"])
+    for label, q in [*states.items(), ("rebased", q1)]:
+        if label == "rebased":
+            el.set_state(frames)
+        ref, out = [], []
+        for choice, res in (("numpy", ref), ("compiled", out)):
+            monkeypatch.setenv("FLEXPLATE_KERNELS", choice)
+            res.extend([el.gyroscopic(q, omega), *el.field_quadratic(q, P)])
+        for what, a, b in zip(("coriolis", "potential", "gradient", "hessian"), ref, out):
+            assert np.abs(a).max() > 0 and _rel(a, b) < 1e-12, (label, what, _rel(a, b))

@@ -116,15 +116,10 @@ def _convective_slots(ddt, wc, qs, Qb):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _gravity(Wm, Cb, ddt, g, qs, fc, Kc):
-    """``fc = C^T W g_slots`` and its stiffness ``Kc``, the tangents' second derivatives
-    against the slot weights of gravity."""
-    qs[:] = 0.0
-    for i in range(3):
-        for d in range(3):
-            qs[3 * i, d] = g[d]
+def _loads(Wm, Cb, ddt, qs, fc, Kc):
+    """``fc = C^T W qs`` for slot vectors ``qs`` (9, 3) and its stiffness through the tangents'
+    second derivatives, ``sum (W qs)_slot . d2t_slot``, added to ``Kc``."""
     _slot_force(Wm, Cb, qs, fc)
-    Kc[:] = 0.0
     for i in range(3):
         for s in range(2):
             a = 3 * i + 1 + s
@@ -135,6 +130,17 @@ def _gravity(Wm, Cb, ddt, g, qs, fc, Kc):
                 for j in range(3):
                     for k in range(3):
                         Kc[6 * i + 3 + j, 6 * i + 3 + k] += acc * ddt[i, s, cc, j, k]
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _gravity(Wm, Cb, ddt, g, qs, fc, Kc):
+    """``fc = C^T W g_slots`` and its stiffness ``Kc`` (overwritten)."""
+    qs[:] = 0.0
+    for i in range(3):
+        for d in range(3):
+            qs[3 * i, d] = g[d]
+    Kc[:] = 0.0
+    _loads(Wm, Cb, ddt, qs, fc, Kc)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
@@ -169,6 +175,73 @@ def inertia(cells_nodes, dE, ddE, TC, Wm, w, g, want, M, h, dh, fg, Kg, nt=1):
                 _gravity(Wm[c], Cb, ddt, g, qs, fg[c], Kg[c])
 
 
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _times_blocks(A, Cb, out):
+    """``out_b = A Cb_b`` (9, 3, 3) for a 3 x 3 ``A``."""
+    for b in range(9):
+        for r in range(3):
+            for m in range(3):
+                out[b, r, m] = A[r, 0] * Cb[b, 0, m] + A[r, 1] * Cb[b, 1, m] + A[r, 2] * Cb[b, 2, m]
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _slot_values(c, nd, x, E, TC, qs):
+    """The slots' values of cell ``c`` (9, 3): a node's position, its two edge tangents (21)."""
+    for i in range(3):
+        v = nd[i]
+        for d in range(3):
+            qs[3 * i, d] = x[c, 6 * i + d]
+        for s in range(2):
+            al, be = TC[c, i, s, 0], TC[c, i, s, 1]
+            for d in range(3):
+                qs[3 * i + 1 + s, d] = al * E[v, 0, d] + be * E[v, 1, d]
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
+def rotating(cells_nodes, x, E, dE, ddE, TC, Wm, S, P, want, G, V, fq, Kq, nt=1):
+    """The terms of a rotating frame per cell, written in place, those asked for by ``want``
+    (Coriolis, field quadratic): ``G = 2 C^T (W (x) S) C`` with ``S = [omega]x``, and
+    ``V = 1/2 q_s^T (W (x) P) q_s`` of the field (20) with its gradient ``fq`` and Hessian ``Kq``
+    (``P`` symmetric); ``x`` (n, 18) the cells' coordinates, ``E`` the nodal axes (the slots'
+    values: the positions and the edge tangents (21)). Outputs not asked for may be dummies."""
+    n = cells_nodes.shape[0]
+    nt = max(1, min(nt, n))
+    order = 2 if want[1] else 1
+    for t in prange(nt):
+        Cb = np.empty((9, 3, 3))
+        Ab = np.empty((9, 3, 3))
+        ddt = np.empty((3, 2, 3, 3, 3))
+        qs = np.empty((9, 3))
+        qP = np.empty((9, 3))
+        for c in range(t * n // nt, (t + 1) * n // nt):
+            nd = cells_nodes[c]
+            _slot_blocks(nd, dE, ddE, TC[c], order, Cb, ddt)
+            if want[0]:
+                _times_blocks(S, Cb, Ab)
+                Gc = G[c]
+                _slot_product(Wm[c], Cb, Ab, Gc)
+                for a in range(18):
+                    for b in range(18):
+                        Gc[a, b] *= 2.0
+            if want[1]:
+                _slot_values(c, nd, x, E, TC, qs)
+                for a in range(9):
+                    for d in range(3):
+                        qP[a, d] = qs[a, 0] * P[0, d] + qs[a, 1] * P[1, d] + qs[a, 2] * P[2, d]
+                Vc = 0.0
+                for a in range(9):
+                    for d in range(3):
+                        acc = 0.0
+                        for b in range(9):
+                            acc += Wm[c, a, b] * qP[b, d]
+                        Vc += acc * qs[a, d]
+                V[c] = 0.5 * Vc
+                _times_blocks(P, Cb, Ab)
+                Kc = Kq[c]
+                _slot_product(Wm[c], Cb, Ab, Kc)
+                _loads(Wm[c], Cb, ddt, qP, fq[c], Kc)
+
+
 def inertia_terms(el, q, want, v=None, g=None):
     """The inertia terms of ``elements.dkt.inertia`` asked for by ``want`` (mass, convective
     force, convective tangent, gravity force): ``(M, h, dh/dv, (fg, Kg))`` per cell, None where
@@ -197,3 +270,26 @@ def _inertia_arrays(el):
              np.ascontiguousarray(el.mass_coefficients, dtype=float))
         el._compiled_inertia = a
     return a
+
+
+def rotating_terms(el, q, omega=None, P=None):
+    """``G`` (the Coriolis matrix at ``omega``) and ``(V, f, K)`` (the field quadratic of ``P``)
+    per cell, by :func:`rotating`; None for the one not asked for."""
+    from . import threads_for
+
+    cn = _arrays(el)[0]
+    TC, Wm = _inertia_arrays(el)
+    n = len(cn)
+    want = np.array([omega is not None, P is not None], dtype=np.bool_)
+    E, dE, ddE = axes(el, q, 2 if P is not None else 1)
+    S = np.zeros((3, 3))
+    if omega is not None:
+        w = np.asarray(omega, dtype=float).reshape(3)
+        S = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    Pm = np.zeros((3, 3)) if P is None else np.ascontiguousarray(P, dtype=float).reshape(3, 3)
+    x = np.ascontiguousarray(el.gather(q)) if P is not None else np.zeros((1, 18))
+    G = np.empty((n if want[0] else 1, 18, 18))
+    V, fq, Kq = (np.empty((m,) + sh) for m, sh in ((n if want[1] else 1, ()), (n if want[1] else 1, (18,)),
+                                                   (n if want[1] else 1, (18, 18))))
+    rotating(cn, x, E, dE, ddE, TC, Wm, S, Pm, want, G, V, fq, Kq, threads_for(n))
+    return (G if want[0] else None), ((V, fq, Kq) if want[1] else None)

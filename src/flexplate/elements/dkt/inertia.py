@@ -84,6 +84,10 @@ class DKTInertia:
         """``V = 1/2 int rho x^T P x dA`` of the field (20) (P a symmetric 3x3), with its
         gradient and Hessian per cell: ``-V`` with ``P`` the projection normal to a spin
         axis times Omega^2 is the centrifugal potential."""
+        if compiled.enabled(self.mesh.n_cells):
+            from ..compiled import dkt_inertia
+
+            return dkt_inertia.rotating_terms(self, q, P=P)[1]
         t, dt, ddt = self._tangent_vectors(q, order=2)
         r, _ = self._split(q)
         n = len(r)
@@ -102,6 +106,10 @@ class DKTInertia:
     def gyroscopic(self, q, omega):
         """Coriolis matrix of the field (20): ``2 C^T (W (x) [omega x]) C`` per cell (C = dq/dx
         of Eq. 24 at q), antisymmetric."""
+        if compiled.enabled(self.mesh.n_cells):
+            from ..compiled import dkt_inertia
+
+            return dkt_inertia.rotating_terms(self, q, omega=omega)[0]
         from ...rotations import skew
 
         _, dt, _ = self._tangent_vectors(q, order=1)
