@@ -180,3 +180,27 @@ def test_compiled_dkt_rotating_frame_terms_equal_the_numpy_ones(monkeypatch, cls
             res.extend([el.gyroscopic(q, omega), *el.field_quadratic(q, P)])
         for what, a, b in zip(("coriolis", "potential", "gradient", "hessian"), ref, out):
             assert np.abs(a).max() > 0 and _rel(a, b) < 1e-12, (label, what, _rel(a, b))
+
+
+def test_the_kept_axes_follow_the_state(monkeypatch):
+    """The axes kept for the last state are used again only for the same element, coordinates and
+    frames: a coordinate changed in place, frames changed in place or re-set, another element at
+    the same coordinates, each give the NumPy kernel's force."""
+    mesh = rectangle_triangles(2, 2, pattern="/")
+    el, other = DKTSpacar(mesh, SEC), DKTBatoz(mesh, SEC)
+    q = _states(el, np.random.default_rng(23))["rotated"]
+
+    def check(e):
+        monkeypatch.setenv("FLEXPLATE_KERNELS", "compiled")
+        f = e.internal_force(q)
+        monkeypatch.setenv("FLEXPLATE_KERNELS", "numpy")
+        assert _rel(e.internal_force(q), f) < 1e-12
+
+    check(el)
+    q[9] += 0.3  # a rotation coordinate, in place
+    check(el)
+    el.frames[0] = Rotation.from_rotvec((0.0, 0.4, 0.0)).as_matrix() @ el.frames[0]  # in place
+    check(el)
+    el.set_state(el.rebase(q)[1])
+    check(el)
+    check(other)

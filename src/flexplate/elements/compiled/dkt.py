@@ -21,6 +21,7 @@ thread count. The inertia terms are in ``compiled.dkt_inertia``.
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 from numba import njit, prange
@@ -407,30 +408,32 @@ def _arrays(el):
     return a
 
 
-#: nodes up to which an element keeps the axes of its last state (a Newton iteration evaluates
-#: the stiffness, the mass, the convective and the gravity terms at one state): 650 bytes a node
+#: nodes up to which the axes of the last state are kept (a Newton iteration evaluates the
+#: stiffness, the mass, the convective and the gravity terms of one element, or one chunk, at one
+#: state): one state of one element only, 650 bytes a node
 CACHED_NODES = 20000
+_LAST: list = [None]
 
 
 def axes(el, q, order):
     """``(E, dE, ddE)``: the rotated base axes of the element's nodes at ``q`` and their
     psi-derivatives (``ddE`` a dummy for ``order`` 1), in the element's current frames; those
-    of the last call again when ``q`` and the frames are the same (read-only)."""
+    of the last call again when it was the same element, ``q`` and frames (read-only)."""
     from . import threads_for
 
     x = np.asarray(q, dtype=float).reshape(-1, 6)
     m = len(x)
-    last = el.__dict__.get("_compiled_axes")
-    if last is not None and last[0] >= order and last[2] is el.frames and np.array_equal(last[1], x) and \
-            np.array_equal(last[3], el.frames):
-        return last[4]
+    last = _LAST[0]
+    if last is not None and last[0]() is el and last[1] >= order and last[3] is el.frames and \
+            np.array_equal(last[2], x) and np.array_equal(last[4], el.frames):
+        return last[5]
     psi = np.ascontiguousarray(x[:, 3:])
     E, dE = np.empty((m, 3, 3)), np.empty((m, 3, 3, 3))
     ddE = np.empty((m if order > 1 else 1, 3, 3, 3, 3))
     frames = np.ascontiguousarray(el.frames, dtype=float)
     node_axes(psi, frames, COEFFS, LIMIT, order, E, dE, ddE, threads_for(m))
-    if m <= CACHED_NODES:
-        el._compiled_axes = (order, x.copy(), el.frames, np.array(el.frames, dtype=float), (E, dE, ddE))
+    _LAST[0] = (weakref.ref(el), order, x.copy(), el.frames, np.array(el.frames, dtype=float), (E, dE, ddE)) \
+        if m <= CACHED_NODES else None
     return E, dE, ddE
 
 
