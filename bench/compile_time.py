@@ -2,8 +2,9 @@
 
 ``python bench/compile_time.py [--only ancf-tp,dkt]`` runs, in fresh processes with an empty Numba
 cache folder (``NUMBA_CACHE_DIR``, so the install's own cache is left alone), the first kernel call
-of each compiled element (the DKT: its stiffness and inertia kernels) twice: the first compiles and writes the cache, the second loads it. Prints JSON
-rows (wall seconds of the first call, and of ``import flexplate`` for scale).
+of each compiled element (the DKT: its stiffness and inertia kernels) twice: the first compiles
+and writes the cache, the second loads it. Prints JSON rows (wall seconds of the first call, and
+of ``import flexplate`` for scale).
 """
 
 from __future__ import annotations
