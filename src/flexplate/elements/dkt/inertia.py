@@ -11,6 +11,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import compiled
+
+
+def _jit(el, q, want, v=None, g=None):
+    """The terms of ``want`` (mass, convective force, its tangent, gravity) by the compiled
+    kernel (elements.compiled.dkt_inertia), or None: the NumPy path."""
+    if not compiled.enabled(el.mesh.n_cells):
+        return None
+    from ..compiled import dkt_inertia
+
+    return dkt_inertia.inertia_terms(el, q, want, v, g)
+
 
 class DKTInertia:
     """The inertia and load terms of :class:`~flexplate.elements.dkt.spacar.DKTSpacar` (a mixin:
@@ -34,12 +46,16 @@ class DKTInertia:
         return np.swapaxes(A.reshape(n, 27, -1), 1, 2) @ WB
 
     def mass(self, q):
+        if (jit := _jit(self, q, (True, False, False, False))) is not None:
+            return jit[0]
         _, dt, _ = self._tangent_vectors(q, order=1)
         C = self._C(dt)
         return self._slot_product(C, C)
 
     def convective_force(self, q, v):
         """Eq. (28) as ``C^T W (d2q/dx2 [v, v])``, (n_cells, 18)."""
+        if (jit := _jit(self, q, (False, True, False, False), v)) is not None:
+            return jit[1]
         _, dt, ddt = self._tangent_vectors(q, order=2)
         C = self._C(dt)
         w = self.gather(v).reshape(-1, 3, 6)[..., 3:]  # psi-dot per cell node
@@ -50,6 +66,8 @@ class DKTInertia:
 
     def gravity_force(self, q, g):
         """``f = C^T W g_slots``: the rotation rows depend on the tangents (21)."""
+        if (jit := _jit(self, q, (False, False, False, True), g=g)) is not None:
+            return jit[3]
         _, dt, ddt = self._tangent_vectors(q, order=2)
         C = self._C(dt)
         gs = np.zeros((len(dt), 3, 3, 3))
@@ -66,6 +84,10 @@ class DKTInertia:
         """``V = 1/2 int rho x^T P x dA`` of the field (20) (P a symmetric 3x3), with its
         gradient and Hessian per cell: ``-V`` with ``P`` the projection normal to a spin
         axis times Omega^2 is the centrifugal potential."""
+        if compiled.enabled(self.mesh.n_cells):
+            from ..compiled import dkt_inertia
+
+            return dkt_inertia.rotating_terms(self, q, P=P)[1]
         t, dt, ddt = self._tangent_vectors(q, order=2)
         r, _ = self._split(q)
         n = len(r)
@@ -84,6 +106,10 @@ class DKTInertia:
     def gyroscopic(self, q, omega):
         """Coriolis matrix of the field (20): ``2 C^T (W (x) [omega x]) C`` per cell (C = dq/dx
         of Eq. 24 at q), antisymmetric."""
+        if compiled.enabled(self.mesh.n_cells):
+            from ..compiled import dkt_inertia
+
+            return dkt_inertia.rotating_terms(self, q, omega=omega)[0]
         from ...rotations import skew
 
         _, dt, _ = self._tangent_vectors(q, order=1)
@@ -103,6 +129,8 @@ class DKTInertia:
 
     def convective_tangent(self, q, v):
         """dh/dv = 2 C^T W d2q/dx2[v, .] (the gyroscopic matrix), (n_cells, 18, 18)."""
+        if (jit := _jit(self, q, (False, False, True, False), v)) is not None:
+            return jit[2]
         _, dt, ddt = self._tangent_vectors(q, order=2)
         C = self._C(dt)
         w = self.gather(v).reshape(-1, 3, 6)[..., 3:]
