@@ -130,6 +130,68 @@ def _at_round_off_floor(hist, s: NewtonSettings) -> bool:
     return max(last) <= 2.0 * min(last)
 
 
+def _slope(prob: Problem, q, du, lam, alpha):
+    """``(du . r(q + alpha du), |r|)``: the slope of the energy along the correction."""
+    rt, _, _ = prob.residual_and_tangent(prob.update(q, alpha * du), lam, tangent=False)
+    return float(du @ rt), float(np.linalg.norm(rt))
+
+
+def _line_search(prob: Problem, q, du, r, lam, max_evals: int = 6) -> float:
+    """Step length along the Newton correction ``du``: 1 unless the energy has passed its
+    minimum along it, else a root of the slope ``s(alpha) = du . r(q + alpha du)`` (regula
+    falsi, Illinois variant) to ``|s| <= s(0)/2``.
+
+    Why the slope and not ``|r|``: on a thin plate far from equilibrium the full Newton step
+    that halves the energy error may raise ``|r|`` a hundredfold through the membrane forces
+    (stiffness ``(L/h)^2`` times that of bending); backtracking on ``|r|`` then takes steps of
+    1/64 that stall (the slit annular plate: 26 iterations at a relative residual of 1e-2,
+    and increments cut to 1e-6 of the load). A step is shortened only when the slope says the
+    energy rises again before ``alpha = 1``.
+    """
+    s0 = float(du @ r)
+    if not np.isfinite(s0) or s0 >= 0.0:
+        return 1.0  # not a descent direction of the energy (e.g. past a limit point): Newton's own step
+    s1, n1 = _slope(prob, q, du, lam, 1.0)
+    if np.isfinite(s1) and (s1 <= 0.5 * abs(s0) or n1 < np.linalg.norm(r)):
+        return 1.0
+    if not np.isfinite(s1):
+        # the full step leaves the element's range (a degenerate cell): halve until finite
+        a = 1.0
+        for _ in range(max_evals):
+            a *= 0.5
+            s1, _ = _slope(prob, q, du, lam, a)
+            if np.isfinite(s1):
+                break
+        else:
+            return a
+        if s1 <= 0.5 * abs(s0):
+            return a
+        hi, s_hi = a, s1
+    else:
+        hi, s_hi = 1.0, s1
+    lo, s_lo = 0.0, s0
+    a, side = hi, 0
+    for _ in range(max_evals):
+        a = (lo * s_hi - hi * s_lo) / (s_hi - s_lo)
+        sa, _ = _slope(prob, q, du, lam, a)
+        if not np.isfinite(sa):
+            hi, s_hi, side = a, abs(s0), 0
+            continue
+        if abs(sa) <= 0.5 * abs(s0):
+            break
+        if sa > 0:
+            hi, s_hi = a, sa
+            if side == 1:
+                s_lo /= 2
+            side = 1
+        else:
+            lo, s_lo = a, sa
+            if side == -1:
+                s_hi /= 2
+            side = -1
+    return a
+
+
 def _newton(prob: Problem, q, lam, s: NewtonSettings, ref):
     """Newton at fixed load factor; returns (q, history) or (None, history)."""
     hist: list[float] = []
@@ -155,16 +217,7 @@ def _newton(prob: Problem, q, lam, s: NewtonSettings, ref):
             # at the round-off floor of the residual: positions carry ~1e-16 |X|,
             # so tiny loads cannot reach a relative residual of tol
             return prob.update(q, du), (hist, energy, steps)
-        alpha = 1.0
-        if s.line_search:
-            for _ in range(6):
-                qt = prob.update(q, alpha * du)
-                rt, _, _ = prob.residual_and_tangent(qt, lam, tangent=False)
-                if np.isfinite(np.linalg.norm(rt)) and np.linalg.norm(rt) < nr:
-                    break
-                alpha *= 0.5
-            else:
-                alpha = 1.0
+        alpha = _line_search(prob, q, du, r, lam) if s.line_search else 1.0
         q = prob.update(q, alpha * du)
     r, _, _ = prob.residual_and_tangent(q, lam, tangent=False)
     hist.append(np.linalg.norm(r) / ref)
@@ -181,15 +234,23 @@ def _load_control(prob: Problem, q, settings: NewtonSettings, ref, path: StaticP
     lam = lam0
     dlam = (settings.target - lam0) / settings.n_steps
     cuts = 0
+    # the last increment as a correction of the configuration it started from, in that
+    # configuration's coordinates: for elements with nodal frames, re-basing zeroes the stored
+    # rotations, so the difference of two stored states would move the positions and leave the
+    # triads behind (drilling and bending strains of membrane stiffness: a relative residual of
+    # order 1-10 at every start, whatever the step)
+    secant: tuple | None = None
     while lam < settings.target - 1e-14 * abs(settings.target):
         nxt = min([t for t in tuple(settings.stops) + (settings.target,) if t > lam + 1e-14 * abs(settings.target)])
         step = min(dlam, nxt - lam)
         start = q
-        if settings.extrapolate and len(path.states) > 1 and path.load_factors[-1] > path.load_factors[-2]:
+        if settings.extrapolate and secant is not None:
             # secant predictor along the path: far better than the tangent
-            # predictor for large rotations, which stretches every chord
-            k = step / (path.load_factors[-1] - path.load_factors[-2])
-            start = q + k * (q - path.states[-2])
+            # predictor for large rotations, which stretches every chord; the rotation
+            # coordinates of the last increment, in the frames it started from, are also its
+            # rotation in the re-based frames (a rotation vector is fixed by its rotation)
+            k = step / secant[1]
+            start = q + k * secant[0]
         qn, hist = _newton(prob, start, lam + step, settings, ref)
         if qn is None:
             cuts += 1
@@ -201,6 +262,7 @@ def _load_control(prob: Problem, q, settings: NewtonSettings, ref, path: StaticP
             dlam = step / 2
             continue
         lam = lam + step
+        secant = (qn - q, step)
         q = prob.rebase(qn)
         hist, energy, steps = hist
         path.load_factors.append(lam)
@@ -211,8 +273,10 @@ def _load_control(prob: Problem, q, settings: NewtonSettings, ref, path: StaticP
         path.frames.append(prob.state())
         if progress is not None:
             progress(lam)
-        if len(hist) <= 8:
-            # an easy increment: grow back towards the initial step size
+        if len(hist) <= max(8, settings.max_iter // 2):
+            # an increment within half the iteration budget: grow back towards the initial step
+            # size (a bound of 8 kept thin plates, whose increments take 9-12 iterations from
+            # the chord-stretching secant predictor, at the cut size for the rest of the path)
             dlam = min(step * 2.0, (settings.target - lam0) / settings.n_steps)
         cuts = 0
     return path
