@@ -104,7 +104,9 @@ def test_every_example_is_run_by_a_test():
               # run by tests/test_modelfile_dynamics.py
               "pendulum", "spinning", "rollup", "elastica", "buckling", "campbell",
               # run by tests/test_energy_momentum.py
-              "flying-plate"}
+              "flying-plate",
+              # run by tests/test_sze2004.py
+              "slit-plate", "sze-shear", "sze-rollup"}
     assert {p.stem for p in EXAMPLES.glob("*.toml")} == tested
 
 

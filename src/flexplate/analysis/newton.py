@@ -287,7 +287,7 @@ def _arc_length(prob: Problem, q, s: NewtonSettings, ref, path, progress=None):
     lam = 0.0
     r, K, fe = prob.residual_and_tangent(q, lam)
     dq_t = factorize(K, s.solver, NEWTON_SYMMETRIZE_RTOL)(fe)
-    dl = s.arc_length_radius or np.linalg.norm(dq_t) * s.target / s.n_steps
+    dl = dl0 = s.arc_length_radius or np.linalg.norm(dq_t) * s.target / s.n_steps
     prev = dq_t / np.linalg.norm(dq_t)
     for _ in range(s.max_increments):
         if lam >= s.target:
@@ -306,7 +306,7 @@ def _arc_length(prob: Problem, q, s: NewtonSettings, ref, path, progress=None):
                 qt = prob.update(q, Dq)
                 r, K, fe = prob.residual_and_tangent(qt, lam + Dlam)
                 hist.append(np.linalg.norm(r) / ref)
-                if hist[-1] <= s.tol:
+                if hist[-1] <= s.tol or _at_round_off_floor(hist, s):
                     ok = True
                     break
                 solve = factorize(K, s.solver, NEWTON_SYMMETRIZE_RTOL)
@@ -330,6 +330,10 @@ def _arc_length(prob: Problem, q, s: NewtonSettings, ref, path, progress=None):
         q = prob.rebase(qt)
         lam = lam + Dlam
         prev = Dq / np.linalg.norm(Dq)
+        if len(hist) <= max(8, s.max_iter // 2):
+            # grow back towards the initial radius after cuts (without it one hard increment
+            # left the rest of the path at the cut radius: 2000 increments for 1 % of a roll-up)
+            dl = min(2.0 * dl, dl0)
         path.load_factors.append(lam)
         path.states.append(q.copy())
         path.residuals.append(hist)

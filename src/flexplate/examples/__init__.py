@@ -43,10 +43,10 @@ class Example:
 
 
 def registry() -> dict[str, Example]:
-    from . import dynamics, flying, statics
+    from . import dynamics, flying, statics, sze
 
     out = {}
-    for mod in (statics, dynamics, flying):
+    for mod in (statics, dynamics, flying, sze):
         for ex in mod.EXAMPLES:
             out[ex.name] = ex
     return out

@@ -25,6 +25,8 @@ def _mesh(spec: ModelSpec):
             return _rectangle_mesh(spec)
         if kind == "mesh":
             return _file_mesh(spec)
+        if kind == "slit_annulus":
+            return _slit_annulus_mesh(spec)
         return _generated_mesh(spec)
     except ModelFileError:
         raise
@@ -58,6 +60,23 @@ def _rectangle_mesh(spec: ModelSpec):
     from ..mesh import DEFAULT_PATTERN
 
     return meshgen.structured_triangles(nx, ny, g["a"], g["b"], g["pattern"] or DEFAULT_PATTERN)
+
+
+def _slit_annulus_mesh(spec: ModelSpec):
+    """``meshgen.slit_annulus``: the annulus cut along theta = 0 (Sze's slit plate by default)."""
+    from .. import meshgen
+    from ..limits import check_mesh_size
+
+    src, g = spec.source, spec.geometry
+    if g["inner_radius"] >= g["radius"]:
+        raise src.error("geometry.inner_radius", f"{g['inner_radius']!r} is not allowed; allowed: "
+                        f"0 < inner_radius < radius = {g['radius']!r}")
+    nr, nt = g["n_radial"], g["n_theta"]
+    try:
+        check_mesh_size((nr + 1) * (nt + 1), 2 * nr * nt, f"n_radial * n_theta = {nr * nt} cells")
+    except InputError as exc:
+        raise src.error("geometry.n_radial", str(exc)) from None
+    return meshgen.slit_annulus(nr, nt, g["inner_radius"], g["radius"])
 
 
 def _file_mesh(spec: ModelSpec):

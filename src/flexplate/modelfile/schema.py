@@ -36,7 +36,7 @@ JOINT_TYPES = ("spherical", "revolute", "fixed", "hinge")
 OUTPUT_FORMATS = ("json", "csv", "vtu", "xdmf")
 
 
-GEOMETRY_TYPES = ("rectangle", "mesh", "circle", "annulus", "lshape")
+GEOMETRY_TYPES = ("rectangle", "mesh", "circle", "annulus", "lshape", "slit_annulus")
 
 
 LOAD_TYPES = ("edge", "nodal_force", "nodal_moment", "gravity", "pressure", "slope_moment", "edge_moment")
@@ -237,6 +237,8 @@ def _geometry_schema():
                    "generator": (Choice("auto", "gmsh", "meshgen"), "auto")},
         "annulus": {"radius": (POSITIVE, 1.0), "inner_radius": (POSITIVE, 0.5), "size": (POSITIVE, REQUIRED)},
         "lshape": {"a": (POSITIVE, 1.0), "size": (POSITIVE, REQUIRED)},
+        "slit_annulus": {"radius": (POSITIVE, 10.0), "inner_radius": (POSITIVE, 6.0), "n_radial": (Int(1, 4000), 10),
+                         "n_theta": (Int(3, 4000), 80)},
     }
 
 
