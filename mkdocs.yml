@@ -17,6 +17,7 @@ nav:
   - Elements: elements.md
   - ANCF elements: ancf.md
   - Dynamics: dynamics.md
+  - Large-deformation benchmarks: benchmarks.md
   - Reliability: reliability.md
   - Performance: performance.md
   - The paper's reproduction: reproduction.md

@@ -222,3 +222,34 @@ def test_the_flying_plate_in_the_docs_is_the_benchmark():
     assert max(em["energy_drift"], em["angular_momentum_drift"], em["linear_momentum_drift"]) < 1e-9
     assert min(ga["energy_drift"], ga["angular_momentum_drift"]) > 1e-4 and ga["outcome"] == "completed"
     assert (ROOT / "docs" / "img" / "flying_plate.png").stat().st_size > 10_000
+
+
+def _sze_rerun(name, element, mesh):
+    from flexplate.examples import registry
+
+    runs = json.loads((ROOT / "bench" / "sze2004.json").read_text())["runs"]
+    want, = [r for r in runs if (r["name"], r["element"], r["mesh"]) == (name, element, mesh)]
+    got = registry()[name].run(element=element, mesh=mesh)["checks"]
+    assert [c["what"] for c in got] == [c["what"] for c in want["checks"]]
+    for g, w in zip(got, want["checks"], strict=True):
+        assert g["measured"] == pytest.approx(w["measured"], rel=1e-6, abs=1e-12), (name, element, g["what"])
+        assert g["passed"] == w["passed"]
+
+
+def test_the_sze_benchmarks_in_the_docs_are_the_benchmark():
+    """docs/benchmarks.md: the accuracy and CPU table is bench/sze2004.json's, and the quick case
+    (the end shear) still gives its figures."""
+    sz = _bench("sze2004")
+    data = json.loads((ROOT / "bench" / "sze2004.json").read_text())
+    assert _block("benchmarks.md", "sze") == sz.table(data["runs"])
+    assert {(r["name"], r["element"], r["mesh"]) for r in data["runs"]} == set(sz.CASES)
+    for img in ("sze_slit_plate", "sze_shear", "sze_rollup"):
+        assert (ROOT / "docs" / "img" / f"{img}.png").is_file()
+    _sze_rerun("sze-shear", "dkt-batoz", 16)
+    _sze_rerun("sze-shear", "ancf-tp", 16)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,element,mesh", [("slit-plate", "dkt-batoz", 10), ("sze-rollup", "dkt-batoz", 128)])
+def test_the_slower_sze_benchmarks_match_the_code(name, element, mesh):
+    _sze_rerun(name, element, mesh)

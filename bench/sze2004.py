@@ -1,0 +1,121 @@
+"""The flat benchmarks of Sze, Liu & Lo (2004): accuracy against CPU time per element, their
+load-deflection plots beside the paper's tables (docs/benchmarks.md, docs/img/sze_*.png).
+
+    python bench/sze2004.py            # run every case, write bench/sze2004.json, the plots, the table
+    python bench/sze2004.py --table    # only the table from bench/sze2004.json (docs/benchmarks.md's block)
+
+Each case is ``flexplate example NAME --element EL --mesh N``; CPU seconds are process time of
+the example's run (one thread; the machine was shared, see docs/performance.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from _common import IMG, ROOT, machine
+
+CASES = [("slit-plate", "dkt-batoz", 10), ("slit-plate", "dkt-spacar", 10), ("slit-plate", "dkt-batoz", 5),
+         ("sze-shear", "dkt-batoz", 16), ("sze-shear", "dkt-spacar", 16), ("sze-shear", "ancf-tp", 16),
+         ("sze-shear", "ancf-fp", 16), ("sze-rollup", "dkt-batoz", 64), ("sze-rollup", "dkt-batoz", 128),
+         ("sze-rollup", "dkt-spacar", 128), ("sze-rollup", "ancf-tp", 64)]
+JSON = ROOT / "bench" / "sze2004.json"
+
+
+def run_all() -> list:
+    from flexplate.examples import registry
+
+    reg, out = registry(), []
+    for name, el, mesh in CASES:
+        t = time.process_time()
+        res = reg[name].run(element=el, mesh=mesh)
+        cpu = time.process_time() - t
+        out.append({"name": name, "element": el, "mesh": mesh, "cpu_s": round(cpu, 2), "checks": res["checks"],
+                    "series": res["series"]})
+        print(name, el, mesh, f"{cpu:.1f} s", [f"{c['measured']:.4g}" for c in res["checks"]], flush=True)
+    return out
+
+
+def _fmt(c) -> str:
+    return f"{c['measured']:.3g}" + ("" if c["passed"] else " (fails)")
+
+
+def table(runs: list) -> str:
+    """The markdown table of docs/benchmarks.md: accuracy against CPU seconds per case."""
+    rows = ["| benchmark | element | mesh | CPU s | accuracy (each check: measured; tolerance in the example) |",
+            "|---|---|---|---|---|"]
+    for r in runs:
+        acc = "; ".join(f"{c['what']}: {_fmt(c)}" for c in r["checks"])
+        rows.append(f"| {r['name']} | {r['element']} | {r['mesh']} | {r['cpu_s']:.1f} | {acc} |")
+    return "\n".join(rows)
+
+
+def plots(runs: list) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from flexplate.reference import sze2004 as ref
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    T = ref.TABLE_4A
+    ax.plot(T[:, 1], T[:, 0], "ko", mfc="none", label="Sze Table 4a, $W_A$")
+    ax.plot(T[:, 2], T[:, 0], "ks", mfc="none", label="Sze Table 4a, $W_B$")
+    for r in runs:
+        if r["name"] == "slit-plate" and r["mesh"] == 10:
+            s = r["series"]
+            ax.plot(s["W_A"], s["load_factor"], "-", label=f"{r['element']} 10x80, $W_A$")
+            ax.plot(s["W_B"], s["load_factor"], "--", label=f"{r['element']} 10x80, $W_B$")
+    ax.set(xlabel="deflection", ylabel="$P/P_{max}$", title="slit annular plate")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(IMG / "sze_slit_plate.png", dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    T = ref.TABLE_2A
+    ax.plot(T[:, 1], T[:, 0], "ko", mfc="none", label="Sze Table 2a, $-U$")
+    ax.plot(T[:, 2], T[:, 0], "ks", mfc="none", label="Sze Table 2a, $W$")
+    for r in runs:
+        if r["name"] == "sze-shear":
+            s = r["series"]
+            ax.plot(s["U"], s["load_factor"], "-", label=f"{r['element']} $-U$")
+            ax.plot(s["W"], s["load_factor"], "--", label=f"{r['element']} $W$")
+    ax.set(xlabel="tip deflection", ylabel="$P/P_{max}$", title="cantilever under end shear")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(IMG / "sze_shear.png", dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    m = np.linspace(0, 1, 401)
+    U, W = ref.rollup_tip(m, 12.0, 2.0)
+    ax.plot(U, 2 * m, "k-", lw=0.8, label="circle of radius EI/M")
+    for r in runs:
+        if r["name"] == "sze-rollup" and r["mesh"] == 128:
+            s = r["series"]
+            ax.plot(s["U"], 2 * np.array(s["load_factor"]), ".", ms=4, label=f"{r['element']} 128, $-U$")
+    ax.set(xlabel="$-U$ of the tip", ylabel="$M/M_{max}$ (turns)", title="strip rolled up two turns")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(IMG / "sze_rollup.png", dpi=110)
+    plt.close(fig)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--table", action="store_true")
+    a = ap.parse_args()
+    if a.table:
+        print(table(json.loads(JSON.read_text())["runs"]))
+        return
+    runs = run_all()
+    JSON.write_text(json.dumps({"machine": machine(), "date": time.strftime("%Y-%m-%d"),
+                                "command": "python bench/sze2004.py", "runs": runs}, indent=1) + "\n")
+    plots(runs)
+    print(table(runs))
+
+
+if __name__ == "__main__":
+    main()
