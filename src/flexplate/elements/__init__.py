@@ -16,7 +16,7 @@ imports its elements). A third-party element registers through the entry-point g
 first time a name is not found; or by calling :func:`register` on its class.
 """
 
-from .ancf import full, thin  # noqa: F401  (each registers its classes)
+from .ancf import full, thin, thin48  # noqa: F401  (each registers its classes)
 from .base import ELEMENTS, Element, NodeRotations, StressStiffness, element_class, register
 from .dkt import batoz, spacar  # noqa: F401
 

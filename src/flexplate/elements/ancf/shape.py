@@ -83,42 +83,60 @@ def _solve_rational(A, B):
     return [row[n:] for row in M]
 
 
-@lru_cache(maxsize=1)
-def cubic_coefficients() -> tuple[tuple[Fraction, ...], ...]:
-    """Monomial coefficients of the 12 reference shape functions, exact.
+def hermite_coefficients(monomials, kinds) -> tuple[tuple[Fraction, ...], ...]:
+    """Monomial coefficients of the reference shape functions of the nodal conditions ``kinds``
+    (derivative orders ``(d_xi, d_eta)`` at each corner), exact.
 
-    Row ``m`` (monomial) and column ``k`` (nodal condition ``3 i + kind``,
-    kind 0: value, 1: d/dxi, 2: d/deta at corner i): ``N_k = sum_m C[m][k] P_m``.
-    Built from the interpolation conditions V C = I with
-    ``V[3 i + kind][m] = (d^kind P_m)(corner i)``.
+    Row ``m`` (monomial) and column ``k`` (nodal condition ``len(kinds) i + kind`` at corner i):
+    ``N_k = sum_m C[m][k] P_m``. Built from the interpolation conditions V C = I with
+    ``V[len(kinds) i + kind][m] = (d^kind P_m)(corner i)``.
     """
     V = []
     for xi, eta in CORNERS:
-        for dx, dy in ((0, 0), (1, 0), (0, 1)):
+        for dx, dy in kinds:
             V.append(
                 [
                     _falling(p, dx) * _falling(q, dy) * Fraction(xi) ** max(p - dx, 0) * Fraction(eta) ** max(q - dy, 0)
                     if p >= dx and q >= dy
                     else Fraction(0)
-                    for p, q in MONOMIALS
+                    for p, q in monomials
                 ]
             )
-    I = [[Fraction(int(i == j)) for j in range(12)] for i in range(12)]
+    n = len(monomials)
+    I = [[Fraction(int(i == j)) for j in range(n)] for i in range(n)]
     C = _solve_rational(V, I)
     return tuple(tuple(r) for r in C)
 
 
+#: nodal conditions of the incomplete cubic: value, d/dxi, d/deta
+CUBIC_KINDS = ((0, 0), (1, 0), (0, 1))
+#: the bicubic (tensor Hermite) space of ancf-tp48: xi^p eta^q, p, q <= 3
+BICUBIC_MONOMIALS = tuple((p, q) for p in range(4) for q in range(4))
+#: its nodal conditions: value, d/dxi, d/deta and the twist d2/dxi deta
+BICUBIC_KINDS = ((0, 0), (1, 0), (0, 1), (1, 1))
+
+
+@lru_cache(maxsize=1)
+def cubic_coefficients() -> tuple[tuple[Fraction, ...], ...]:
+    """Monomial coefficients of the 12 reference shape functions, exact (``hermite_coefficients``
+    of ``MONOMIALS`` with the kinds value, d/dxi, d/deta: column ``3 i + kind``)."""
+    return hermite_coefficients(MONOMIALS, CUBIC_KINDS)
+
+
+@lru_cache(maxsize=1)
+def bicubic_coefficients() -> tuple[tuple[Fraction, ...], ...]:
+    """Monomial coefficients of the 16 bicubic Hermite shape functions, exact (columns
+    ``4 i + kind``, kinds value, d/dxi, d/deta, d2/dxi deta at corner i)."""
+    return hermite_coefficients(BICUBIC_MONOMIALS, BICUBIC_KINDS)
+
+
 _C_CUBIC = np.array(cubic_coefficients(), dtype=float)  # (12 monomials, 12 functions)
+_C_BICUBIC = np.array(bicubic_coefficients(), dtype=float)  # (16 monomials, 16 functions)
 #: derivative orders evaluated: value, xi, eta, xixi, xieta, etaeta
 DERIVS = ((0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2))
 
 
-def cubic_reference(pts: np.ndarray, derivs=DERIVS) -> np.ndarray:
-    """Reference cubic shape functions and derivatives at points.
-
-    Returns ``(len(derivs), ..., 4 nodes, 3 kinds)``; kinds: value, xi-slope,
-    eta-slope functions of each corner.
-    """
+def _reference(pts, derivs, monomials, C, kinds):
     pts = np.asarray(pts, dtype=float)
     xi, eta = pts[..., 0], pts[..., 1]
     out = []
@@ -128,12 +146,27 @@ def cubic_reference(pts: np.ndarray, derivs=DERIVS) -> np.ndarray:
                 _falling(p, dx) * _falling(q, dy) * xi ** max(p - dx, 0) * eta ** max(q - dy, 0)
                 if p >= dx and q >= dy
                 else np.zeros_like(xi)
-                for p, q in MONOMIALS
+                for p, q in monomials
             ],
             -1,
         )
-        out.append((P @ _C_CUBIC).reshape(pts.shape[:-1] + (4, 3)))
+        out.append((P @ C).reshape(pts.shape[:-1] + (4, kinds)))
     return np.stack(out)
+
+
+def cubic_reference(pts: np.ndarray, derivs=DERIVS) -> np.ndarray:
+    """Reference cubic shape functions and derivatives at points.
+
+    Returns ``(len(derivs), ..., 4 nodes, 3 kinds)``; kinds: value, xi-slope,
+    eta-slope functions of each corner.
+    """
+    return _reference(pts, derivs, MONOMIALS, _C_CUBIC, 3)
+
+
+def bicubic_reference(pts: np.ndarray, derivs=DERIVS) -> np.ndarray:
+    """Reference bicubic Hermite shape functions and derivatives at points:
+    ``(len(derivs), ..., 4 nodes, 4 kinds)``; kinds: value, xi-slope, eta-slope, twist."""
+    return _reference(pts, derivs, BICUBIC_MONOMIALS, _C_BICUBIC, 4)
 
 
 def bilinear_reference(pts: np.ndarray) -> np.ndarray:
@@ -200,21 +233,29 @@ def mapped_cubic(maps: CellMaps, pts: np.ndarray, cells=slice(None), second: boo
     H (n, P, 12, 3) = (N_xx, N_yy, 2 N_xy).
     """
     R = cubic_reference(pts, DERIVS if second else DERIVS[:3])  # (d, [n,] P, 4, 3)
-    T = maps.slot_map(cells)
-    Ji = maps.Jinv[cells]
+    return map_reference(R, maps.slot_map(cells), maps.Jinv[cells], second)
+
+
+def map_reference(R: np.ndarray, T: np.ndarray, Ji: np.ndarray, second: bool = True):
+    """Physical shape functions from reference ones: ``R`` (d, [n,] P, 4, kinds) the reference
+    functions and derivatives (value, xi, eta[, xixi, xieta, etaeta]), ``T`` (n, slots, kinds) the
+    slot map (physical slot functions as combinations of the reference kinds), ``Ji`` (n, 2, 2)
+    the inverse Jacobians. Returns N (n, P, A), G (n, P, A, 2), H (n, P, A, 3) or None,
+    A = 4 slots, node-major."""
     if R.ndim == 4:
         phys = np.einsum("dpik,nsk->dnpis", R, T)
     else:
         phys = np.einsum("dnpik,nsk->dnpis", R, T)
     n, P = phys.shape[1], phys.shape[2]
-    phys = phys.reshape(len(R), n, P, 12)
+    A = 4 * T.shape[1]
+    phys = phys.reshape(len(R), n, P, A)
     N = phys[0]
-    dref = np.stack([phys[1], phys[2]], -1)  # (n, P, 12, 2): d/dxi_k
+    dref = np.stack([phys[1], phys[2]], -1)  # (n, P, A, 2): d/dxi_k
     G = np.einsum("npak,nkq->npaq", dref, Ji)
     if not second:
         return N, G, None
     # d2/dX_al dX_be = Jinv[k, al] Jinv[l, be] d2/dxi_k dxi_l
-    d2 = np.stack([np.stack([phys[3], phys[4]], -1), np.stack([phys[4], phys[5]], -1)], -2)  # (n,P,12,2,2)
+    d2 = np.stack([np.stack([phys[3], phys[4]], -1), np.stack([phys[4], phys[5]], -1)], -2)  # (n,P,A,2,2)
     H2 = np.einsum("npakl,nkq,nlr->npaqr", d2, Ji, Ji)
     H = np.stack([H2[..., 0, 0], H2[..., 1, 1], 2.0 * H2[..., 0, 1]], -1)
     return N, G, H
@@ -245,6 +286,8 @@ class ANCFPlate(RigidMotionsFromTransform, Element):
     slope_dofs = (3, 4, 5, 6, 7, 8)
     constant_mass = True
     slots: int = 3
+    #: the slots of the midplane field (the others: the fully parametrized plate's director r_z)
+    field_slots: int = 3
     #: Gauss points per direction of the exact mass integration (integrand degree 6 per direction)
     mass_gauss = 4
     #: ``mass_rule``: in-plane integration of the mass Eq. (35), "exact" (``mass_gauss`` x ``mass_gauss``
@@ -273,6 +316,17 @@ class ANCFPlate(RigidMotionsFromTransform, Element):
             return int(rule)
         raise InputError(f"mass_rule = {rule!r} is not allowed; allowed: 'exact' (the default) or an integer "
                          "n >= 2 (n x n Gauss points in the plane, the thickness exact)")
+
+    def shape(self, pts, cells=slice(None), second=True):
+        """The midplane field's physical shape functions at reference points ``pts``: N (n, P, A),
+        dN/dX (n, P, A, 2) and, with ``second``, (N_xx, N_yy, 2 N_xy) (n, P, A, 3) of the
+        ``A = 4 field_slots`` nodal vectors of a cell (the 12-term incomplete cubic here)."""
+        return mapped_cubic(self.maps, pts, cells, second)
+
+    @property
+    def director(self) -> bool:
+        """The nodes carry a director r_z beside the midplane field's slots."""
+        return self.slots > self.field_slots
 
     # energy, force and tangent come together from one kernel ``_kernel(q, want_tangent)``
     # returning (W, f, K) per cell, so that the three derive from one expression
@@ -346,12 +400,12 @@ class ANCFPlate(RigidMotionsFromTransform, Element):
         if self._mass_cells is None:
             rho, h = self.section.material.rho, self.section.thickness
             pts, w = gauss_square(self.mass_gauss if self.mass_rule == "exact" else self.mass_rule)
-            N, _, _ = mapped_cubic(self.maps, pts, second=False)
+            N, _, _ = self.shape(pts, second=False)
             wa = w[None, :] * self.maps.detJ[:, None]
-            n = self.mesh.n_cells
+            n, fs = self.mesh.n_cells, self.field_slots
             m = np.zeros((n, 4, self.slots, 4, self.slots))
-            m[:, :, :3, :, :3] = rho * h * np.einsum("np,npa,npb->nab", wa, N, N).reshape(n, 4, 3, 4, 3)
-            if self.slots == 4:
+            m[:, :, :fs, :, :fs] = rho * h * np.einsum("np,npa,npb->nab", wa, N, N).reshape(n, 4, fs, 4, fs)
+            if self.director:
                 # r_z enters as z L_i(xi, eta): int z^2 dz = h^3 / 12, int z dz = 0
                 L, _ = mapped_bilinear(self.maps, pts)
                 m[:, :, 3, :, 3] = rho * h**3 / 12 * np.einsum("np,npi,npj->nij", wa, L, L)
@@ -410,7 +464,7 @@ class ANCFPlate(RigidMotionsFromTransform, Element):
         P = self.mesh.nodes
         length = np.linalg.norm(P[nodes[1:]] - P[nodes[:-1]], axis=1)
         wt = w[None, :] * length[:, None] / 2
-        N, G, _ = mapped_cubic(self.maps, pts, cells, second=False)
+        N, G, _ = self.shape(pts, cells, second=False)
         fr = self.mesh.frame
         e1, e2, e3 = fr[:, 0], fr[:, 1], fr[:, 2]
         f_glob = fr @ np.asarray(force, float)
@@ -421,13 +475,14 @@ class ANCFPlate(RigidMotionsFromTransform, Element):
         gx = np.einsum("sp,spa->sa", wt, G[..., 0])[..., None]
         gy = np.einsum("sp,spa->sa", wt, G[..., 1])[..., None]
         pos = pos + mz * 0.5 * (gx * e2 - gy * e1)
-        if self.moment_on == "director" and self.slots == 4:
+        if self.moment_on == "director" and self.director:
             L, _ = mapped_bilinear(self.maps, pts, cells)
             lw = np.einsum("sp,spi->si", wt, L)[..., None]
             vec[:, :, 3] += lw * (-mx * e2 + my * e1)
         else:
             pos = pos + mx * gy * e3 - my * gx * e3
-        vec[:, :, :3] += pos.reshape(ns, 4, 3, 3)
+        fs = self.field_slots
+        vec[:, :, :fs] += pos.reshape(ns, 4, fs, 3)
         out = np.zeros((self.mesh.n_nodes, self.slots, 3))
         np.add.at(out, self.mesh.cells[cells], vec)
         return out.ravel()
@@ -448,12 +503,13 @@ class ANCFPlate(RigidMotionsFromTransform, Element):
             element) or None.
         """
         cells, pts = self._edge_points(np.asarray(nodes, dtype=int), t)
-        N, G, _ = mapped_cubic(self.maps, pts, cells, second=False)
+        N, G, _ = self.shape(pts, cells, second=False)
         X = np.asarray(q, dtype=float).reshape(self.mesh.n_nodes, self.slots, 3)[self.mesh.cells[cells]]
-        pos = X[:, :, :3].reshape(len(cells), 12, 3)
+        fs = self.field_slots
+        pos = X[:, :, :fs].reshape(len(cells), 4 * fs, 3)
         r, r_x, r_y = (np.einsum("ska,sai->ski", S, pos) for S in (N, G[..., 0], G[..., 1]))
         r_z = None
-        if self.slots == 4:
+        if self.director:
             L, _ = mapped_bilinear(self.maps, pts, cells)
             r_z = np.einsum("ska,sai->ski", L, X[:, :, 3])
         return r, r_x, r_y, r_z

@@ -45,7 +45,7 @@ from .. import compiled
 from ..base import register
 from . import gram
 from .green import add_geometric, field_kernel, green_parts, green_strains, isotropic_voigt, linear_green_stress
-from .shape import ANCFPlate, gauss_square, mapped_cubic
+from .shape import ANCFPlate, gauss_square
 
 
 def _skew(v, out=None):
@@ -103,8 +103,8 @@ class ANCFThinPlate(ANCFPlate):
             self.gauss = int(gauss)
         pts, w = gauss_square(self.gauss)
         self.points = pts
-        self.N, G, H = mapped_cubic(self.maps, pts)  # (n, P, 12[, 2 | 3])
-        #: (n, P, 5, 12): shape-function rows of the fields r_x, r_y, r_xx, r_yy, 2 r_xy;
+        self.N, G, H = self.shape(pts)  # (n, P, A[, 2 | 3]), A = 12 (16 for ancf-tp48)
+        #: (n, P, 5, A): shape-function rows of the fields r_x, r_y, r_xx, r_yy, 2 r_xy;
         #: ``G`` (n, P, 12, 2) and ``H`` (n, P, 12, 3) are transposed views of it
         self.Phi = np.ascontiguousarray(np.concatenate([np.swapaxes(G, 2, 3), np.swapaxes(H, 2, 3)], 2))
         self.G, self.H = np.swapaxes(self.Phi[:, :, :2], 2, 3), np.swapaxes(self.Phi[:, :, 2:], 2, 3)
