@@ -18,7 +18,7 @@ from flexplate.material import Material, Section
 from flexplate.mesh import rectangle_quads, rectangle_triangles
 from flexplate.model import Model
 
-ELEMENTS = ["dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-fp", "ancf-fp-nl"]
+ELEMENTS = ["dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-tp48", "ancf-fp", "ancf-fp-nl"]
 
 
 def _cells(element, rng):
@@ -44,7 +44,7 @@ def _frozen_stress_energy_hessian(el, q, du, phi, h=1e-4):
             total += np.einsum("n,ni,ni->", el.drill_stiffness, d1(el.drilling_strains, du),
                                d2(el.drilling_strains, phi))
         return total
-    if el.name == "ancf-tp":
+    if el.name in ("ancf-tp", "ancf-tp48"):
         e1, e2 = d1(el.strains, du), d2(el.strains, phi)
         s = np.concatenate([e1[..., :3] @ el.D_membrane.T, e1[..., 3:] @ el.D_bending.T], -1)
         return np.einsum("np,nps,nps->", el.weights, s, e2)
@@ -103,7 +103,7 @@ def test_critical_factor_scales_exactly_with_E(element):
     assert abs(lam[1] / lam[0] - 1) < 1e-10
 
 
-@pytest.mark.parametrize("element", ["dkt-batoz", "ancf-tp"])  # dkt-spacar does not converge on diamond meshes
+@pytest.mark.parametrize("element", ["dkt-batoz", "ancf-tp", "ancf-tp48"])  # dkt-spacar does not converge on diamond meshes
 def test_simply_supported_square_in_compression(element):
     """N_cr = 4 pi^2 D / b^2 (Timoshenko & Gere, k = 4 for a square) within the mesh's accuracy."""
     model, sec = _square(element, nu=0.3, n=8)

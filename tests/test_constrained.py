@@ -81,13 +81,14 @@ def _welded(element, free_hub=False, gravity=None):
         joints.insert(0, Revolute(0, (0, 0, 0), (0, 0, 1)))
     mb = Multibody(plate, bodies=[hub], joints=joints, gravity=gravity,
                    prescribed_bodies=() if free_hub else {0})
-    # ANCF-tp: position and both gradients; DKT: position and triad
-    names = plate.kernel.dof_names
+    # ANCF-tp: position and both gradients; DKT: position and triad; ancf-tp48: a weld holds the
+    # node's position and gradients, its twist r_xy (a rate of the gradients) stays free
+    names = [nm for nm in plate.kernel.dof_names if not nm.endswith("_xy")]
     clamped = Model(mesh, element, SEC, "FFFF", "full", tuple((int(p), nm) for p in mesh.node_set("x0") for nm in names))
     return mb, plate, clamped
 
 
-@pytest.mark.parametrize("element", ["ancf-tp", "dkt-spacar"])
+@pytest.mark.parametrize("element", ["ancf-tp", "ancf-tp48", "dkt-spacar"])
 def test_welded_strip_vibrates_like_the_clamped_strip(element):
     """Weld rows (constraint null space) against elimination: the same 10 modes; with the
     hub free on its axle the out-of-plane modes stay, and the spin is one rigid mode."""
@@ -110,7 +111,7 @@ def test_welded_strip_vibrates_like_the_clamped_strip(element):
     assert max(found) < 1e-8
 
 
-@pytest.mark.parametrize("element", ["ancf-tp", "dkt-spacar"])
+@pytest.mark.parametrize("element", ["ancf-tp", "ancf-tp48", "dkt-spacar"])
 def test_welded_strip_sags_like_the_clamped_strip_and_vibrates_alike_about_the_sag(element):
     """Gravity large enough for a nonlinear sag (tip about 10 % of the length): the
     constrained equilibrium equals the clamped static solution, the multipliers carry the
@@ -187,7 +188,7 @@ def test_hinged_strip_vibrates_like_the_strip_with_its_hinge_rotation_free():
     assert sysm.omega == pytest.approx(ref.omega, rel=1e-8)
 
 
-@pytest.mark.parametrize("element", ["ancf-tp", "ancf-fp"])
+@pytest.mark.parametrize("element", ["ancf-tp", "ancf-tp48", "ancf-fp"])
 def test_ancf_strip_hinged_along_an_edge_vibrates_like_its_eliminated_twin(element):
     """An ANCF strip hinged along x = 0 about y to a held body: the gradient hinge rows (the fibre
     r_y stays along the body's y) against elimination of x, y, z and the fibre's x, z components

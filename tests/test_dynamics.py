@@ -26,7 +26,7 @@ def test_coefficients():
 
 
 @pytest.mark.parametrize("element,mesh", [("dkt-spacar", rectangle_triangles(4, pattern="diamond")),
-                                          ("ancf-tp", rectangle_quads(3))])
+                                          ("ancf-tp", rectangle_quads(3)), ("ancf-tp48", rectangle_quads(3))])
 def test_linear_mode_oscillates_with_the_trapezoidal_discrete_frequency(element, mesh):
     """Started in mode 1 with a tiny amplitude, the response is cos(w_h t) with
     w_h = (2/h) atan(w h / 2): the exact solution of the trapezoidal rule."""

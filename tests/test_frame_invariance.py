@@ -24,7 +24,7 @@ from flexplate.multibody import Fixed, Multibody, Revolute, RigidBody
 SEC = Section(Material(1.0e5, 0.3, 1.0), 0.01)
 ORIGIN = np.array([0.3, -1.2, 2.0])
 ROTATIONS = Rotation.random(3, random_state=20261223).as_matrix()
-ELEMENTS = ["dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-fp", "ancf-fp-nl"]
+ELEMENTS = ["dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-tp48", "ancf-fp", "ancf-fp-nl"]
 
 
 def _mesh(element, nx=4, ny=None, a=1.0, b=None):

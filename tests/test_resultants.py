@@ -25,7 +25,7 @@ from flexplate.rotations import expmap
 E, NU, H = 1.0e5, 0.3, 0.01
 SEC = Section(Material(E, NU, 1.0), H)
 D = E * H**3 / (12 * (1 - NU**2))
-KIRCHHOFF = ["ancf-tp", "dkt-spacar", "dkt-batoz"]
+KIRCHHOFF = ["ancf-tp", "ancf-tp48", "dkt-spacar", "dkt-batoz"]
 
 
 def _mesh(element, nx, ny=None, a=1.0, b=None):
@@ -101,7 +101,7 @@ def test_cantilever_strip_moment_is_linear_in_x(element):
     l, b, F = 1.0, 0.2, 1.0e-5
     sec = Section(Material(E, 0.0, 1.0), H)
     errs = []
-    for nx, ny in ((8, 2), (16, 4), (32, 8)) if element != "ancf-tp" else ((16, 2),):
+    for nx, ny in ((8, 2), (16, 4), (32, 8)) if not element.startswith("ancf-tp") else ((16, 2),):
         model = Model(_mesh(element, nx, ny, l, b), element, sec, "CFFF", "transverse")
         r = linear_resultants(model, _static(model, [EdgeLoad("x1", force=(0.0, 0.0, F / b))]))
         M = r.bending_moment("cell")
@@ -109,7 +109,7 @@ def test_cantilever_strip_moment_is_linear_in_x(element):
         inner = x < l - 1.0 / nx
         errs.append(np.abs(M[inner, 0] - F * (l - x[inner]) / b).max() / (F * l / b))
         others = np.abs(M[inner, 1:]).max() / (F * l / b)
-    if element == "ancf-tp":
+    if element.startswith("ancf-tp"):
         assert errs[0] < 1e-9 and others < 4e-3  # measured 4.6e-12 and 2.7e-3
     elif element == "dkt-batoz":
         assert errs[-1] < 4e-3 and errs[0] / errs[-1] > 2.4 and others < 4e-3, errs
