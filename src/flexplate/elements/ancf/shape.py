@@ -242,22 +242,27 @@ def map_reference(R: np.ndarray, T: np.ndarray, Ji: np.ndarray, second: bool = T
     slot map (physical slot functions as combinations of the reference kinds), ``Ji`` (n, 2, 2)
     the inverse Jacobians. Returns N (n, P, A), G (n, P, A, 2), H (n, P, A, 3) or None,
     A = 4 slots, node-major."""
-    if R.ndim == 4:
-        phys = np.einsum("dpik,nsk->dnpis", R, T)
-    else:
-        phys = np.einsum("dnpik,nsk->dnpis", R, T)
+    # products written out (broadcast matmul and elementwise 2 x 2 maps): einsum's contractions
+    # over five axes cost more than the rest of a modal analysis of a uniform mesh
+    Tt = np.swapaxes(T, 1, 2)  # (n, kinds, slots)
+    phys = (R[:, None] if R.ndim == 4 else R) @ Tt[None, :, None]  # (d, n, P, 4, slots)
     n, P = phys.shape[1], phys.shape[2]
     A = 4 * T.shape[1]
     phys = phys.reshape(len(R), n, P, A)
     N = phys[0]
-    dref = np.stack([phys[1], phys[2]], -1)  # (n, P, A, 2): d/dxi_k
-    G = np.einsum("npak,nkq->npaq", dref, Ji)
+    J = Ji[:, None, None]  # (n, 1, 1, 2, 2)
+    G = np.stack([phys[1] * J[..., 0, 0] + phys[2] * J[..., 1, 0],
+                  phys[1] * J[..., 0, 1] + phys[2] * J[..., 1, 1]], -1)  # d/dX_q = Jinv[k, q] d/dxi_k
     if not second:
         return N, G, None
-    # d2/dX_al dX_be = Jinv[k, al] Jinv[l, be] d2/dxi_k dxi_l
-    d2 = np.stack([np.stack([phys[3], phys[4]], -1), np.stack([phys[4], phys[5]], -1)], -2)  # (n,P,A,2,2)
-    H2 = np.einsum("npakl,nkq,nlr->npaqr", d2, Ji, Ji)
-    H = np.stack([H2[..., 0, 0], H2[..., 1, 1], 2.0 * H2[..., 0, 1]], -1)
+    # d2/dX_q dX_r = Jinv[k, q] Jinv[l, r] d2/dxi_k dxi_l
+    a, b, c = phys[3], phys[4], phys[5]
+
+    def second_derivative(q, r):
+        return (a * J[..., 0, q] * J[..., 0, r] + b * (J[..., 0, q] * J[..., 1, r] + J[..., 1, q] * J[..., 0, r])
+                + c * J[..., 1, q] * J[..., 1, r])
+
+    H = np.stack([second_derivative(0, 0), second_derivative(1, 1), 2.0 * second_derivative(0, 1)], -1)
     return N, G, H
 
 

@@ -38,6 +38,8 @@ Mass Eq. (35): ``rho h int S^T S dA``, constant, exact by default (option
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from ...errors import InputError
@@ -101,20 +103,47 @@ class ANCFThinPlate(ANCFPlate):
         self.power = self._CURVATURE_POWER[self.curvature]
         if gauss is not None:
             self.gauss = int(gauss)
-        pts, w = gauss_square(self.gauss)
-        self.points = pts
-        self.N, G, H = self.shape(pts)  # (n, P, A[, 2 | 3]), A = 12 (16 for ancf-tp48)
-        #: (n, P, 5, A): shape-function rows of the fields r_x, r_y, r_xx, r_yy, 2 r_xy;
-        #: ``G`` (n, P, 12, 2) and ``H`` (n, P, 12, 3) are transposed views of it
-        self.Phi = np.ascontiguousarray(np.concatenate([np.swapaxes(G, 2, 3), np.swapaxes(H, 2, 3)], 2))
-        self.G, self.H = np.swapaxes(self.Phi[:, :, :2], 2, 3), np.swapaxes(self.Phi[:, :, 2:], 2, 3)
-        self.weights = w[None, :] * self.maps.detJ[:, None]  # |J| dA
+        self.points, _ = gauss_square(self.gauss)
         m = section.material
         h = section.thickness
         self.D_membrane = h * section.plane_stress()
         self.D_bending = h**3 / 12.0 * section.plane_stress()
         lam = m.E * m.nu / (1 - m.nu**2)
         assert np.allclose(isotropic_voigt(lam, m.G, 2) * h, self.D_membrane)
+
+    # -- the points' shape functions, built when a kernel first needs them (a modal analysis of a
+    # uniform mesh evaluates one cell of another instance: this one serves the layout only)
+    @cached_property
+    def _point_data(self):
+        pts, w = gauss_square(self.gauss)
+        N, G, H = self.shape(pts)  # (n, P, A[, 2 | 3]), A = 12 (16 for ancf-tp48)
+        Phi = np.ascontiguousarray(np.concatenate([np.swapaxes(G, 2, 3), np.swapaxes(H, 2, 3)], 2))
+        return N, Phi, w[None, :] * self.maps.detJ[:, None]
+
+    @property
+    def N(self) -> np.ndarray:
+        """(n, P, A): the shape functions at the stiffness's points."""
+        return self._point_data[0]
+
+    @property
+    def Phi(self) -> np.ndarray:
+        """(n, P, 5, A): shape-function rows of the fields r_x, r_y, r_xx, r_yy, 2 r_xy."""
+        return self._point_data[1]
+
+    @property
+    def G(self) -> np.ndarray:
+        """(n, P, A, 2): dN/dX, a transposed view of ``Phi``."""
+        return np.swapaxes(self.Phi[:, :, :2], 2, 3)
+
+    @property
+    def H(self) -> np.ndarray:
+        """(n, P, A, 3): (N_xx, N_yy, 2 N_xy), a transposed view of ``Phi``."""
+        return np.swapaxes(self.Phi[:, :, 2:], 2, 3)
+
+    @property
+    def weights(self) -> np.ndarray:
+        """(n, P): the points' weights |J| dA [m^2]."""
+        return self._point_data[2]
 
     # -- kinematics ---------------------------------------------------------------------------
     def _fields(self, q):

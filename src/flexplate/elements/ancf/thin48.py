@@ -48,6 +48,12 @@ and take A = 16 here. 4 x 4 Gauss points integrate the linear stiffness exactly 
   derivatives of what is fixed: ``x_xy`` (= d/dx u_,y) and ``z_xy`` (= d/dx w_,y, the normal
   component); ``y_xy`` = d/dx v_,y stays free with y_y.
 - ``M``: the normal slope and its rate along the edge, ``z_y, z_xy``.
+
+**Sub-problems.** ``transverse`` holds the in-plane coordinates (x, y and their slopes and
+twists), as the DKT's holds x, y, rz: about the flat reference the transverse and in-plane
+problems decouple exactly, so the transverse modes are those of the full problem with a third
+of the coordinates (4 per node, as the Bogner-Fox-Schmit rectangle's w, w_x, w_y, w_xy).
+ancf-tp keeps all 9 there (the paper's coordinate counts).
 """
 
 from __future__ import annotations
@@ -111,8 +117,10 @@ class ANCFThinPlate48(ANCFThinPlate):
     field_slots = 4
     dof_names = _ALL
     spatial_vectors = ((0, 1, 2), (3, 4, 5), (6, 7, 8), (9, 10, 11))
+    #: the transverse problem holds the in-plane coordinates, as the DKT's does (about the flat
+    #: reference the two decouple exactly: the same transverse modes with a third of the coordinates)
     subproblems = {
-        "transverse": (),
+        "transverse": ("x", "y", "x_x", "y_x", "x_y", "y_y", "x_xy", "y_xy"),
         "inplane": ("z", "z_x", "z_y", "z_xy"),
         "full": (),
     }
@@ -124,6 +132,10 @@ class ANCFThinPlate48(ANCFThinPlate):
     }
     gauss = 4
     quadrature = "stiffness: 4 x 4 Gauss (exact for the linear stiffness); mass: 4 x 4 Gauss (exact)"
+
+    def __init__(self, mesh, section, gauss=None, mass_rule="exact", curvature="eq39"):
+        super().__init__(mesh, section, gauss, mass_rule, curvature)
+        self._twist()  # a mesh without two common side directions is refused here, in one line
 
     def _twist(self):
         if "_side" not in self.__dict__:

@@ -1,0 +1,223 @@
+"""Time to accuracy: the CPU seconds each element needs for mode 10 of a square plate to a
+relative frequency error of 1e-4 and 1e-5 (issue 20).
+
+Cases: the clamped (CCCC) and the free (FFFF) unit square, h = 0.01, nu = 0.3, E = rho = 1.
+Reference: Rayleigh-Ritz of degree 29 (``flexplate.reference.ritz.ritz_transverse``; it changes by
+6e-10 (CCCC) and 1.2e-9 (FFFF) from degree 25). Elements: every flexplate element (``--elements``)
+in its transverse sub-problem on the structured meshes of ``Model``'s defaults (triangles: the
+default pattern), and scikit-fem's Bogner-Fox-Schmit rectangle (``skfem-bfs``: w, w_x, w_y, w_xy
+per node, conforming) and Morley triangle (``skfem-morley``), assembled by scikit-fem with the
+Kirchhoff energy ``D [(1 - nu) dd(w):dd(v) + nu tr dd(w) tr dd(v)]``, the clamp as every
+boundary coordinate (value, slopes, twist; Morley: values and normal slopes) fixed, and solved by
+the same eigensolver as flexplate's modal analysis (shift-invert Lanczos about -0.5 omega_0^2,
+``flexplate.solvers.factorize``), so that the elements, not the solvers, are compared.
+
+Each element runs the meshes n x n of ``MESHES`` in turn until mode 10 is within 1e-5 (or a run
+exceeds ``--max-seconds`` CPU seconds, or ``--max-dofs`` coordinates, or the error stalls: a
+shear-deformable element converges to its own, different, frequency). A run's CPU seconds
+(``time.process_time``: all threads of the process) cover the mesh, the assembly and the
+eigensolve; modules are loaded and the kernels compiled by a small run before. The time to an
+accuracy is that of the first mesh whose error is within it.
+
+    python bench/time_to_accuracy.py [--json bench/time_to_accuracy.json] [--docs]
+    python bench/time_to_accuracy.py --elements ancf-tp48 skfem-bfs --cases CCCC   (a subset)
+
+``--docs`` writes the table into docs/performance.md (section time-to-accuracy) from the JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import ROOT, machine, table, write_section  # noqa: E402
+
+from flexplate.analysis.modal import ModalSettings, modal  # noqa: E402
+from flexplate.material import Material, Section  # noqa: E402
+from flexplate.mesh import rectangle_quads, rectangle_triangles  # noqa: E402
+from flexplate.model import Model  # noqa: E402
+from flexplate.reference.ritz import ritz_transverse  # noqa: E402
+
+E, NU, RHO, H = 1.0, 0.3, 1.0, 0.01
+SECTION = Section(Material(E, NU, RHO), H)
+MODE = 10
+TARGETS = (1e-4, 1e-5)
+CASES = ("CCCC", "FFFF")
+MESHES = (4, 6, 8, 10, 12, 16, 20, 24, 32, 40, 48, 64, 80, 96, 128, 160, 192, 256, 320, 384, 448, 512)
+FLEXPLATE = ("dkt-spacar", "dkt-batoz", "ancf-tp", "ancf-tp48", "ancf-fp", "ancf-fp-nl")
+SKFEM = ("skfem-bfs", "skfem-morley")
+DEFAULT_JSON = ROOT / "bench" / "time_to_accuracy.json"
+
+
+def reference(bc: str) -> np.ndarray:
+    """The first ``MODE`` elastic frequencies [rad/s] of the unit square (Ritz, degree 29)."""
+    return ritz_transverse(bc, n_modes=MODE, degree=29).omega(E, NU, RHO, H, 1.0)
+
+
+def _omega_ref() -> float:
+    return np.pi**2 * np.sqrt(SECTION.D / (RHO * H))
+
+
+def flexplate_run(element: str, bc: str, n: int) -> tuple[np.ndarray, int]:
+    """The elastic frequencies of flexplate's ``element`` on the n x n mesh, and the free coordinates."""
+    from flexplate.elements.base import element_class
+
+    quad = element_class(element).cell_type == "quad"
+    mesh = rectangle_quads(n) if quad else rectangle_triangles(n)
+    model = Model(mesh, element, SECTION, bc, "transverse")
+    return np.asarray(modal(model, ModalSettings(n_modes=MODE, kind="transverse")).omega), model.n_free
+
+
+def skfem_run(element: str, bc: str, n: int) -> tuple[np.ndarray, int]:
+    """The elastic frequencies of scikit-fem's BFS rectangle or Morley triangle, n x n cells."""
+    import scipy.sparse.linalg as spla
+    import skfem
+    from skfem.helpers import dd, ddot, trace
+
+    from flexplate.solvers import as_operator, factorize
+
+    x = np.linspace(0.0, 1.0, n + 1)
+    if element == "skfem-bfs":
+        mesh, elem = skfem.MeshQuad.init_tensor(x, x), skfem.ElementQuadBFS()
+    else:
+        mesh, elem = skfem.MeshTri.init_tensor(x, x), skfem.ElementTriMorley()
+    basis = skfem.Basis(mesh, elem)
+    D = SECTION.D
+
+    @skfem.BilinearForm
+    def bending(u, v, _):
+        return D * ((1.0 - NU) * ddot(dd(u), dd(v)) + NU * trace(dd(u)) * trace(dd(v)))
+
+    @skfem.BilinearForm
+    def inertia(u, v, _):
+        return RHO * H * u * v
+
+    K, M = bending.assemble(basis), inertia.assemble(basis)
+    if bc == "CCCC":
+        free = np.setdiff1d(np.arange(basis.N), basis.get_dofs().all())
+        K, M = K[free][:, free], M[free][:, free]
+    w0 = _omega_ref()
+    sigma = -0.5 * w0**2
+    rigid = 3 if bc == "FFFF" else 0
+    nev = MODE + rigid + 3  # as flexplate's modal analysis: three more Lanczos vectors, the shapes too
+    solve = factorize((K - sigma * M).tocsc(), "auto")
+    lam, _ = spla.eigsh(K.tocsr(), k=nev, M=M.tocsr(), sigma=sigma, which="LM",
+                        OPinv=as_operator(solve, K.shape[0]), tol=0)
+    lam = np.sort(lam)[rigid:rigid + MODE]
+    return np.sqrt(np.maximum(lam, 0.0)), K.shape[0]
+
+
+def run(element: str, bc: str, n: int) -> tuple[np.ndarray, int]:
+    return (skfem_run if element.startswith("skfem") else flexplate_run)(element, bc, n)
+
+
+def timed(element: str, bc: str, n: int) -> dict:
+    t0 = time.process_time()
+    omega, dofs = run(element, bc, n)
+    return {"n": n, "dofs": int(dofs), "cpu_s": time.process_time() - t0, "omega": omega.tolist()}
+
+
+def study(element: str, bc: str, ref: np.ndarray, max_seconds: float, max_dofs: int) -> dict:
+    """The meshes of ``MESHES`` in turn until mode 10 is within the last target (or a cap)."""
+    run(element, bc, 4)  # modules loaded, kernels compiled
+    runs, stop = [], "reached"
+    for n in MESHES:
+        nodes = (n + 1) ** 2
+        if nodes * 4 > max_dofs:
+            stop = f"mesh {n} x {n} beyond --max-dofs {max_dofs}"
+            break
+        r = timed(element, bc, n)
+        r["error"] = float(abs(r["omega"][MODE - 1] / ref[MODE - 1] - 1.0))
+        runs.append(r)
+        print(f"  {element} {bc} n = {n}: error {r['error']:.3g}, {r['cpu_s']:.2f} CPU s, {r['dofs']} dofs",
+              flush=True)
+        if r["error"] <= TARGETS[-1]:
+            break
+        if len(runs) >= 3 and n >= 16 and r["error"] > 0.8 * runs[-3]["error"]:
+            stop = f"the error stalls at {r['error']:.2g} (another limit model)"
+            break
+        if r["cpu_s"] > max_seconds:
+            stop = f"a run took more than --max-seconds {max_seconds:g}"
+            break
+    else:
+        stop = "the largest mesh"
+    reached = {}
+    for target in TARGETS:
+        hit = next((r for r in runs if r["error"] <= target), None)
+        reached[f"{target:g}"] = None if hit is None else {"n": hit["n"], "cpu_s": hit["cpu_s"], "dofs": hit["dofs"]}
+    if all(v is not None for v in reached.values()):
+        stop = "reached"
+    return {"element": element, "bc": bc, "runs": runs, "reached": reached, "stop": stop}
+
+
+def render(data: dict) -> str:
+    """The docs/performance.md section from the JSON."""
+    rows = []
+    for bc in data["cases"]:
+        for rec in [r for r in data["studies"] if r["bc"] == bc]:
+            cells = []
+            for target in TARGETS:
+                hit = rec["reached"][f"{target:g}"]
+                cells.append("not reached" if hit is None else
+                             f"{hit['cpu_s']:.2f} s ({hit['n']} x {hit['n']}, {hit['dofs']} dofs)")
+            last = rec["runs"][-1]
+            note = "" if rec["stop"] == "reached" else f"{rec['stop']}; at {last['n']} x {last['n']}: {last['error']:.2g}"
+            rows.append([bc, rec["element"], *cells, note])
+    body = [
+        "## Time to accuracy (issue 20)",
+        "",
+        f"CPU seconds (model, assembly and eigensolve) for mode {MODE} of the unit square (h = 0.01, nu = 0.3) "
+        "to a relative frequency error of 1e-4 and 1e-5 against Rayleigh-Ritz of degree 29, each element on "
+        "n x n structured meshes (triangles: the default pattern) in its transverse sub-problem; scikit-fem's "
+        "elements assembled by scikit-fem and solved by the same shift-invert Lanczos. The first mesh of "
+        "the sequence within the target counts.",
+        "",
+        table(["case", "element", "to 1e-4", "to 1e-5", "note"], rows),
+        "",
+    ]
+    ratios = []
+    for bc in data["cases"]:
+        by = {r["element"]: r["reached"]["1e-05"] for r in data["studies"] if r["bc"] == bc}
+        if by.get("ancf-tp48") and by.get("skfem-bfs"):
+            ratios.append(f"{bc} {by['skfem-bfs']['cpu_s'] / by['ancf-tp48']['cpu_s']:.1f}x")
+    if ratios:
+        body += [f"ancf-tp48 against scikit-fem's BFS to 1e-5 (BFS's CPU seconds over ancf-tp48's): {', '.join(ratios)}.",
+                 ""]
+    body += [data["machine"], f"- command: `{data['command']}`"]
+    return "\n".join(body)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--elements", nargs="+", default=list(FLEXPLATE + SKFEM))
+    p.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES)
+    p.add_argument("--max-seconds", type=float, default=150.0)
+    p.add_argument("--max-dofs", type=int, default=2_000_000)
+    p.add_argument("--json", type=Path, default=DEFAULT_JSON)
+    p.add_argument("--docs", action="store_true", help="only render docs/performance.md from the JSON")
+    args = p.parse_args(argv)
+    if args.docs:
+        write_section("time-to-accuracy", render(json.loads(args.json.read_text())))
+        return 0
+    studies = []
+    for bc in args.cases:
+        ref = reference(bc)
+        for element in args.elements:
+            studies.append(study(element, bc, ref, args.max_seconds, args.max_dofs))
+    data = {"machine": machine(), "command": "python bench/time_to_accuracy.py " + " ".join(argv or sys.argv[1:]),
+            "cases": args.cases, "mode": MODE, "targets": list(TARGETS),
+            "reference": {bc: reference(bc).tolist() for bc in args.cases}, "studies": studies}
+    args.json.write_text(json.dumps(data, indent=1) + "\n")
+    print(render(data))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
