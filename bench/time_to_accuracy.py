@@ -65,18 +65,25 @@ def _omega_ref() -> float:
     return np.pi**2 * np.sqrt(SECTION.D / (RHO * H))
 
 
-def flexplate_run(element: str, bc: str, n: int) -> tuple[np.ndarray, int]:
-    """The elastic frequencies of flexplate's ``element`` on the n x n mesh, and the free coordinates."""
+def flexplate_run(element: str, bc: str, n: int, assemble_only: bool = False) -> tuple[np.ndarray, int]:
+    """The elastic frequencies of flexplate's ``element`` on the n x n mesh, and the free coordinates
+    (``assemble_only``: the reduced K and M only, no frequencies)."""
     from flexplate.elements.base import element_class
 
     quad = element_class(element).cell_type == "quad"
     mesh = rectangle_quads(n) if quad else rectangle_triangles(n)
     model = Model(mesh, element, SECTION, bc, "transverse")
+    if assemble_only:
+        model.reduced_matrices()
+        return np.zeros(0), model.n_free
     return np.asarray(modal(model, ModalSettings(n_modes=MODE, kind="transverse")).omega), model.n_free
 
 
-def skfem_run(element: str, bc: str, n: int) -> tuple[np.ndarray, int]:
-    """The elastic frequencies of scikit-fem's BFS rectangle or Morley triangle, n x n cells."""
+def skfem_run(element: str, bc: str, n: int, assemble_only: bool = False) -> tuple[np.ndarray, int]:
+    """The elastic frequencies of scikit-fem's BFS rectangle or Morley triangle, n x n cells, by
+    the eigensolver of flexplate's modal analysis (its Jacobi scaling, shift, factorization,
+    Lanczos vectors and tolerance)."""
+    import scipy.sparse as sp
     import scipy.sparse.linalg as spla
     import skfem
     from skfem.helpers import dd, ddot, trace
@@ -103,25 +110,45 @@ def skfem_run(element: str, bc: str, n: int) -> tuple[np.ndarray, int]:
     if bc == "CCCC":
         free = np.setdiff1d(np.arange(basis.N), basis.get_dofs().all())
         K, M = K[free][:, free], M[free][:, free]
+    if assemble_only:
+        return np.zeros(0), K.shape[0]
     w0 = _omega_ref()
     sigma = -0.5 * w0**2
     rigid = 3 if bc == "FFFF" else 0
     nev = MODE + rigid + 3  # as flexplate's modal analysis: three more Lanczos vectors, the shapes too
+    d = np.abs(K.diagonal() - sigma * M.diagonal())
+    S = sp.diags(1.0 / np.sqrt(np.where(d > 0, d, 1.0)))
+    K, M = (S @ K @ S).tocsr(), (S @ M @ S).tocsr()
     solve = factorize((K - sigma * M).tocsc(), "auto")
-    lam, _ = spla.eigsh(K.tocsr(), k=nev, M=M.tocsr(), sigma=sigma, which="LM",
-                        OPinv=as_operator(solve, K.shape[0]), tol=0)
+    lam, _ = spla.eigsh(K, k=nev, M=M, sigma=sigma, which="LM", OPinv=as_operator(solve, K.shape[0]), tol=0)
     lam = np.sort(lam)[rigid:rigid + MODE]
     return np.sqrt(np.maximum(lam, 0.0)), K.shape[0]
 
 
-def run(element: str, bc: str, n: int) -> tuple[np.ndarray, int]:
-    return (skfem_run if element.startswith("skfem") else flexplate_run)(element, bc, n)
+def run(element: str, bc: str, n: int, assemble_only: bool = False) -> tuple[np.ndarray, int]:
+    return (skfem_run if element.startswith("skfem") else flexplate_run)(element, bc, n, assemble_only)
+
+
+#: runs shorter than this many CPU seconds are repeated (``REPEATS`` times, the least counts)
+SHORT = 3.0
+REPEATS = 3
+
+
+def cpu_seconds(element: str, bc: str, n: int, assemble_only: bool = False):
+    """``(seconds, omega, dofs)``: the least CPU seconds of up to ``REPEATS`` runs (one if long)."""
+    best, out = np.inf, None
+    for _ in range(REPEATS):
+        t0 = time.process_time()
+        out = run(element, bc, n, assemble_only)
+        best = min(best, time.process_time() - t0)
+        if best > SHORT:
+            break
+    return best, out[0], out[1]
 
 
 def timed(element: str, bc: str, n: int) -> dict:
-    t0 = time.process_time()
-    omega, dofs = run(element, bc, n)
-    return {"n": n, "dofs": int(dofs), "cpu_s": time.process_time() - t0, "omega": omega.tolist()}
+    t, omega, dofs = cpu_seconds(element, bc, n)
+    return {"n": n, "dofs": int(dofs), "cpu_s": t, "omega": omega.tolist()}
 
 
 def study(element: str, bc: str, ref: np.ndarray, max_seconds: float, max_dofs: int) -> dict:
@@ -151,7 +178,9 @@ def study(element: str, bc: str, ref: np.ndarray, max_seconds: float, max_dofs: 
     reached = {}
     for target in TARGETS:
         hit = next((r for r in runs if r["error"] <= target), None)
-        reached[f"{target:g}"] = None if hit is None else {"n": hit["n"], "cpu_s": hit["cpu_s"], "dofs": hit["dofs"]}
+        reached[f"{target:g}"] = None if hit is None else {
+            "n": hit["n"], "cpu_s": hit["cpu_s"], "dofs": hit["dofs"],
+            "assembly_cpu_s": cpu_seconds(element, bc, hit["n"], assemble_only=True)[0]}
     if all(v is not None for v in reached.values()):
         stop = "reached"
     return {"element": element, "bc": bc, "runs": runs, "reached": reached, "stop": stop}
@@ -166,7 +195,8 @@ def render(data: dict) -> str:
             for target in TARGETS:
                 hit = rec["reached"][f"{target:g}"]
                 cells.append("not reached" if hit is None else
-                             f"{hit['cpu_s']:.2f} s ({hit['n']} x {hit['n']}, {hit['dofs']} dofs)")
+                             f"{hit['cpu_s']:.3g} s ({hit['n']} x {hit['n']}, {hit['dofs']} dofs; "
+                             f"assembly {hit['assembly_cpu_s']:.2g} s)")
             last = rec["runs"][-1]
             note = "" if rec["stop"] == "reached" else f"{rec['stop']}; at {last['n']} x {last['n']}: {last['error']:.2g}"
             rows.append([bc, rec["element"], *cells, note])
@@ -176,8 +206,10 @@ def render(data: dict) -> str:
         f"CPU seconds (model, assembly and eigensolve) for mode {MODE} of the unit square (h = 0.01, nu = 0.3) "
         "to a relative frequency error of 1e-4 and 1e-5 against Rayleigh-Ritz of degree 29, each element on "
         "n x n structured meshes (triangles: the default pattern) in its transverse sub-problem; scikit-fem's "
-        "elements assembled by scikit-fem and solved by the same shift-invert Lanczos. The first mesh of "
-        "the sequence within the target counts.",
+        "elements assembled by scikit-fem and solved by the same shift-invert Lanczos (Jacobi scaling, shift, "
+        "factorization, Lanczos vectors and tolerance of flexplate's modal analysis). The first mesh of the "
+        "sequence within the target counts; runs under 3 s: the least of three. \"assembly\": the CPU seconds of "
+        "the same run without the eigensolve (mesh, model, reduced K and M).",
         "",
         table(["case", "element", "to 1e-4", "to 1e-5", "note"], rows),
         "",

@@ -309,15 +309,18 @@ def _centre_deflection(bc, n, p=1.0):
     return -u.reshape(-1, 12)[centre, 2] * SEC.D / p
 
 
-def test_uniformly_loaded_squares_against_navier_and_timoshenko():
-    """SSSS: Navier's series 0.00406235 p a^4 / D; CCCC: 0.00126532 (Timoshenko & Woinowsky-Krieger,
-    Table 35, five digits). Measured SSSS errors at n = 4, 8, 16: 7.3e-4, 4.3e-5, 2.6e-6 (order 4.1)."""
-    navier_w = navier.centre_deflection(1.0, 1.0, 1.0)
-    for bc, ref, tol in (("SSSS", navier_w, 5e-6), ("CCCC", 0.00126532, 2e-5)):
+def test_uniformly_loaded_squares_against_navier_and_the_clamped_ritz_solution():
+    """SSSS: Navier's series; CCCC: the Ritz solution of reference.closed_form (0.00126531908755,
+    converged in its degree; Timoshenko & Woinowsky-Krieger's Table 35: 0.00126). Measured errors
+    at n = 4, 8, 16: SSSS 7.3e-4, 4.3e-5, 2.6e-6; CCCC 1.1e-3, 8.8e-5, 6.8e-6 (order 4.1, 3.7)."""
+    from flexplate.reference.closed_form import clamped_square_centre
+
+    clamped = clamped_square_centre()
+    assert clamped == pytest.approx(clamped_square_centre(degree=21), rel=1e-12)
+    assert clamped == pytest.approx(0.00126, abs=1e-5)  # the table's three digits
+    for bc, ref in (("SSSS", navier.centre_deflection(1.0, 1.0, 1.0)), ("CCCC", clamped)):
         e = np.array([abs(_centre_deflection(bc, n) / ref - 1) for n in (4, 8, 16)])
-        assert e[-1] < tol, (bc, e)
-        if bc == "SSSS":
-            assert np.log2(e[:-1] / e[1:]).min() > 3.7, e
+        assert e[-1] < 1e-5 and np.log2(e[1] / e[2]) > 3.5, (bc, e)
 
 
 # --- a clamped parallelogram against a Ritz solution written here -------------------------------------

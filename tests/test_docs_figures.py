@@ -222,3 +222,53 @@ def test_the_flying_plate_in_the_docs_is_the_benchmark():
     assert max(em["energy_drift"], em["angular_momentum_drift"], em["linear_momentum_drift"]) < 1e-9
     assert min(ga["energy_drift"], ga["angular_momentum_drift"]) > 1e-4 and ga["outcome"] == "completed"
     assert (ROOT / "docs" / "img" / "flying_plate.png").stat().st_size > 10_000
+
+
+def test_the_tp48_orders_in_the_docs_are_the_benchmarks():
+    tb = _bench("tp48_orders")
+    data = json.loads((ROOT / "bench" / "tp48_orders.json").read_text())
+    assert _block("elements.md", "tp48-orders") == tb.render(data)
+
+
+@pytest.mark.parametrize("element,bc,a,b", [("ancf-tp48", "CCCC", 1, 1), ("ancf-tp48", "SCSF", 2, 1),
+                                            ("ancf-tp", "FFFF", 1, 1)])
+def test_the_tp48_orders_benchmark_matches_the_code(element, bc, a, b):
+    tb = _bench("tp48_orders")
+    data = json.loads((ROOT / "bench" / "tp48_orders.json").read_text())
+    (rec,) = [c for c in data["cases"] if c["kind"] == "modal" and (c["element"], c["bc"], c["a"], c["b"]) ==
+              (element, bc, a, b)]
+    for k, n in enumerate(data["levels"][:2]):
+        np.testing.assert_allclose(tb.frequencies(element, bc, a, b, n), rec["omega"][k], rtol=1e-9)
+    (static,) = [c for c in data["cases"] if c["kind"] == "static" and (c["element"], c["bc"]) == ("ancf-tp48", "CCCC")]
+    assert tb.centre_deflection("ancf-tp48", "CCCC", data["levels"][0]) == pytest.approx(static["w"][0], rel=1e-9)
+
+
+def _perf_section(name):
+    text = (ROOT / "docs" / "performance.md").read_text()
+    begin, end = f"<!-- bench:{name} -->\n", f"\n<!-- /bench:{name} -->"
+    assert begin in text and end in text, f"docs/performance.md has no {name} section"
+    return text.split(begin, 1)[1].split(end, 1)[0]
+
+
+def test_the_time_to_accuracy_table_is_the_benchmarks():
+    tta = _bench("time_to_accuracy")
+    data = json.loads((ROOT / "bench" / "time_to_accuracy.json").read_text())
+    assert _perf_section("time-to-accuracy") == tta.render(data).rstrip()
+
+
+@pytest.mark.parametrize("element", ["ancf-tp48", "skfem-bfs"])
+def test_the_time_to_accuracy_benchmark_matches_the_code(element):
+    """The frequencies it stores at its two coarsest meshes are the code's (the same errors for
+    ancf-tp48 and the BFS rectangle: linearized, they are one element)."""
+    if element.startswith("skfem"):
+        pytest.importorskip("skfem")
+    tta = _bench("time_to_accuracy")
+    data = json.loads((ROOT / "bench" / "time_to_accuracy.json").read_text())
+    (rec,) = [s for s in data["studies"] if (s["element"], s["bc"]) == (element, "CCCC")]
+    for r in rec["runs"][:2]:
+        np.testing.assert_allclose(tta.run(element, "CCCC", r["n"])[0], r["omega"], rtol=1e-8)
+    other = [s for s in data["studies"] if s["bc"] == "CCCC" and s["element"] in ("ancf-tp48", "skfem-bfs")]
+    if len(other) == 2:
+        a, b = ([r["error"] for r in s["runs"]] for s in other)
+        k = min(len(a), len(b))
+        np.testing.assert_allclose(a[:k], b[:k], rtol=1e-5)

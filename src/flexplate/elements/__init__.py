@@ -6,6 +6,7 @@ name           module              formulation
 dkt-spacar     ``dkt/spacar.py``   discrete Kirchhoff triangle, co-rotated (the paper's)
 dkt-batoz      ``dkt/batoz.py``    discrete Kirchhoff triangle with Batoz's shape functions
 ancf-tp        ``ancf/thin.py``    ANCF thin plate (Kirchhoff, slopes as coordinates)
+ancf-tp48      ``ancf/thin48.py``  conforming ANCF thin plate (bicubic Hermite, with the twist)
 ancf-fp        ``ancf/full.py``    ANCF fully parameterized plate (with thickness slopes)
 ancf-fp-nl     ``ancf/full.py``    ancf-fp with the nonlinear thickness strain
 =============  ==================  =====================================================

@@ -230,3 +230,33 @@ def extensible_rollup(M: float, EI: float, EA: float, L: float):
     rho = M / (EI * lam**3)
     theta = lam * rho * L
     return float(lam), float(theta), np.array([np.sin(theta), 1.0 - np.cos(theta)]) / rho
+
+
+def clamped_square_centre(nu: float = 0.3, degree: int = 25) -> float:
+    """Centre deflection of a clamped square under a uniform load, over ``p a^4 / D`` (Kirchhoff):
+    Rayleigh-Ritz with ``w = sum c_ij g_i(x) g_j(y)``, ``g_i = x^2 (1 - x)^2 P_i(2x - 1)`` (Legendre,
+    evaluated directly: well conditioned to high degree) on the unit square.
+
+    Converged to 1e-13 relative from degree 21 (0.00126531908755 at nu = 0.3; Timoshenko &
+    Woinowsky-Krieger's Table 35 gives 0.00126, Taylor & Govindjee (2004) 0.0012653191)."""
+    from numpy.polynomial import legendre as leg
+
+    xg, wg = leg.leggauss(degree + 12)
+    u, wq = (xg + 1) / 2, wg / 2
+    bub = (u**2 * (1 - u) ** 2, 2 * u - 6 * u**2 + 4 * u**3, 2 - 12 * u + 12 * u**2)  # the factor, d/dx, d2/dx2
+    eye = np.eye(degree + 1)
+    # P_i(2x - 1) and its x-derivatives (d/dx = 2 d/dxi)
+    P = [2.0**k * np.array([leg.legval(xg, leg.legder(eye[i], k) if k else eye[i]) for i in range(degree + 1)])
+         for k in range(3)]
+    V = (bub[0] * P[0], bub[1] * P[0] + bub[0] * P[1], bub[2] * P[0] + 2 * bub[1] * P[1] + bub[0] * P[2])
+
+    def inner(a, b):
+        return (V[a] * wq) @ V[b].T
+
+    A0, A1, A2, B = inner(0, 0), inner(1, 1), inner(2, 2), inner(2, 0)
+    K = (np.kron(A2, A0) + np.kron(A0, A2) + nu * (np.kron(B, B.T) + np.kron(B.T, B))
+         + 2 * (1 - nu) * np.kron(A1, A1))
+    load = V[0] @ wq
+    c = np.linalg.solve(K, np.kron(load, load))
+    centre = leg.legval(0.0, eye.T) / 16.0  # g_i(1/2) = (1/16) P_i(0)
+    return float(np.kron(centre, centre) @ c)
