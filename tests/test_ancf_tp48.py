@@ -368,3 +368,79 @@ def test_clamped_parallelogram_converges_at_fourth_order_to_its_ritz_solution():
     assert order.min() > 3.7 and errs[1].max() < 5e-4, (errs, order)
     tp = modal(Model(_skewed(16, shear=shear), "ancf-tp", SEC, "CCCC"), ModalSettings(n_modes=4)).omega
     assert (np.abs(tp**2 * SEC.material.rho * SEC.thickness / SEC.D / lam - 1) > 10 * errs[1]).all()
+
+
+# --- the analyses and the model files accept it ----------------------------------------------------
+MODEL_FILE = """
+element = "ancf-tp48"
+thickness = 0.01
+[geometry]
+type = "rectangle"
+nx = 4
+[material]
+E = 1.0e5
+nu = 0.3
+rho = 1.0
+[boundary]
+x0 = "C"
+[[load]]
+type = "gravity"
+[[analysis]]
+type = "modal"
+n_modes = 4
+output = ["json", "vtu"]
+[[analysis]]
+type = "static"
+output = ["json", "vtu"]
+[[analysis]]
+type = "dynamic"
+name = "swing"
+dt = 0.01
+t_end = 0.1
+scheme = "energy-momentum"
+output = ["json", "csv", "vtu"]
+"""
+
+
+def test_a_model_file_runs_modal_static_and_dynamics_and_writes_vtu(tmp_path, capsys):
+    """The cantilever's modes against the element's own modal analysis, its sag, a dynamic run
+    (energy-momentum) whose energy is the work of its load; VTU files of each."""
+    import json
+
+    meshio = pytest.importorskip("meshio")
+    from flexplate.cli import main
+
+    f = tmp_path / "plate.toml"
+    f.write_text(MODEL_FILE)
+    out = tmp_path / "out"
+    assert main(["run", str(f), "--out", str(out), "--quiet"]) == 0
+    doc = json.loads((out / "modal.json").read_text())
+    model = Model(rectangle_quads(4), "ancf-tp48", Section(Material(1.0e5, 0.3, 1.0), 0.01), "CFFF")
+    ref = modal(model, ModalSettings(n_modes=4)).omega
+    np.testing.assert_allclose([m["omega"] for m in doc["modes"]], ref, rtol=1e-9)
+    vtu = meshio.read(str(out / "modal.vtu"))
+    assert vtu.points.shape == (25, 3) and "mode_4" in vtu.point_data
+    static = json.loads((out / "static.json").read_text())
+    assert static["max_displacement"] > 0
+    swing = json.loads((out / "swing.json").read_text())
+    # the gravity load's work becomes kinetic and strain energy to round-off (energy-momentum scheme)
+    e = swing["energy"]
+    assert e["work"] > 0 and e["created_max"] < 1e-9, e
+    assert e["kinetic_final"] + e["strain_final"] == pytest.approx(e["work"], rel=1e-9)
+    assert len(list(out.glob("swing_*.vtu"))) == 11
+
+
+def test_nonlinear_cantilever_under_a_consistent_tip_load_agrees_with_ancf_tp():
+    """A strip 1 x 0.5 under a dead consistent tip line load of 1.5 D / b: a large deflection (tip
+    0.608 L); ancf-tp48 and ancf-tp on the same 8 x 4 mesh agree to 1.2e-4 L (measured; both
+    converge slowly here, the clamped-free corners being singular)."""
+    from flexplate.analysis.nonlinear import NewtonSettings, solve_static
+    from flexplate.loads import EdgeLoad
+
+    sec = Section(Material(1.0, 0.3, 1.0), 0.02)
+    tips = []
+    for el in ("ancf-tp48", "ancf-tp"):
+        model = Model(rectangle_quads(8, 4, 1.0, 0.5), el, sec, "CFFF", "full")
+        path = solve_static(model, [EdgeLoad("x1", force=(0.0, 0.0, 1.5 * sec.D / 0.5))], NewtonSettings(n_steps=4))
+        tips.append(model.kernel.node_translations(path.q)[model.mesh.node_set("x1"), 2].mean())
+    assert tips[0] > 0.6 and abs(tips[0] - tips[1]) < 3e-4, tips
