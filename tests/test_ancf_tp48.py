@@ -444,3 +444,34 @@ def test_nonlinear_cantilever_under_a_consistent_tip_load_agrees_with_ancf_tp():
         path = solve_static(model, [EdgeLoad("x1", force=(0.0, 0.0, 1.5 * sec.D / 0.5))], NewtonSettings(n_steps=4))
         tips.append(model.kernel.node_translations(path.q)[model.mesh.node_set("x1"), 2].mean())
     assert tips[0] > 0.6 and abs(tips[0] - tips[1]) < 3e-4, tips
+
+
+# --- follower pressure (all ANCF plates) -------------------------------------------------------------
+@pytest.mark.parametrize("name", ["ancf-tp48", "ancf-tp", "ancf-fp"])
+def test_follower_pressure_derivative_is_the_finite_difference_of_its_force(name, rng):
+    el = element_class(name)(from_arrays(PARALLELOGRAM, [[0, 1, 2, 3]]), SEC)
+    q = el.initial_coordinates() + 0.2 * rng.normal(size=el.n_dofs)
+    f, K = el.pressure_force(q, 2.5)
+    h = 1e-6
+    fd = np.column_stack([(el.pressure_force(q + h * d, 2.5)[0] - el.pressure_force(q - h * d, 2.5)[0])[0] / (2 * h)
+                          for d in np.eye(el.n_dofs)])
+    assert np.abs(fd - K[0]).max() < 1e-7 * np.abs(K).max()
+    # flat: p times the area along the normal, the resultant of a uniform load
+    f0, _ = el.pressure_force(el.initial_coordinates(), 2.5)
+    t = el.rigid_transform(el.initial_coordinates(), np.eye(3), np.array([0.0, 0.0, 1.0])) - el.initial_coordinates()
+    assert f0[0] @ t == pytest.approx(2.5 * 1.3 * 0.9, rel=1e-13)
+
+
+def test_linear_response_to_a_pressure_is_navier_s():
+    """About the flat state the follower pressure is a uniform load: the SSSS square's centre
+    deflection within 3e-6 of Navier's series at 16 x 16 (as under the equal weight)."""
+    from flexplate.loads import Pressure
+
+    model = Model(rectangle_quads(16), "ancf-tp48", SEC, "SSSS")
+    f, _ = evaluate_loads(model, [Pressure(-1.0)], model.q0)
+    fg, _ = evaluate_loads(model, [Gravity((0.0, 0.0, -1.0 / SEC.thickness))], model.q0)
+    np.testing.assert_allclose(f, fg, atol=1e-14)
+    u = linear_static(model, f)
+    centre = np.argmin(np.linalg.norm(model.mesh.nodes - 0.5, axis=1))
+    w = -u.reshape(-1, 12)[centre, 2] * SEC.D
+    assert w == pytest.approx(navier.centre_deflection(1.0, 1.0, 1.0), rel=3e-6)

@@ -230,8 +230,8 @@ def test_a_weld_on_an_element_without_rotations_or_slopes_is_refused():
 
 
 def test_capabilities_are_declared_and_an_element_without_one_is_refused_in_one_line():
-    """Rigid kinematics and loads are protocols: the built-in elements declare them (pressure
-    only the DKTs), the toy takes its rigid motions from the mixin, and an element without
+    """Rigid kinematics and loads are protocols: the built-in elements declare them (the toy
+    takes no pressure), the toy takes its rigid motions from the mixin, and an element without
     rigid kinematics (the toy's methods on a bare Element) is refused by the free-part check of
     a static solve with the protocol's name, not an AttributeError."""
     from flexplate.elements.base import Loadable, PressureLoads, RigidKinematics, capable
@@ -240,13 +240,14 @@ def test_capabilities_are_declared_and_an_element_without_one_is_refused_in_one_
 
     assert {"ancf-tp", "ancf-fp", "ancf-fp-nl", "dkt-spacar", "dkt-batoz", "toy-cst"} <= set(capable(RigidKinematics))
     assert set(capable(Loadable)) >= {"ancf-tp", "ancf-fp", "dkt-spacar", "dkt-batoz", "toy-cst"}
-    assert capable(PressureLoads) == ["dkt-batoz", "dkt-spacar"]
+    assert capable(PressureLoads) == ["ancf-fp", "ancf-fp-nl", "ancf-tp", "ancf-tp48", "dkt-batoz", "dkt-spacar"]
     plate = Model(rectangle_triangles(2, pattern="diamond"), "dkt-spacar", SEC, "CFFF")
     f, _ = evaluate_loads(plate, [Pressure(2.0)], plate.q0)
     assert abs(f.reshape(-1, 6)[:, 2].sum()) == pytest.approx(2.0, rel=1e-12)  # p times the 1 m^2 plate
-    quads = Model(rectangle_quads(2), "ancf-tp", SEC, "CFFF")
-    with pytest.raises(InputError, match=r"does not provide PressureLoads \(pressure loads\); allowed: .*dkt-spacar"):
-        evaluate_loads(quads, [Pressure(2.0)], quads.q0)
+    toy = Model(rectangle_triangles(2, pattern="diamond"), "toy-cst", SEC, "FFFF", "inplane")
+    with pytest.raises(InputError, match=r"'toy-cst' does not provide PressureLoads \(pressure loads\); allowed: "
+                                         r".*dkt-spacar"):
+        evaluate_loads(toy, [Pressure(2.0)], toy.q0)
 
     def init(self, mesh, section):  # the toy's arrays, on an Element without the mixin
         self.__dict__.update(ToyMembrane(mesh, section).__dict__)

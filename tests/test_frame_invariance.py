@@ -95,10 +95,8 @@ def test_linear_static_under_plate_and_global_loads(element):
 @pytest.mark.parametrize("element", ELEMENTS)
 def test_nonlinear_static_large_deflection(element):
     """A cantilever strip bent by an end load into a large deflection (a dead load in plate
-    axes, and, on the triangles, a follower pressure)."""
-    loads = [EdgeLoad("x1", force=(0.0, 0.0, 0.01))]
-    if element.startswith("dkt"):
-        loads.append(Pressure(0.005))
+    axes, and a follower pressure)."""
+    loads = [EdgeLoad("x1", force=(0.0, 0.0, 0.01)), Pressure(0.005)]
     for R in ROTATIONS[:2]:
         flat, placed = _pair(element, "CFFF", "full", R, nx=4, ny=1, a=1.0, b=0.25)
         s = NewtonSettings(n_steps=4)

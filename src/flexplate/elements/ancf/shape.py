@@ -492,6 +492,34 @@ class ANCFPlate(RigidMotionsFromTransform, Element):
         np.add.at(out, self.mesh.cells[cells], vec)
         return out.ravel()
 
+    #: Gauss points per direction of the follower pressure: ``N (r_x x r_y)`` has degree 8 per
+    #: direction on the bicubic field, integrated exactly by 5
+    pressure_gauss = 5
+
+    def pressure_force(self, q, p):
+        """``PressureLoads``: a follower pressure ``p`` [Pa] on the deformed midplane, along
+        ``n = r_x x r_y`` (``n dA_0`` is the deformed area element: ``p > 0`` pushes along the
+        normal of the counter-clockwise cells). Per cell ``f_a = int p N_a (r_x x r_y) dA_0`` and its
+        derivative ``df_a/de_b = int p N_a (-[r_y]x N_b,x + [r_x]x N_b,y) dA_0`` (not symmetric: a
+        follower load), for the midplane slots (the director's rows and columns zero)."""
+        from ...rotations import skew
+
+        pts, w = gauss_square(self.pressure_gauss)
+        N, G, _ = self.shape(pts, second=False)  # (n, P, A), (n, P, A, 2)
+        n, fs, S = self.mesh.n_cells, self.field_slots, self.slots
+        e = self._vectors(q).reshape(n, 4, S, 3)[:, :, :fs].reshape(n, 4 * fs, 3)
+        rx, ry = G[..., 0] @ e, G[..., 1] @ e  # (n, P, 3)
+        wt = p * w[None, :] * self.maps.detJ[:, None]
+        f = np.einsum("np,npa,npi->nai", wt, N, np.cross(rx, ry))
+        K = (np.einsum("np,npa,npb,npij->naibj", wt, N, G[..., 0], -skew(ry))
+             + np.einsum("np,npa,npb,npij->naibj", wt, N, G[..., 1], skew(rx)))
+        fo = np.zeros((n, 4, S, 3))
+        fo[:, :, :fs] = f.reshape(n, 4, fs, 3)
+        Ko = np.zeros((n, 4, S, 3, 4, S, 3))
+        Ko[:, :, :fs, :, :, :fs] = K.reshape(n, 4, fs, 3, 4, fs, 3)
+        k = 12 * S
+        return fo.reshape(n, k), Ko.reshape(n, k, k)
+
     def edge_trace(self, q, nodes, t):
         """The interpolated fields at points along a straight edge.
 
