@@ -98,9 +98,9 @@ def test_a_mesh_whose_cells_do_not_share_side_directions_is_refused_in_one_line(
     mesh = from_arrays(nodes, [[0, 1, 2, 3], [1, 4, 5, 2]])
     with pytest.raises(ElementMeshError, match=r"^element 'ancf-tp48' needs every cell's sides along .* cell 1 "
                                                r"\(nodes \[1, 4, 5, 2\]\) is not; use ancf-tp on this mesh$"):
-        Model(mesh, "ancf-tp48", SEC).kernel
+        _ = Model(mesh, "ancf-tp48", SEC).kernel
     assert issubclass(ElementMeshError, InputError)
-    Model(mesh, "ancf-tp", SEC).kernel  # the incomplete cubic has no twist slot: it runs
+    assert Model(mesh, "ancf-tp", SEC).kernel.n_dofs == 54  # the incomplete cubic has no twist slot: it runs
 
 
 def test_chunks_give_the_twist_the_same_meaning():

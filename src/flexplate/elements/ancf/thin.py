@@ -39,6 +39,7 @@ Mass Eq. (35): ``rho h int S^T S dA``, constant, exact by default (option
 from __future__ import annotations
 
 from functools import cached_property
+from typing import ClassVar
 
 import numpy as np
 
@@ -66,8 +67,8 @@ class ANCFThinPlate(ANCFPlate):
     name = "ancf-tp"
     aliases = ("ancftp",)
     slots = 3
-    dof_names = ("x", "y", "z", "x_x", "y_x", "z_x", "x_y", "y_y", "z_y")
-    spatial_vectors = ((0, 1, 2), (3, 4, 5), (6, 7, 8))
+    dof_names: ClassVar[tuple[str, ...]] = ("x", "y", "z", "x_x", "y_x", "z_x", "x_y", "y_y", "z_y")
+    spatial_vectors: ClassVar[tuple[tuple[int, int, int], ...]] = ((0, 1, 2), (3, 4, 5), (6, 7, 8))
     subproblems = {
         "transverse": (),
         "inplane": ("z", "z_x", "z_y"),
