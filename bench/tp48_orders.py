@@ -10,7 +10,11 @@ there, or is below 5 % of the largest, left out: near-cancellations, not rates).
 
     python bench/tp48_orders.py [--json bench/tp48_orders.json] [--docs]
 
-``--docs`` renders the block ``tp48-orders`` of docs/elements.md from the JSON;
+A large deflection (the clamped square, in plane too, under a dead uniform load
+``p a^4 / (D h) = 2000``: w = 1.31 h) on ancf-tp48's meshes n = 4 ... 32 and ancf-tp's 8 ... 64,
+with the CPU seconds of each nonlinear solve (block ``tp48-large``).
+
+``--docs`` renders the blocks ``tp48-orders`` and ``tp48-large`` of docs/elements.md from the JSON;
 tests/test_docs_figures.py checks the block and recomputes the coarsest meshes.
 """
 
@@ -62,6 +66,27 @@ def centre_deflection(element: str, bc: str, n: int) -> float:
     return float(-model.kernel.node_translations(u)[c, 2] * SECTION.D)
 
 
+#: the large deflection: the clamped square (in plane too, ``full``) under a dead uniform load
+#: ``p a^4 / (D h) = LOAD``: the centre deflection about 1.31 h, membrane action dominant
+LOAD = 2000.0
+LARGE = {"ancf-tp48": (4, 8, 16, 32), "ancf-tp": (8, 16, 32, 64)}
+
+
+def large_deflection(element: str, n: int) -> dict:
+    """The centre deflection over h of the clamped square under ``LOAD`` (8 load steps) and the CPU seconds."""
+    import time
+
+    from flexplate.analysis.nonlinear import NewtonSettings, solve_static
+
+    t0 = time.process_time()
+    model = Model(rectangle_quads(n), element, SECTION, "CCCC", "full")
+    p = LOAD * SECTION.D * SECTION.thickness
+    path = solve_static(model, [Gravity((0.0, 0.0, -p / SECTION.thickness))], NewtonSettings(n_steps=8))
+    c = int(np.argmin(np.linalg.norm(model.mesh.nodes - 0.5, axis=1)))
+    w = float(-model.kernel.node_translations(path.q)[c, 2] / SECTION.thickness)
+    return {"n": n, "free": model.n_free, "w_over_h": w, "cpu_s": time.process_time() - t0}
+
+
 def compute() -> dict:
     cases = []
     for bc, a, b in MODAL:
@@ -76,7 +101,24 @@ def compute() -> dict:
             w = [centre_deflection(el, bc, n) for n in LEVELS]
             cases.append({"kind": "static", "element": el, "bc": bc, "a": 1, "b": 1, "w": w, "reference": ref,
                           "errors": [[x / ref - 1] for x in w]})
-    return {"levels": list(LEVELS), "cases": cases}
+    large = {el: [large_deflection(el, n) for n in ns] for el, ns in LARGE.items()}
+    return {"levels": list(LEVELS), "cases": cases, "large": large}
+
+
+def render_large(data: dict) -> str:
+    """The large-deflection table: w/h per mesh, the change to the next mesh, the order of the
+    changes, and the limit of each element by Richardson's extrapolation of its last two changes."""
+    rows, limits = [], {}
+    for el, runs in data["large"].items():
+        w = np.array([r["w_over_h"] for r in runs])
+        d = np.abs(np.diff(w))
+        p = np.log2(d[-2] / d[-1])
+        limits[el] = w[-1] + (w[-1] - w[-2]) / (2**p - 1)
+        for r in runs:
+            rows.append([el, f"{r['n']} x {r['n']}", r["free"], f"{r['w_over_h']:.6f}", f"{r['cpu_s']:.2f}"])
+    out = table(["element", "mesh", "free coordinates", "w / h at the centre", "CPU s"], rows)
+    lim = ", ".join(f"{el} {v:.5f}" for el, v in limits.items())
+    return out + f"\n\nRichardson limits of the last three meshes: {lim}."
 
 
 def render(data: dict) -> str:
@@ -102,7 +144,9 @@ def main(argv=None) -> int:
         args.json.write_text(json.dumps(compute(), indent=1) + "\n")
     data = json.loads(args.json.read_text())
     render_block(ROOT / "docs" / "elements.md", "tp48-orders", render(data))
+    render_block(ROOT / "docs" / "elements.md", "tp48-large", render_large(data))
     print(render(data))
+    print(render_large(data))
     return 0
 
 

@@ -228,6 +228,7 @@ def test_the_tp48_orders_in_the_docs_are_the_benchmarks():
     tb = _bench("tp48_orders")
     data = json.loads((ROOT / "bench" / "tp48_orders.json").read_text())
     assert _block("elements.md", "tp48-orders") == tb.render(data)
+    assert _block("elements.md", "tp48-large") == tb.render_large(data)
 
 
 @pytest.mark.parametrize("element,bc,a,b", [("ancf-tp48", "CCCC", 1, 1), ("ancf-tp48", "SCSF", 2, 1),
@@ -241,6 +242,8 @@ def test_the_tp48_orders_benchmark_matches_the_code(element, bc, a, b):
         np.testing.assert_allclose(tb.frequencies(element, bc, a, b, n), rec["omega"][k], rtol=1e-9)
     (static,) = [c for c in data["cases"] if c["kind"] == "static" and (c["element"], c["bc"]) == ("ancf-tp48", "CCCC")]
     assert tb.centre_deflection("ancf-tp48", "CCCC", data["levels"][0]) == pytest.approx(static["w"][0], rel=1e-9)
+    first = data["large"]["ancf-tp48"][0]
+    assert tb.large_deflection("ancf-tp48", first["n"])["w_over_h"] == pytest.approx(first["w_over_h"], rel=1e-8)
 
 
 def _perf_section(name):
