@@ -334,3 +334,14 @@ def test_the_time_to_accuracy_benchmark_matches_the_code(element):
         a, b = ([r["error"] for r in s["runs"]] for s in other)
         k = min(len(a), len(b))
         np.testing.assert_allclose(a[:k], b[:k], rtol=1e-5)
+
+
+def test_the_hub_step_table_in_the_docs_is_the_benchmark():
+    """docs/performance.md, a plate on a spinning hub: the block is bench/hub_step.json's (CPU
+    times are not re-measured), for the 2940-coordinate strip of the issue."""
+    hs = _bench("hub_step")
+    data = json.loads((ROOT / "bench" / "hub_step.json").read_text())
+    assert _block("performance.md", "hub-step") == hs.block(data)
+    assert "nx = 48" in hs.model_text("dkt-batoz", 1.0, "full") and "ny = 9" in hs.model_text("dkt-batoz", 1.0, "full")
+    assert {(r["element"], r["newton"]) for r in data["runs"]} == {(e, n) for e in ("dkt-batoz", "dkt-spacar")
+                                                                     for n in ("full", "modified")}
