@@ -41,17 +41,22 @@ def _states(el, rng):
     return {"perturbed": small, "rotated": big}
 
 
-@pytest.mark.parametrize("curvature", ["eq39", "unit-normal"])
-@pytest.mark.parametrize("gauss", [None, 3])
-def test_ancf_tp_compiled_kernel_equals_the_numpy_kernel(monkeypatch, curvature, gauss):
-    mesh = rectangle_quads(4, 3, 1.0, 0.7)
-    el = ANCFThinPlate(mesh, SEC, gauss=gauss, curvature=curvature)
-    for name, q in _states(el, np.random.default_rng(7)).items():
+def _assert_kernels_equal(el, monkeypatch, seed):
+    """Compiled = NumPy (energy, force, tangent) at the states of ``_states``; the force-only
+    call gives the same energy and force bit for bit."""
+    for name, q in _states(el, np.random.default_rng(seed)).items():
         (W0, f0, K0), (W1, f1, K1) = _both(el, q, monkeypatch)
         for what, a, b in (("energy", W0, W1), ("force", f0, f1), ("tangent", K0, K1)):
             assert _rel(a, b) < 1e-12, (name, what, _rel(a, b))
         (W2, f2, K2) = el._kernel(q, want_tangent=False)
         assert K2 is None and np.array_equal(W2, W1) and np.array_equal(f2, f1)
+
+
+@pytest.mark.parametrize("curvature", ["eq39", "unit-normal"])
+@pytest.mark.parametrize("gauss", [None, 3])
+def test_ancf_tp_compiled_kernel_equals_the_numpy_kernel(monkeypatch, curvature, gauss):
+    _assert_kernels_equal(ANCFThinPlate(rectangle_quads(4, 3, 1.0, 0.7), SEC, gauss=gauss, curvature=curvature),
+                          monkeypatch, 7)
 
 
 @pytest.mark.parametrize("element", ["ancf-fp", "ancf-fp-nl"])
@@ -62,12 +67,7 @@ def test_ancf_fp_compiled_kernel_equals_the_numpy_kernel(monkeypatch, element, g
     from flexplate.elements.base import element_class
 
     el = element_class(element)(rectangle_quads(4, 3, 1.0, 0.7), SEC, gauss=gauss)
-    for name, q in _states(el, np.random.default_rng(11)).items():
-        (W0, f0, K0), (W1, f1, K1) = _both(el, q, monkeypatch)
-        for what, a, b in (("energy", W0, W1), ("force", f0, f1), ("tangent", K0, K1)):
-            assert _rel(a, b) < 1e-12, (name, what, _rel(a, b))
-        (W2, f2, K2) = el._kernel(q, want_tangent=False)
-        assert K2 is None and np.array_equal(W2, W1) and np.array_equal(f2, f1)
+    _assert_kernels_equal(el, monkeypatch, 11)
     Q = Rotation.from_rotvec((0.3, -1.2, 2.0)).as_matrix()
     W, f, _ = el._kernel(el.rigid_transform(el.initial_coordinates(), Q, (1.0, 2.0, 3.0)))
     K0 = el._kernel(el.initial_coordinates())[2]

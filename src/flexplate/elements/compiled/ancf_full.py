@@ -22,19 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-
-@njit(cache=True, fastmath=False, error_model="numpy")
-def _point_fields(Ph, ec, X):
-    """``X[a, i] = sum_b Ph[a, b] ec[b, i]`` (3 x 3): the rows r_x, r_y, r_z at the point."""
-    A = Ph.shape[1]
-    for a in range(3):
-        x0 = x1 = x2 = 0.0
-        for b in range(A):
-            v = Ph[a, b]
-            x0 += v * ec[b, 0]
-            x1 += v * ec[b, 1]
-            x2 += v * ec[b, 2]
-        X[a, 0], X[a, 1], X[a, 2] = x0, x1, x2
+from .ancf_thin import _fields
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -144,7 +132,7 @@ def _cell(Phc, ec, wts, D, want_tangent, fc, Kc, X, eps, s, S, g, B, C, Gs, T):
     for q in range(P):
         Ph = Phc[q]
         wt = wts[q]
-        _point_fields(Ph, ec, X)
+        _fields(Ph, ec, X)  # X = Ph ec: the rows r_x, r_y, r_z at the point
         _stress(X, D, eps, s, S)
         acc = 0.0
         for m in range(6):
