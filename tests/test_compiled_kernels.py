@@ -154,3 +154,29 @@ def test_strain_energy_after_a_force_evaluation_is_that_states():
     q[0] += 1e-3  # the caller's array changed in place after the evaluation
     assert np.array_equal(el.strain_energy(q), el._kernel(q, False)[0])
     assert not np.array_equal(el.strain_energy(q), fresh_a)
+
+
+@pytest.mark.parametrize("element,pattern", [("ancf-tp", None), ("dkt-spacar", "/"), ("dkt-batoz", "diamond")])
+def test_a_uniform_modal_analysis_does_not_load_numba(element, pattern):
+    """The reference state of a uniform mesh is one cell per translation class (one for quads, two
+    to four for the triangle patterns), evaluated by NumPy (``compiled.few_cells``): a one-shot
+    modal analysis, and `flexplate reproduce`, neither load nor compile the kernels; the
+    frequencies are those of the compiled path."""
+    import subprocess
+    import sys
+
+    mesh = "rectangle_quads(6)" if pattern is None else f"rectangle_triangles(6, pattern={pattern!r})"
+    code = ("import sys\nfrom flexplate.material import Material, Section\n"
+            "from flexplate.mesh import rectangle_quads, rectangle_triangles\nfrom flexplate.model import Model\n"
+            "from flexplate.analysis.modal import modal, ModalSettings\n"
+            f"m = Model({mesh}, {element!r}, Section(Material(1.0, 0.3, 1.0), 0.01), 'CCCC', 'transverse', "
+            "congruent_cells={congruent})\n"
+            "print(repr(list(modal(m, ModalSettings(3)).omega)), 'numba' in sys.modules)\n")
+    out = {}
+    for congruent in (True, False):
+        r = subprocess.run([sys.executable, "-c", code.format(congruent=congruent)], capture_output=True, text=True,
+                           check=True, env={**__import__("os").environ, "FLEXPLATE_KERNELS": "auto"})
+        omega, loaded = r.stdout.strip().rsplit(" ", 1)
+        out[congruent] = (np.array(eval(omega)), loaded == "True")
+    assert out[True][1] is False and out[False][1] is True  # cell by cell, 72 cells, runs compiled
+    np.testing.assert_allclose(out[True][0], out[False][0], rtol=1e-10)

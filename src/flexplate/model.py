@@ -419,7 +419,10 @@ class Model:
             if now is not None and not (isinstance(now, np.ndarray) and np.array_equal(now, np.broadcast_to(
                     ref[:1], now.shape))):
                 return None
-        parts = self._assemble_parts(el, el.initial_coordinates(), what)
+        from .elements import compiled
+
+        with compiled.few_cells():
+            parts = self._assemble_parts(el, el.initial_coordinates(), what)
         if asm is not self.assembler and self.rotated:
             parts = self._to_plate_axes(parts)
         acc = self._assemble_all(asm, None, None, what, None, None)

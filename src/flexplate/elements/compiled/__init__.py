@@ -13,6 +13,7 @@ a platform without its wheels still runs). The compiled functions are cached on 
 
 from __future__ import annotations
 
+import contextlib
 import os
 from functools import cache
 
@@ -26,14 +27,30 @@ CHOICES = ("auto", "compiled", "numpy")
 MIN_CELLS = 2
 
 
+_FEW = {"depth": 0}
+
+
+@contextlib.contextmanager
+def few_cells():
+    """Within: ``auto`` runs the NumPy kernels whatever the cell count. For the evaluations of a
+    handful of cells once (the reference state of a uniform mesh: one cell per translation class,
+    two to four for triangles), where loading Numba and its cached kernels (0.3-1 s a process, or
+    compiling them on a fresh install) costs more than it saves."""
+    _FEW["depth"] += 1
+    try:
+        yield
+    finally:
+        _FEW["depth"] -= 1
+
+
 def enabled(n_cells: int | None = None) -> bool:
     """True when a kernel call over ``n_cells`` cells runs compiled: ``FLEXPLATE_KERNELS`` is
-    ``compiled``, or ``auto`` (the default) and the call has at least ``MIN_CELLS`` cells (or
-    ``n_cells`` is None); and Numba imports."""
+    ``compiled``, or ``auto`` (the default), the call has at least ``MIN_CELLS`` cells (or
+    ``n_cells`` is None) and is not inside :func:`few_cells`; and Numba imports."""
     choice = os.environ.get("FLEXPLATE_KERNELS", "auto").strip().lower() or "auto"
     if choice not in CHOICES:
         raise InputError(f"FLEXPLATE_KERNELS = {choice!r} is not allowed; allowed: {', '.join(CHOICES)}")
-    if choice == "numpy" or (choice == "auto" and n_cells is not None and n_cells < MIN_CELLS):
+    if choice == "numpy" or (choice == "auto" and (_FEW["depth"] or (n_cells is not None and n_cells < MIN_CELLS))):
         return False
     return _numba_imports()
 
