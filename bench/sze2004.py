@@ -16,10 +16,13 @@ import time
 
 from _common import IMG, ROOT, machine
 
-CASES = [("slit-plate", "dkt-batoz", 10), ("slit-plate", "dkt-spacar", 10), ("slit-plate", "dkt-batoz", 5),
-         ("sze-shear", "dkt-batoz", 16), ("sze-shear", "dkt-spacar", 16), ("sze-shear", "ancf-tp", 16),
-         ("sze-shear", "ancf-fp", 16), ("sze-rollup", "dkt-batoz", 64), ("sze-rollup", "dkt-batoz", 128),
-         ("sze-rollup", "dkt-spacar", 128), ("sze-rollup", "ancf-tp", 64)]
+FULL = {"levels": False, "n_steps": 10}
+CASES = [("slit-plate", "dkt-batoz", 10, {}), ("slit-plate", "dkt-spacar", 10, {}), ("slit-plate", "dkt-batoz", 5, {}),
+         ("slit-plate", "dkt-batoz", 10, FULL), ("slit-plate", "dkt-batoz", 10, {**FULL, "line_search": False}),
+         ("slit-plate", "dkt-batoz", 10, {**FULL, "n_steps": 5, "line_search": False}),
+         ("sze-shear", "dkt-batoz", 16, {}), ("sze-shear", "dkt-spacar", 16, {}), ("sze-shear", "ancf-tp", 16, {}),
+         ("sze-shear", "ancf-fp", 16, {}), ("sze-rollup", "dkt-batoz", 64, {}), ("sze-rollup", "dkt-batoz", 128, {}),
+         ("sze-rollup", "dkt-spacar", 128, {}), ("sze-rollup", "ancf-tp", 64, {})]
 JSON = ROOT / "bench" / "sze2004.json"
 
 
@@ -27,12 +30,12 @@ def run_all() -> list:
     from flexplate.examples import registry
 
     reg, out = registry(), []
-    for name, el, mesh in CASES:
+    for name, el, mesh, opts in CASES:
         t = time.process_time()
-        res = reg[name].run(element=el, mesh=mesh)
+        res = reg[name].run(element=el, mesh=mesh, **opts)
         cpu = time.process_time() - t
-        out.append({"name": name, "element": el, "mesh": mesh, "cpu_s": round(cpu, 2), "checks": res["checks"],
-                    "series": res["series"]})
+        out.append({"name": name, "element": el, "mesh": mesh, "options": opts, "cpu_s": round(cpu, 2),
+                    "checks": res["checks"], "series": res["series"]})
         print(name, el, mesh, f"{cpu:.1f} s", [f"{c['measured']:.4g}" for c in res["checks"]], flush=True)
     return out
 
@@ -43,11 +46,13 @@ def _fmt(c) -> str:
 
 def table(runs: list) -> str:
     """The markdown table of docs/benchmarks.md: accuracy against CPU seconds per case."""
-    rows = ["| benchmark | element | mesh | CPU s | accuracy (each check: measured; tolerance in the example) |",
-            "|---|---|---|---|---|"]
+    rows = ["| benchmark | element | mesh | options | increments | CPU s | accuracy (each check: measured) |",
+            "|---|---|---|---|---|---|---|"]
     for r in runs:
         acc = "; ".join(f"{c['what']}: {_fmt(c)}" for c in r["checks"])
-        rows.append(f"| {r['name']} | {r['element']} | {r['mesh']} | {r['cpu_s']:.1f} | {acc} |")
+        opts = ", ".join(f"{k} = {v}" for k, v in r["options"].items()) or "default"
+        n = len(r["series"]["load_factor"]) - 1 if r["name"] != "sze-shear" else len(r["series"]["load_factor"])
+        rows.append(f"| {r['name']} | {r['element']} | {r['mesh']} | {opts} | {n} | {r['cpu_s']:.1f} | {acc} |")
     return "\n".join(rows)
 
 
@@ -65,7 +70,7 @@ def plots(runs: list) -> None:
     ax.plot(T[:, 1], T[:, 0], "ko", mfc="none", label="Sze Table 4a, $W_A$")
     ax.plot(T[:, 2], T[:, 0], "ks", mfc="none", label="Sze Table 4a, $W_B$")
     for r in runs:
-        if r["name"] == "slit-plate" and r["mesh"] == 10:
+        if r["name"] == "slit-plate" and r["mesh"] == 10 and not r["options"]:
             s = r["series"]
             ax.plot(s["W_A"], s["load_factor"], "-", label=f"{r['element']} 10x80, $W_A$")
             ax.plot(s["W_B"], s["load_factor"], "--", label=f"{r['element']} 10x80, $W_B$")

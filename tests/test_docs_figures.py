@@ -224,12 +224,12 @@ def test_the_flying_plate_in_the_docs_is_the_benchmark():
     assert (ROOT / "docs" / "img" / "flying_plate.png").stat().st_size > 10_000
 
 
-def _sze_rerun(name, element, mesh):
+def _sze_rerun(name, element, mesh, **opts):
     from flexplate.examples import registry
 
     runs = json.loads((ROOT / "bench" / "sze2004.json").read_text())["runs"]
-    want, = [r for r in runs if (r["name"], r["element"], r["mesh"]) == (name, element, mesh)]
-    got = registry()[name].run(element=element, mesh=mesh)["checks"]
+    want, = [r for r in runs if (r["name"], r["element"], r["mesh"], r["options"]) == (name, element, mesh, opts)]
+    got = registry()[name].run(element=element, mesh=mesh, **opts)["checks"]
     assert [c["what"] for c in got] == [c["what"] for c in want["checks"]]
     for g, w in zip(got, want["checks"], strict=True):
         assert g["measured"] == pytest.approx(w["measured"], rel=1e-6, abs=1e-12), (name, element, g["what"])
@@ -242,7 +242,7 @@ def test_the_sze_benchmarks_in_the_docs_are_the_benchmark():
     sz = _bench("sze2004")
     data = json.loads((ROOT / "bench" / "sze2004.json").read_text())
     assert _block("benchmarks.md", "sze") == sz.table(data["runs"])
-    assert {(r["name"], r["element"], r["mesh"]) for r in data["runs"]} == set(sz.CASES)
+    assert [(r["name"], r["element"], r["mesh"], r["options"]) for r in data["runs"]] == list(sz.CASES)
     for img in ("sze_slit_plate", "sze_shear", "sze_rollup"):
         assert (ROOT / "docs" / "img" / f"{img}.png").is_file()
     _sze_rerun("sze-shear", "dkt-batoz", 16)
@@ -250,6 +250,8 @@ def test_the_sze_benchmarks_in_the_docs_are_the_benchmark():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name,element,mesh", [("slit-plate", "dkt-batoz", 10), ("sze-rollup", "dkt-batoz", 128)])
-def test_the_slower_sze_benchmarks_match_the_code(name, element, mesh):
-    _sze_rerun(name, element, mesh)
+@pytest.mark.parametrize("name,element,mesh,opts", [("slit-plate", "dkt-batoz", 10, {}),
+                                                     ("slit-plate", "dkt-batoz", 10, {"levels": False, "n_steps": 10}),
+                                                     ("sze-rollup", "dkt-batoz", 128, {})])
+def test_the_slower_sze_benchmarks_match_the_code(name, element, mesh, opts):
+    _sze_rerun(name, element, mesh, **opts)

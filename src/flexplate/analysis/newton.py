@@ -38,7 +38,8 @@ class NewtonSettings:
     max_cuts : int
         Halvings of an increment before giving up.
     line_search : bool
-        Backtrack on ``|r|`` when a full Newton step increases it.
+        An increment that fails with full Newton steps is tried again with a line search on
+        the energy slope (``_line_search``) before it is cut.
     arc_length : bool
         Follow the path by arc length (limit points) instead of load control.
     arc_length_radius : float or None
@@ -192,8 +193,9 @@ def _line_search(prob: Problem, q, du, r, lam, max_evals: int = 6) -> float:
     return a
 
 
-def _newton(prob: Problem, q, lam, s: NewtonSettings, ref):
-    """Newton at fixed load factor; returns (q, history) or (None, history)."""
+def _newton(prob: Problem, q, lam, s: NewtonSettings, ref, line_search: bool = False):
+    """Newton at fixed load factor (with the slope line search when ``line_search``); returns
+    (q, history) or (None, history)."""
     hist: list[float] = []
     energy: list[float] = []
     steps: list[float] = []
@@ -217,7 +219,7 @@ def _newton(prob: Problem, q, lam, s: NewtonSettings, ref):
             # at the round-off floor of the residual: positions carry ~1e-16 |X|,
             # so tiny loads cannot reach a relative residual of tol
             return prob.update(q, du), (hist, energy, steps)
-        alpha = _line_search(prob, q, du, r, lam) if s.line_search else 1.0
+        alpha = _line_search(prob, q, du, r, lam) if line_search else 1.0
         q = prob.update(q, alpha * du)
     r, _, _ = prob.residual_and_tangent(q, lam, tangent=False)
     hist.append(np.linalg.norm(r) / ref)
@@ -252,6 +254,12 @@ def _load_control(prob: Problem, q, settings: NewtonSettings, ref, path: StaticP
             k = step / secant[1]
             start = q + k * secant[0]
         qn, hist = _newton(prob, start, lam + step, settings, ref)
+        if qn is None and settings.line_search:
+            # full Newton steps first, the line search as the fallback of a failed increment: on
+            # the slit annular plate the line search on every iteration tripled the run (the
+            # energy minimum along an overshooting step is a short step, and Newton on a
+            # stiffening plate recovers from the overshoot in fewer iterations: 31 s against 11 s)
+            qn, hist = _newton(prob, start, lam + step, settings, ref, line_search=True)
         if qn is None:
             cuts += 1
             if cuts > settings.max_cuts:

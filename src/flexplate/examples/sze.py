@@ -62,10 +62,12 @@ def _deviation(got, table):
     return float(np.max(np.abs(got - table) / np.abs(table)))
 
 
-def slit_plate(element: str = "dkt-batoz", mesh: int = 10, progress=None) -> dict:
+def slit_plate(element: str = "dkt-batoz", mesh: int = 10, progress=None, levels: bool = True, n_steps: int = 20,
+               line_search: bool = True) -> dict:
     """Sze's slit annular plate (Table 4a) on ``mesh x 8 mesh`` cells, the path stopped at every
     tabulated load level (default Newton settings otherwise: line search on the energy slope,
-    the rotation-carrying secant predictor)."""
+    the rotation-carrying secant predictor). ``levels = False``: no stops, the full load only
+    (the table's end values checked), in ``n_steps`` increments."""
     from .. import meshgen
     from ..analysis.nonlinear import NewtonSettings, solve_static
     from ..loads import EdgeLoad
@@ -76,14 +78,16 @@ def slit_plate(element: str = "dkt-batoz", mesh: int = 10, progress=None) -> dic
     m = meshgen.slit_annulus(mesh, 8 * mesh, p["R_i"], p["R_o"])
     sec = Section(Material(p["E"], p["nu"], 1.0), p["h"])
     model = Model(m, element, sec, bc="FFFF", subproblem="full", node_set_bcs={"slit_start": "C"})
-    levels = ref.TABLE_4A[:, 0]
+    table = ref.TABLE_4A if levels else ref.TABLE_4A[-1:]
+    levels_ = table[:, 0]
     path = solve_static(model, [EdgeLoad("slit_end", force=(0.0, 0.0, p["P_max"]))],
-                        NewtonSettings(n_steps=20, stops=tuple(levels[:-1])), progress=_lam(progress))
+                        NewtonSettings(n_steps=n_steps, stops=tuple(levels_[:-1]), line_search=line_search),
+                        progress=_lam(progress))
     lam = np.array(path.load_factors)
     face = m.node_set("slit_end")
     A, B = face[0], face[-1]
     W = np.array([model.kernel.node_translations(q)[[A, B], 2] for q in path.states])
-    at = [int(np.argmin(np.abs(lam - v))) for v in levels]
+    at = [int(np.argmin(np.abs(lam - v))) for v in levels_]
     got = W[at]
     # measured (mesh 10, the paper's 10 x 80): W_A 3.7 %, W_B 3.0 % low at P_max; the triangulated
     # polar grid converges from below (mesh 4: 19 %); the issue's goal of 0.5 % is not reached
@@ -91,10 +95,14 @@ def slit_plate(element: str = "dkt-batoz", mesh: int = 10, progress=None) -> dic
     checks = [
         check("W_A at P_max (Table 4a: 13.891)", got[-1, 0], ref.TABLE_4A[-1, 1], tol, relative=True),
         check("W_B at P_max (Table 4a: 17.528)", got[-1, 1], ref.TABLE_4A[-1, 2], tol, relative=True),
-        check("largest relative deviation from Table 4a over its 23 load levels", _deviation(got, ref.TABLE_4A[:, 1:]),
-              0.0, 2 * tol),
-        check("load factors of the path hit every tabulated level", float(np.max(np.abs(lam[at] - levels))), 0.0, 1e-12),
     ]
+    if levels:
+        checks += [
+            check("largest relative deviation from Table 4a over its 23 load levels", _deviation(got, table[:, 1:]),
+                  0.0, 2 * tol),
+            check("load factors of the path hit every tabulated level", float(np.max(np.abs(lam[at] - levels_))), 0.0,
+                  1e-12),
+        ]
     return {"name": "slit-plate", "element": model.kernel.name, "mesh": {"n_radial": mesh, "n_theta": 8 * mesh},
             "checks": checks,
             "series": {"load_factor": lam.tolist(), "W_A": W[:, 0].tolist(), "W_B": W[:, 1].tolist(),
