@@ -174,6 +174,7 @@ def rollup2(element: str = "dkt-batoz", mesh: int = 128, turns: float = 2.0, pro
     U1, W1 = ref.rollup_tip(ref.TABLE_3A_S4R[:, 0], p["L"], 1.0)
     checks = [
         check(f"tip distance from the circle at M = {turns:g} M_max, over L", err[-1], 0.0, 1e-3),
+        *_rotation_checks(model, path, lam, turns, edge),
         check("largest tip distance from the circle along the path, over L", err.max(), 0.0, 2e-3),
         check("turns rolled (the path's last load factor times the turns)", lam[-1] * turns, turns, 0.05 * turns,
               at_least=True),
@@ -184,6 +185,27 @@ def rollup2(element: str = "dkt-batoz", mesh: int = 128, turns: float = 2.0, pro
             "checks": checks,
             "series": {"load_factor": lam.tolist(), "U": (-tips[:, 0]).tolist(), "W": tips[:, 2].tolist(),
                        "exact_U": U.tolist(), "exact_W": W.tolist(), "first_turn": one.tolist()}}
+
+
+def _rotation_checks(model, path, lam, turns, edge) -> list:
+    """Elements with nodal frames: the rotation of one increment stays far below 2 pi (the frames
+    are re-based after every increment, so the rotation-vector map is never near its singularity),
+    and the tip's rotation summed over the increments is the circle's ``2 pi turns lam``."""
+    from ..elements.base import NodeRotations
+    from ..rotations import logmap
+
+    if not isinstance(model.kernel, NodeRotations):
+        return []
+    F = np.asarray(path.frames)  # (k, n_nodes, 3, 3) after each increment
+    inc = np.linalg.norm(logmap(np.einsum("knji,knjl->knil", F[:-1], F[1:]).reshape(-1, 3, 3)), axis=-1)
+    inc = inc.reshape(len(F) - 1, -1)
+    tip = float(inc[:, edge].mean(axis=1).sum())
+    # a smooth path sums to 1.00-1.01 (the curvature's own 0.3-0.8 %, docs/benchmarks.md); a node
+    # whose triad jumps within one arc-length increment to the other root of e_z . l (the bending
+    # strains see sin of the angle between a normal and an edge) sums to 1.1-1.3
+    return [check("largest rotation of a node in one increment [rad] (below pi)", float(inc.max()), 0.0, np.pi),
+            check("tip rotation summed over the increments, over 2 pi turns lam", tip / (2 * np.pi * turns * lam[-1]),
+                  1.0, 2e-2, relative=True)]
 
 
 EXAMPLES = (
