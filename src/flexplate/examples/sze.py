@@ -62,10 +62,12 @@ def _deviation(got, table):
     return float(np.max(np.abs(got - table) / np.abs(table)))
 
 
-def slit_plate(element: str = "dkt-batoz", mesh: int = 10, progress=None) -> dict:
+def slit_plate(element: str = "dkt-batoz", mesh: int = 10, progress=None, levels: bool = True, n_steps: int = 20,
+               line_search: bool = True) -> dict:
     """Sze's slit annular plate (Table 4a) on ``mesh x 8 mesh`` cells, the path stopped at every
     tabulated load level (default Newton settings otherwise: line search on the energy slope,
-    the rotation-carrying secant predictor)."""
+    the rotation-carrying secant predictor). ``levels = False``: no stops, the full load only
+    (the table's end values checked), in ``n_steps`` increments."""
     from .. import meshgen
     from ..analysis.nonlinear import NewtonSettings, solve_static
     from ..loads import EdgeLoad
@@ -76,14 +78,16 @@ def slit_plate(element: str = "dkt-batoz", mesh: int = 10, progress=None) -> dic
     m = meshgen.slit_annulus(mesh, 8 * mesh, p["R_i"], p["R_o"])
     sec = Section(Material(p["E"], p["nu"], 1.0), p["h"])
     model = Model(m, element, sec, bc="FFFF", subproblem="full", node_set_bcs={"slit_start": "C"})
-    levels = ref.TABLE_4A[:, 0]
+    table = ref.TABLE_4A if levels else ref.TABLE_4A[-1:]
+    levels_ = table[:, 0]
     path = solve_static(model, [EdgeLoad("slit_end", force=(0.0, 0.0, p["P_max"]))],
-                        NewtonSettings(n_steps=20, stops=tuple(levels[:-1])), progress=_lam(progress))
+                        NewtonSettings(n_steps=n_steps, stops=tuple(levels_[:-1]), line_search=line_search),
+                        progress=_lam(progress))
     lam = np.array(path.load_factors)
     face = m.node_set("slit_end")
     A, B = face[0], face[-1]
     W = np.array([model.kernel.node_translations(q)[[A, B], 2] for q in path.states])
-    at = [int(np.argmin(np.abs(lam - v))) for v in levels]
+    at = [int(np.argmin(np.abs(lam - v))) for v in levels_]
     got = W[at]
     # measured (mesh 10, the paper's 10 x 80): W_A 3.7 %, W_B 3.0 % low at P_max; the triangulated
     # polar grid converges from below (mesh 4: 19 %); the issue's goal of 0.5 % is not reached
@@ -91,10 +95,14 @@ def slit_plate(element: str = "dkt-batoz", mesh: int = 10, progress=None) -> dic
     checks = [
         check("W_A at P_max (Table 4a: 13.891)", got[-1, 0], ref.TABLE_4A[-1, 1], tol, relative=True),
         check("W_B at P_max (Table 4a: 17.528)", got[-1, 1], ref.TABLE_4A[-1, 2], tol, relative=True),
-        check("largest relative deviation from Table 4a over its 23 load levels", _deviation(got, ref.TABLE_4A[:, 1:]),
-              0.0, 2 * tol),
-        check("load factors of the path hit every tabulated level", float(np.max(np.abs(lam[at] - levels))), 0.0, 1e-12),
     ]
+    if levels:
+        checks += [
+            check("largest relative deviation from Table 4a over its 23 load levels", _deviation(got, table[:, 1:]),
+                  0.0, 2 * tol),
+            check("load factors of the path hit every tabulated level", float(np.max(np.abs(lam[at] - levels_))), 0.0,
+                  1e-12),
+        ]
     return {"name": "slit-plate", "element": model.kernel.name, "mesh": {"n_radial": mesh, "n_theta": 8 * mesh},
             "checks": checks,
             "series": {"load_factor": lam.tolist(), "W_A": W[:, 0].tolist(), "W_B": W[:, 1].tolist(),
@@ -166,6 +174,7 @@ def rollup2(element: str = "dkt-batoz", mesh: int = 128, turns: float = 2.0, pro
     U1, W1 = ref.rollup_tip(ref.TABLE_3A_S4R[:, 0], p["L"], 1.0)
     checks = [
         check(f"tip distance from the circle at M = {turns:g} M_max, over L", err[-1], 0.0, 1e-3),
+        *_rotation_checks(model, path, lam, turns, edge),
         check("largest tip distance from the circle along the path, over L", err.max(), 0.0, 2e-3),
         check("turns rolled (the path's last load factor times the turns)", lam[-1] * turns, turns, 0.05 * turns,
               at_least=True),
@@ -176,6 +185,27 @@ def rollup2(element: str = "dkt-batoz", mesh: int = 128, turns: float = 2.0, pro
             "checks": checks,
             "series": {"load_factor": lam.tolist(), "U": (-tips[:, 0]).tolist(), "W": tips[:, 2].tolist(),
                        "exact_U": U.tolist(), "exact_W": W.tolist(), "first_turn": one.tolist()}}
+
+
+def _rotation_checks(model, path, lam, turns, edge) -> list:
+    """Elements with nodal frames: the rotation of one increment stays far below 2 pi (the frames
+    are re-based after every increment, so the rotation-vector map is never near its singularity),
+    and the tip's rotation summed over the increments is the circle's ``2 pi turns lam``."""
+    from ..elements.base import NodeRotations
+    from ..rotations import logmap
+
+    if not isinstance(model.kernel, NodeRotations):
+        return []
+    F = np.asarray(path.frames)  # (k, n_nodes, 3, 3) after each increment
+    inc = np.linalg.norm(logmap(np.einsum("knji,knjl->knil", F[:-1], F[1:]).reshape(-1, 3, 3)), axis=-1)
+    inc = inc.reshape(len(F) - 1, -1)
+    tip = float(inc[:, edge].mean(axis=1).sum())
+    # a smooth path sums to 1.00-1.01 (the curvature's own 0.3-0.8 %, docs/benchmarks.md); a node
+    # whose triad jumps within one arc-length increment to the other root of e_z . l (the bending
+    # strains see sin of the angle between a normal and an edge) sums to 1.1-1.3
+    return [check("largest rotation of a node in one increment [rad] (below pi)", float(inc.max()), 0.0, np.pi),
+            check("tip rotation summed over the increments, over 2 pi turns lam", tip / (2 * np.pi * turns * lam[-1]),
+                  1.0, 2e-2, relative=True)]
 
 
 EXAMPLES = (
