@@ -180,3 +180,19 @@ def test_a_uniform_modal_analysis_does_not_load_numba(element, pattern):
         out[congruent] = (np.array(eval(omega)), loaded == "True")
     assert out[True][1] is False and out[False][1] is True  # cell by cell, 72 cells, runs compiled
     np.testing.assert_allclose(out[True][0], out[False][0], rtol=1e-10)
+
+
+@pytest.mark.slow
+def test_reproduce_neither_loads_nor_compiles_the_kernels(tmp_path):
+    """`flexplate reproduce` evaluates small meshes at their reference state (and the HOTINT
+    emulation's finite differences about it) once per table: by NumPy, so that a fresh install's
+    main job does not compile the kernels (Tables 1 and 2 are the ancf-fp ones)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom flexplate.cli import main\n"
+            f"rc = main(['reproduce', '--quick', '--tables', '1,2', '--out', {str(tmp_path / 'r')!r}])\n"
+            "print(rc, 'numba' in sys.modules)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                       env={**__import__("os").environ, "FLEXPLATE_KERNELS": "auto"})
+    assert r.stdout.strip().splitlines()[-1] == "0 False"

@@ -19,6 +19,7 @@ of the basis ``Model.reduction`` (``flexplate.reduction``).
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import cast
@@ -50,6 +51,12 @@ def parse_bc(bc: str) -> dict[str, str]:
             "mirror-symmetry edge) for the edges x=0, y=0, x=a, y=b, e.g. 'FFFF', 'SSSS', 'CCCC'"
         )
     return dict(zip(EDGE_NAMES, bc.upper()))
+
+
+#: at the reference state (``q`` None: a linear analysis) a mesh of at most this many cells whose
+#: cells are not translates of few classes is evaluated by the NumPy kernels: once per analysis,
+#: about 16-60 us a cell, against loading Numba's cached kernels (0.3-1 s a process)
+REFERENCE_NUMPY_CELLS = 256
 
 
 @dataclass(frozen=True, eq=False)
@@ -336,10 +343,16 @@ class Model:
             done = self._evaluate_congruent(asm, what, cells)
             if done is not None:
                 return done
+        from .elements import compiled
+
+        # the reference state of a small mesh is evaluated once: NumPy, not Numba's load (or compile)
+        few = compiled.few_cells() if q is None and self.mesh.n_cells <= REFERENCE_NUMPY_CELLS \
+            else contextlib.nullcontext()
         q = self.q0 if q is None else np.asarray(q, dtype=float)
         acc = self._assemble_all(asm, None, None, what, None, None) if cells is not None else None
-        for sl, el, qc, (duc, vc) in self._pieces(q, du, v, cells=cells):
-            acc = self._assemble_all(asm, el, qc, what, sl, acc, duc, vc)
+        with few:
+            for sl, el, qc, (duc, vc) in self._pieces(q, du, v, cells=cells):
+                acc = self._assemble_all(asm, el, qc, what, sl, acc, duc, vc)
         return acc
 
     def assemble_cells(self, q, evaluate, v=None) -> tuple[np.ndarray, sp.csr_matrix | None]:

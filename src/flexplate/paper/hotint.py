@@ -140,6 +140,7 @@ def stiffness_correction(model, numdiffepsi: float, symmetric: bool = True, gaus
     ``model.stiffness() + correction`` is HOTINT's finite-difference stiffness.
     ``symmetric``: its symmetric part (the eigenvalues are the same to 1e-9).
     """
+    from ..elements import compiled
     from ..elements.ancf.full import ANCFFullPlate
 
     if model.element.name != "ancf-fp":
@@ -150,7 +151,10 @@ def stiffness_correction(model, numdiffepsi: float, symmetric: bool = True, gaus
                          "through the thickness (the exact part must be exact)")
     el = ANCFFullPlate(model.mesh, model.section, gauss=(ng, nz))
     q0 = el.gather(model.q0)
-    D = fd_stiffness(el, q0, numdiffepsi) - el.tangent(model.q0)
+    # the paper's small meshes, evaluated once per table: NumPy, not Numba's load (or its compile
+    # in a fresh install's first `flexplate reproduce`)
+    with compiled.few_cells():
+        D = fd_stiffness(el, q0, numdiffepsi) - el.tangent(model.q0)
     if symmetric:
         D = 0.5 * (D + np.swapaxes(D, 1, 2))
     return model.assembler.matrix(D)
