@@ -165,7 +165,8 @@ def test_a_uniform_modal_analysis_does_not_load_numba(element, pattern):
     import subprocess
     import sys
 
-    mesh = "rectangle_quads(6)" if pattern is None else f"rectangle_triangles(6, pattern={pattern!r})"
+    # above REFERENCE_NUMPY_CELLS, so that cell by cell the reference state runs compiled
+    mesh = "rectangle_quads(17)" if pattern is None else f"rectangle_triangles(12, pattern={pattern!r})"
     code = ("import sys\nfrom flexplate.material import Material, Section\n"
             "from flexplate.mesh import rectangle_quads, rectangle_triangles\nfrom flexplate.model import Model\n"
             "from flexplate.analysis.modal import modal, ModalSettings\n"
@@ -178,7 +179,7 @@ def test_a_uniform_modal_analysis_does_not_load_numba(element, pattern):
                            check=True, env={**__import__("os").environ, "FLEXPLATE_KERNELS": "auto"})
         omega, loaded = r.stdout.strip().rsplit(" ", 1)
         out[congruent] = (np.array(eval(omega)), loaded == "True")
-    assert out[True][1] is False and out[False][1] is True  # cell by cell, 72 cells, runs compiled
+    assert out[True][1] is False and out[False][1] is True  # cell by cell, 288 cells or more: compiled
     np.testing.assert_allclose(out[True][0], out[False][0], rtol=1e-10)
 
 
