@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from flexplate import solvers
 from flexplate.analysis.modal import ModalSettings, modal
@@ -284,3 +285,26 @@ def test_the_reproduction_limits_the_blas_of_the_solver_backend_too():
     if not counts:
         pytest.skip("no OpenBLAS loaded (nothing to limit)")
     assert counts == [1] * len(counts), counts
+
+
+def test_cholmod_keeps_the_symbolic_analysis_of_a_pattern(monkeypatch):
+    """CHOLMOD analyses a sparsity pattern once (its ordering and supernodes, kept for the last
+    few patterns) and refactorizes numerically for new values on it: the solves equal SuperLU's
+    for every matrix, and three matrices on two patterns take two analyses."""
+    pytest.importorskip("sksparse")
+    from sksparse import cholmod
+
+    calls = []
+    analyze = cholmod.analyze
+    monkeypatch.setattr(cholmod, "analyze", lambda A, *a, **k: calls.append(A.shape) or analyze(A, *a, **k))
+    monkeypatch.setattr(solvers, "_CHOLMOD_SYMBOLIC", {})
+    n = 30
+    L = sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(n, n))
+    A1 = sp.kron(L, sp.eye(n)) + sp.kron(sp.eye(n), L) + 0.1 * sp.eye(n * n)
+    A2 = (A1 + sp.diags(np.linspace(1.0, 2.0, n * n))).tocsc()  # the same pattern, other values
+    A3 = (A1 + sp.diags(np.ones(n * n - 7), 7) + sp.diags(np.ones(n * n - 7), -7)).tocsc()  # another pattern
+    b = np.random.default_rng(2).standard_normal(n * n)
+    for A in (A1, A2, A3, A1):
+        x = solvers.factorize(A, "cholmod")(b)
+        np.testing.assert_allclose(x, spla.spsolve(sp.csc_matrix(A), b), rtol=1e-10, atol=1e-12)
+    assert calls == [(n * n, n * n)] * 2

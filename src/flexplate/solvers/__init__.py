@@ -206,11 +206,33 @@ def _superlu(A):
     return lu.solve
 
 
+#: CHOLMOD's symbolic analyses (fill-reducing ordering, supernodes) of the last few sparsity
+#: patterns: a time step's iteration matrices, a load path's tangents and a modal shift share one
+_CHOLMOD_SYMBOLIC: dict = {}
+CHOLMOD_SYMBOLIC_KEEP = 4
+
+
+def _pattern_key(A) -> tuple:
+    """A key of a CSC matrix's sparsity pattern (shape, entries, a CRC of the index arrays)."""
+    import zlib
+
+    return (A.shape, A.nnz, zlib.crc32(A.indptr.tobytes()), zlib.crc32(A.indices.tobytes()))
+
+
 def _cholmod(A):
     from sksparse import cholmod
 
+    A = sp.csc_matrix(A)
+    A.sort_indices()
+    key = _pattern_key(A)
     try:
-        f = cholmod.cholesky(A)
+        symbolic = _CHOLMOD_SYMBOLIC.pop(key, None)
+        if symbolic is None:
+            symbolic = cholmod.analyze(A)
+        _CHOLMOD_SYMBOLIC[key] = symbolic  # most recent last
+        while len(_CHOLMOD_SYMBOLIC) > CHOLMOD_SYMBOLIC_KEEP:
+            _CHOLMOD_SYMBOLIC.pop(next(iter(_CHOLMOD_SYMBOLIC)))
+        f = symbolic.cholesky(A)  # the numeric factorization on the kept analysis (a new Factor)
     except cholmod.CholmodNotPositiveDefiniteError as exc:
         raise NotPositiveDefiniteError(f"CHOLMOD: the matrix is not positive definite ({exc})") from None
     return f.solve_A
