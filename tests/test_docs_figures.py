@@ -177,7 +177,35 @@ def test_the_undamped_hub_in_the_docs_is_the_benchmark():
     hu = _bench("hub_undamped")
     data = json.loads((ROOT / "bench" / "hub_undamped.json").read_text())
     assert _block("dynamics.md", "hub-undamped") == hu.table(data)
-    assert [r["rho_inf"] for r in data["runs"]] == list(hu.RHOS)
+    assert [(r["scheme"], r["rho_inf"]) for r in data["runs"]] == list(hu.RUNS)
+
+
+def test_the_spinning_system_modes_in_the_docs_are_the_benchmark():
+    """docs/performance.md, modes of a spinning plate with joints: the block is bench/system_modes.json,
+    and the largest case's sparse frequencies are re-computed (the CPU seconds are not)."""
+    sm = _bench("system_modes")
+    data = json.loads((ROOT / "bench" / "system_modes.json").read_text())
+    assert _block("performance.md", "system-modes") == sm.block(data)
+    last = data["runs"][-1]
+    assert last["path"] == "sparse" and last["coordinates"] >= 1374 and last["max_rel_diff"] < 1e-8
+    omega, _, n = sm.modes(last["nx"], "sparse")
+    assert n == last["coordinates"] and omega == pytest.approx(last["omega"], rel=1e-9)
+
+
+@pytest.mark.slow
+def test_the_undamped_hubs_width_strain_grows_as_documented():
+    """docs/dynamics.md#long-runs, the cause: run undamped by generalized-alpha to 8 s, the strip's
+    width strain is the energy-momentum scheme's (its physical value) to 7 s and then grows, as
+    bench/hub_undamped.json has it (re-run here; the same figures to round-off amplified by the growth)."""
+    hu = _bench("hub_undamped")
+    data = json.loads((ROOT / "bench" / "hub_undamped.json").read_text())
+    ga = hu.run("generalized-alpha", 1.0, 8.0)
+    em = next(r for r in data["runs"] if r["scheme"] == "energy-momentum")
+    ref = data["runs"][0]
+    got = [c["eyy_max"] for c in ga["seconds"]]
+    assert got == pytest.approx([c["eyy_max"] for c in ref["seconds"][:8]], rel=1e-3)
+    assert got[:6] == pytest.approx([c["eyy_max"] for c in em["seconds"][:6]], rel=1e-3)
+    assert got[7] > 5 * em["seconds"][7]["eyy_max"]
 
 
 def test_the_reports_verdict_in_the_docs_is_the_screenshots():
@@ -222,3 +250,87 @@ def test_the_flying_plate_in_the_docs_is_the_benchmark():
     assert max(em["energy_drift"], em["angular_momentum_drift"], em["linear_momentum_drift"]) < 1e-9
     assert min(ga["energy_drift"], ga["angular_momentum_drift"]) > 1e-4 and ga["outcome"] == "completed"
     assert (ROOT / "docs" / "img" / "flying_plate.png").stat().st_size > 10_000
+
+
+def _sze_rerun(name, element, mesh):
+    from flexplate.examples import registry
+
+    runs = json.loads((ROOT / "bench" / "sze2004.json").read_text())["runs"]
+    want, = [r for r in runs if (r["name"], r["element"], r["mesh"]) == (name, element, mesh)]
+    got = registry()[name].run(element=element, mesh=mesh)["checks"]
+    assert [c["what"] for c in got] == [c["what"] for c in want["checks"]]
+    for g, w in zip(got, want["checks"], strict=True):
+        assert g["measured"] == pytest.approx(w["measured"], rel=1e-6, abs=1e-12), (name, element, g["what"])
+        assert g["passed"] == w["passed"]
+
+
+def test_the_sze_benchmarks_in_the_docs_are_the_benchmark():
+    """docs/benchmarks.md: the accuracy and CPU table is bench/sze2004.json's, and the quick case
+    (the end shear) still gives its figures."""
+    sz = _bench("sze2004")
+    data = json.loads((ROOT / "bench" / "sze2004.json").read_text())
+    assert _block("benchmarks.md", "sze") == sz.table(data["runs"])
+    assert {(r["name"], r["element"], r["mesh"]) for r in data["runs"]} == set(sz.CASES)
+    for img in ("sze_slit_plate", "sze_shear", "sze_rollup"):
+        assert (ROOT / "docs" / "img" / f"{img}.png").is_file()
+    _sze_rerun("sze-shear", "dkt-batoz", 16)
+    _sze_rerun("sze-shear", "ancf-tp", 16)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,element,mesh", [("slit-plate", "dkt-batoz", 10), ("sze-rollup", "dkt-batoz", 128)])
+def test_the_slower_sze_benchmarks_match_the_code(name, element, mesh):
+    _sze_rerun(name, element, mesh)
+
+
+def test_the_tp48_orders_in_the_docs_are_the_benchmarks():
+    tb = _bench("tp48_orders")
+    data = json.loads((ROOT / "bench" / "tp48_orders.json").read_text())
+    assert _block("elements.md", "tp48-orders") == tb.render(data)
+    assert _block("elements.md", "tp48-large") == tb.render_large(data)
+
+
+@pytest.mark.parametrize("element,bc,a,b", [("ancf-tp48", "CCCC", 1, 1), ("ancf-tp48", "SCSF", 2, 1),
+                                            ("ancf-tp", "FFFF", 1, 1)])
+def test_the_tp48_orders_benchmark_matches_the_code(element, bc, a, b):
+    tb = _bench("tp48_orders")
+    data = json.loads((ROOT / "bench" / "tp48_orders.json").read_text())
+    (rec,) = [c for c in data["cases"] if c["kind"] == "modal" and (c["element"], c["bc"], c["a"], c["b"]) ==
+              (element, bc, a, b)]
+    for k, n in enumerate(data["levels"][:2]):
+        np.testing.assert_allclose(tb.frequencies(element, bc, a, b, n), rec["omega"][k], rtol=1e-9)
+    (static,) = [c for c in data["cases"] if c["kind"] == "static" and (c["element"], c["bc"]) == ("ancf-tp48", "CCCC")]
+    assert tb.centre_deflection("ancf-tp48", "CCCC", data["levels"][0]) == pytest.approx(static["w"][0], rel=1e-9)
+    first = data["large"]["ancf-tp48"][0]
+    assert tb.large_deflection("ancf-tp48", first["n"])["w_over_h"] == pytest.approx(first["w_over_h"], rel=1e-8)
+
+
+def _perf_section(name):
+    text = (ROOT / "docs" / "performance.md").read_text()
+    begin, end = f"<!-- bench:{name} -->\n", f"\n<!-- /bench:{name} -->"
+    assert begin in text and end in text, f"docs/performance.md has no {name} section"
+    return text.split(begin, 1)[1].split(end, 1)[0]
+
+
+def test_the_time_to_accuracy_table_is_the_benchmarks():
+    tta = _bench("time_to_accuracy")
+    data = json.loads((ROOT / "bench" / "time_to_accuracy.json").read_text())
+    assert _perf_section("time-to-accuracy") == tta.render(data).rstrip()
+
+
+@pytest.mark.parametrize("element", ["ancf-tp48", "skfem-bfs"])
+def test_the_time_to_accuracy_benchmark_matches_the_code(element):
+    """The frequencies it stores at its two coarsest meshes are the code's (the same errors for
+    ancf-tp48 and the BFS rectangle: linearized, they are one element)."""
+    if element.startswith("skfem"):
+        pytest.importorskip("skfem")
+    tta = _bench("time_to_accuracy")
+    data = json.loads((ROOT / "bench" / "time_to_accuracy.json").read_text())
+    (rec,) = [s for s in data["studies"] if (s["element"], s["bc"]) == (element, "CCCC")]
+    for r in rec["runs"][:2]:
+        np.testing.assert_allclose(tta.run(element, "CCCC", r["n"])[0], r["omega"], rtol=1e-8)
+    other = [s for s in data["studies"] if s["bc"] == "CCCC" and s["element"] in ("ancf-tp48", "skfem-bfs")]
+    if len(other) == 2:
+        a, b = ([r["error"] for r in s["runs"]] for s in other)
+        k = min(len(a), len(b))
+        np.testing.assert_allclose(a[:k], b[:k], rtol=1e-5)
