@@ -20,9 +20,8 @@ import subprocess
 import sys
 import time
 
-import numpy as np
-
 import _common
+import numpy as np
 
 L, H, E, NU, RHO, G, DT, N = 1.0, 0.01, 2.1e11, 0.3, 7800.0, 9.81, 5e-4, 16
 
