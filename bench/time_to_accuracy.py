@@ -21,6 +21,7 @@ accuracy is that of the first mesh whose error is within it.
 
     python bench/time_to_accuracy.py [--json bench/time_to_accuracy.json] [--docs]
     python bench/time_to_accuracy.py --elements ancf-tp48 skfem-bfs --cases CCCC   (a subset)
+    python bench/time_to_accuracy.py --elements dkt-batoz --merge   (these studies anew in the JSON)
 
 ``--docs`` writes the table into docs/performance.md (section time-to-accuracy) from the JSON.
 """
@@ -131,7 +132,7 @@ def run(element: str, bc: str, n: int, assemble_only: bool = False) -> tuple[np.
 
 #: runs shorter than this many CPU seconds are repeated (``REPEATS`` times, the least counts)
 SHORT = 3.0
-REPEATS = 3
+REPEATS = 5
 
 
 def cpu_seconds(element: str, bc: str, n: int, assemble_only: bool = False):
@@ -165,8 +166,8 @@ def study(element: str, bc: str, ref: np.ndarray, max_seconds: float, max_dofs: 
         runs.append(r)
         print(f"  {element} {bc} n = {n}: error {r['error']:.3g}, {r['cpu_s']:.2f} CPU s, {r['dofs']} dofs",
               flush=True)
-        if r["error"] <= TARGETS[-1]:
-            break
+        if len(runs) >= 2 and max(runs[-1]["error"], runs[-2]["error"]) <= TARGETS[-1]:
+            break  # two meshes in a row within the last target: no error passing through zero
         if len(runs) >= 3 and n >= 16 and r["error"] > 0.8 * runs[-3]["error"]:
             stop = f"the error stalls at {r['error']:.2g} (another limit model)"
             break
@@ -175,15 +176,34 @@ def study(element: str, bc: str, ref: np.ndarray, max_seconds: float, max_dofs: 
             break
     else:
         stop = "the largest mesh"
-    reached = {}
+    rec = {"element": element, "bc": bc, "runs": runs, "reached": {}, "stop": stop}
+    return settle(rec)
+
+
+def first_within(runs: list[dict], target: float) -> dict | None:
+    """The first run from which on every run of the sequence is within ``target`` (an error that
+    passes through zero on its way does not count)."""
+    for k, r in enumerate(runs):
+        if all(x["error"] <= target for x in runs[k:]):
+            return r
+    return None
+
+
+def settle(rec: dict) -> dict:
+    """``rec["reached"]`` from its runs (``first_within``), with the assembly's CPU seconds of each
+    reached mesh (measured unless known for that mesh)."""
     for target in TARGETS:
-        hit = next((r for r in runs if r["error"] <= target), None)
-        reached[f"{target:g}"] = None if hit is None else {
-            "n": hit["n"], "cpu_s": hit["cpu_s"], "dofs": hit["dofs"],
-            "assembly_cpu_s": cpu_seconds(element, bc, hit["n"], assemble_only=True)[0]}
-    if all(v is not None for v in reached.values()):
-        stop = "reached"
-    return {"element": element, "bc": bc, "runs": runs, "reached": reached, "stop": stop}
+        key = f"{target:g}"
+        hit = first_within(rec["runs"], target)
+        old = rec["reached"].get(key)
+        if hit is None:
+            rec["reached"][key] = None
+        elif old is None or old["n"] != hit["n"]:
+            rec["reached"][key] = {"n": hit["n"], "cpu_s": hit["cpu_s"], "dofs": hit["dofs"], "assembly_cpu_s":
+                                   cpu_seconds(rec["element"], rec["bc"], hit["n"], assemble_only=True)[0]}
+    if all(v is not None for v in rec["reached"].values()):
+        rec["stop"] = "reached"
+    return rec
 
 
 def render(data: dict) -> str:
@@ -208,7 +228,8 @@ def render(data: dict) -> str:
         "n x n structured meshes (triangles: the default pattern) in its transverse sub-problem; scikit-fem's "
         "elements assembled by scikit-fem and solved by the same shift-invert Lanczos (Jacobi scaling, shift, "
         "factorization, Lanczos vectors and tolerance of flexplate's modal analysis). The first mesh of the "
-        "sequence within the target counts; runs under 3 s: the least of three. \"assembly\": the CPU seconds of "
+        "sequence from which on every mesh is within the target counts (a study stops after two in a row "
+        "within 1e-5); runs under 3 s: the least of five. \"assembly\": the CPU seconds of "
         "the same run without the eigensolve (mesh, model, reduced K and M).",
         "",
         table(["case", "element", "to 1e-4", "to 1e-5", "note"], rows),
@@ -234,6 +255,8 @@ def main(argv=None) -> int:
     p.add_argument("--max-dofs", type=int, default=2_000_000)
     p.add_argument("--json", type=Path, default=DEFAULT_JSON)
     p.add_argument("--docs", action="store_true", help="only render docs/performance.md from the JSON")
+    p.add_argument("--merge", action="store_true",
+                   help="replace the studies of --elements and --cases in the JSON, settle the others again")
     args = p.parse_args(argv)
     if args.docs:
         write_section("time-to-accuracy", render(json.loads(args.json.read_text())))
@@ -243,7 +266,18 @@ def main(argv=None) -> int:
         ref = reference(bc)
         for element in args.elements:
             studies.append(study(element, bc, ref, args.max_seconds, args.max_dofs))
-    data = {"machine": machine(), "command": "python bench/time_to_accuracy.py " + " ".join(argv or sys.argv[1:]),
+    command = "python bench/time_to_accuracy.py " + " ".join(argv or sys.argv[1:])
+    if args.merge:
+        data = json.loads(args.json.read_text())
+        new = {(s["element"], s["bc"]): s for s in studies}
+        data["studies"] = [new.pop((s["element"], s["bc"]), None) or settle(s) for s in data["studies"]]
+        data["studies"] += list(new.values())
+        data["command"] += f"`, then `{command}"
+        data["machine"] = machine()
+        args.json.write_text(json.dumps(data, indent=1) + "\n")
+        print(render(data))
+        return 0
+    data = {"machine": machine(), "command": command,
             "cases": args.cases, "mode": MODE, "targets": list(TARGETS),
             "reference": {bc: reference(bc).tolist() for bc in args.cases}, "studies": studies}
     args.json.write_text(json.dumps(data, indent=1) + "\n")
