@@ -168,7 +168,10 @@ def study(element: str, bc: str, ref: np.ndarray, max_seconds: float, max_dofs: 
               flush=True)
         if len(runs) >= 2 and max(runs[-1]["error"], runs[-2]["error"]) <= TARGETS[-1]:
             break  # two meshes in a row within the last target: no error passing through zero
-        if len(runs) >= 3 and n >= 16 and r["error"] > 0.8 * runs[-3]["error"]:
+        last, before = [x["error"] for x in runs[-3:]], [x["error"] for x in runs[-6:-3]]
+        if len(runs) >= 6 and n >= 64 and min(last) > 0.8 * sorted(before)[1]:
+            # three refinements without progress on the median (an error passing through zero has
+            # one small value, which does not stop the study)
             stop = f"the error stalls at {r['error']:.2g} (another limit model)"
             break
         if r["cpu_s"] > max_seconds:
