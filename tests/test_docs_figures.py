@@ -177,7 +177,35 @@ def test_the_undamped_hub_in_the_docs_is_the_benchmark():
     hu = _bench("hub_undamped")
     data = json.loads((ROOT / "bench" / "hub_undamped.json").read_text())
     assert _block("dynamics.md", "hub-undamped") == hu.table(data)
-    assert [r["rho_inf"] for r in data["runs"]] == list(hu.RHOS)
+    assert [(r["scheme"], r["rho_inf"]) for r in data["runs"]] == list(hu.RUNS)
+
+
+def test_the_spinning_system_modes_in_the_docs_are_the_benchmark():
+    """docs/performance.md, modes of a spinning plate with joints: the block is bench/system_modes.json,
+    and the largest case's sparse frequencies are re-computed (the CPU seconds are not)."""
+    sm = _bench("system_modes")
+    data = json.loads((ROOT / "bench" / "system_modes.json").read_text())
+    assert _block("performance.md", "system-modes") == sm.block(data)
+    last = data["runs"][-1]
+    assert last["path"] == "sparse" and last["coordinates"] >= 1374 and last["max_rel_diff"] < 1e-8
+    omega, _, n = sm.modes(last["nx"], "sparse")
+    assert n == last["coordinates"] and omega == pytest.approx(last["omega"], rel=1e-9)
+
+
+@pytest.mark.slow
+def test_the_undamped_hubs_width_strain_grows_as_documented():
+    """docs/dynamics.md#long-runs, the cause: run undamped by generalized-alpha to 8 s, the strip's
+    width strain is the energy-momentum scheme's (its physical value) to 7 s and then grows, as
+    bench/hub_undamped.json has it (re-run here; the same figures to round-off amplified by the growth)."""
+    hu = _bench("hub_undamped")
+    data = json.loads((ROOT / "bench" / "hub_undamped.json").read_text())
+    ga = hu.run("generalized-alpha", 1.0, 8.0)
+    em = next(r for r in data["runs"] if r["scheme"] == "energy-momentum")
+    ref = data["runs"][0]
+    got = [c["eyy_max"] for c in ga["seconds"]]
+    assert got == pytest.approx([c["eyy_max"] for c in ref["seconds"][:8]], rel=1e-3)
+    assert got[:6] == pytest.approx([c["eyy_max"] for c in em["seconds"][:6]], rel=1e-3)
+    assert got[7] > 5 * em["seconds"][7]["eyy_max"]
 
 
 def test_the_reports_verdict_in_the_docs_is_the_screenshots():
@@ -222,6 +250,39 @@ def test_the_flying_plate_in_the_docs_is_the_benchmark():
     assert max(em["energy_drift"], em["angular_momentum_drift"], em["linear_momentum_drift"]) < 1e-9
     assert min(ga["energy_drift"], ga["angular_momentum_drift"]) > 1e-4 and ga["outcome"] == "completed"
     assert (ROOT / "docs" / "img" / "flying_plate.png").stat().st_size > 10_000
+
+
+def _sze_rerun(name, element, mesh, **opts):
+    from flexplate.examples import registry
+
+    runs = json.loads((ROOT / "bench" / "sze2004.json").read_text())["runs"]
+    want, = [r for r in runs if (r["name"], r["element"], r["mesh"], r["options"]) == (name, element, mesh, opts)]
+    got = registry()[name].run(element=element, mesh=mesh, **opts)["checks"]
+    assert [c["what"] for c in got] == [c["what"] for c in want["checks"]]
+    for g, w in zip(got, want["checks"], strict=True):
+        assert g["measured"] == pytest.approx(w["measured"], rel=1e-6, abs=1e-12), (name, element, g["what"])
+        assert g["passed"] == w["passed"]
+
+
+def test_the_sze_benchmarks_in_the_docs_are_the_benchmark():
+    """docs/benchmarks.md: the accuracy and CPU table is bench/sze2004.json's, and the quick case
+    (the end shear) still gives its figures."""
+    sz = _bench("sze2004")
+    data = json.loads((ROOT / "bench" / "sze2004.json").read_text())
+    assert _block("benchmarks.md", "sze") == sz.table(data["runs"])
+    assert [(r["name"], r["element"], r["mesh"], r["options"]) for r in data["runs"]] == list(sz.CASES)
+    for img in ("sze_slit_plate", "sze_shear", "sze_rollup"):
+        assert (ROOT / "docs" / "img" / f"{img}.png").is_file()
+    _sze_rerun("sze-shear", "dkt-batoz", 16)
+    _sze_rerun("sze-shear", "ancf-tp", 16)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name,element,mesh,opts", [("slit-plate", "dkt-batoz", 10, {}),
+                                                     ("slit-plate", "dkt-batoz", 10, {"levels": False, "n_steps": 10}),
+                                                     ("sze-rollup", "dkt-batoz", 128, {})])
+def test_the_slower_sze_benchmarks_match_the_code(name, element, mesh, opts):
+    _sze_rerun(name, element, mesh, **opts)
 
 
 def test_the_tp48_orders_in_the_docs_are_the_benchmarks():
@@ -275,3 +336,14 @@ def test_the_time_to_accuracy_benchmark_matches_the_code(element):
         a, b = ([r["omega"] for r in s["runs"]] for s in other)
         k = min(len(a), len(b))
         np.testing.assert_allclose(a[:k], b[:k], rtol=3e-7)
+
+
+def test_the_hub_step_table_in_the_docs_is_the_benchmark():
+    """docs/performance.md, a plate on a spinning hub: the block is bench/hub_step.json's (CPU
+    times are not re-measured), for the 2940-coordinate strip of the issue."""
+    hs = _bench("hub_step")
+    data = json.loads((ROOT / "bench" / "hub_step.json").read_text())
+    assert _block("performance.md", "hub-step") == hs.block(data)
+    assert "nx = 48" in hs.model_text("dkt-batoz", 1.0, "full") and "ny = 9" in hs.model_text("dkt-batoz", 1.0, "full")
+    assert {(r["element"], r["newton"]) for r in data["runs"]} == {(e, n) for e in ("dkt-batoz", "dkt-spacar")
+                                                                     for n in ("full", "modified")}
