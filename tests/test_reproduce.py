@@ -190,6 +190,27 @@ def test_table7_gets_the_ancf_fp_rxz_column():
     assert col["beside"] == col["compare"] == "ANCFfp"
 
 
+def test_tables_4_and_6_to_8_get_an_ancf_tp48_column_beside_ancftp():
+    """Issue 20: ancf-tp48 beside ANCFtp (not counted against the print): Table 4 one column per
+    mesh, Tables 6-8 one at the ANCFtp column's 16x16; none elsewhere. Its SSSS value (Table 7) is the
+    closed form Omega_1 = 2 to 2e-6 at 16x16, sixteen times closer than at 8x8 (fourth order)."""
+    from flexplate.paper.reproduce import modal_column
+
+    paper = load_tables()
+    t4 = [j for j in _jobs((4,), False, paper) if j[3].startswith("ANCFtp48")]
+    assert [(j[3], j[5]) for j in t4] == [(f"ANCFtp48 {n}x{n}", n) for n in (1, 2, 4, 8, 16)]
+    for t in (6, 7, 8):
+        (job,) = [j for j in _jobs((t,), False, paper) if j[3] == "ANCFtp48"]
+        assert job[1:] == ("modal-extra", 1, "ANCFtp48", "ancf-tp48", 16)
+    assert not [j for t in (3, 5, 9, 10) for j in _jobs((t,), False, paper) if j[3].startswith("ANCFtp48")]
+    e16, e8 = (abs(modal_column("ancf-tp48", n, "SSSS", "transverse")[0][0] - 2.0) for n in (16, 8))
+    assert e16 < 2e-6 and 12 < e8 / e16 < 20
+    ex = {"tables": {"7": {"columns": [{"name": "ANCFtp48", "mesh": "16x16"}],
+                           "modes": {str(m): [1.0] for m in range(1, 11)}}}}
+    (col,) = extra_columns(7, ex)
+    assert col["beside"] == "ANCFtp" and col["compare"] == "Ritz_converged"
+
+
 # -- report ---------------------------------------------------------------------------
 def test_report_md(run):
     md = (run["out"] / "report.md").read_text()
@@ -266,12 +287,12 @@ def test_convergence_figure_not_blank(run, bc):
     img = mpimg.imread(str(run["out"] / f"convergence_{bc}.png"))
     assert img.shape[1] > 1000 and img.shape[1] < 2.5 * img.shape[0]
     assert 0.005 < _dark(img).mean() < 0.3
-    # coloured lines: the five elements' colours are present
+    # coloured lines: the elements' colours are present
     rgb = img[..., :3]
     colourful = (rgb.max(axis=-1) - rgb.min(axis=-1)) > 0.3
     assert colourful.mean() > 1e-3
     meta = json.loads((run["out"] / "figures.json").read_text())
-    assert set(meta["convergence_labels"]) == {"dkt-spacar", "ancf-tp", "ancf-fp", "dkt-batoz", "ancf-fp-nl"}
+    assert set(meta["convergence_labels"]) == {"dkt-spacar", "ancf-tp", "ancf-fp", "dkt-batoz", "ancf-fp-nl", "ancf-tp48"}
     assert set(meta["convergence"]) == {"FFFF", "SSSS", "CCCC"}
     assert meta["convergence_meshes"] == [2, 4, 8]
     np.testing.assert_allclose(meta["fig4_iguchi"], [1.981676, 11.859358, 16.290101, 29.784842], atol=5e-7)
@@ -282,7 +303,9 @@ def test_progress_prints_throttled_lines_without_a_tty(run):
     """flexplate.progress off a terminal: plain lines, the first and the last step, at most one
     every 5 s between (the quick run is shorter than that)."""
     lines = run["stderr"].splitlines()
-    total = n_steps(TABLES, True) + 3 + 3 * 5
+    from flexplate.paper.convergence import CONVERGENCE_ELEMENTS
+
+    total = n_steps(TABLES, True) + 3 + 3 * len(CONVERGENCE_ELEMENTS)
     counts = [int(ln.split()[0].split("/")[0]) for ln in lines]
     assert counts[0] == 1 and counts[-1] == total and counts == sorted(counts)
     assert all(ln.split()[0].endswith(f"/{total}") for ln in lines) and "eta" in lines[0]

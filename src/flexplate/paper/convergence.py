@@ -34,7 +34,7 @@ def _reference_transverse(bc: str, n_modes: int = 10) -> list[float]:
 
 #: elements of the convergence study of write_figures: the paper's three, then the
 #: project's improved variants (docs/elements.md, docs/ancf.md)
-CONVERGENCE_ELEMENTS = ("dkt-spacar", "ancf-tp", "ancf-fp", "dkt-batoz", "ancf-fp-nl")
+CONVERGENCE_ELEMENTS = ("dkt-spacar", "ancf-tp", "ancf-fp", "dkt-batoz", "ancf-fp-nl", "ancf-tp48")
 #: legend labels of the convergence plot
 ELEMENT_LABELS = {
     "dkt-spacar": "dkt-spacar (paper: SPACAR)",
@@ -42,6 +42,7 @@ ELEMENT_LABELS = {
     "ancf-fp": "ancf-fp (paper: ANCFfp)",
     "dkt-batoz": "dkt-batoz (improved DKT, Batoz-Bathe-Ho)",
     "ancf-fp-nl": "ancf-fp-nl (ANCFfp without Poisson locking)",
+    "ancf-tp48": "ancf-tp48 (conforming ANCF thin plate, fourth order)",
 }
 
 

@@ -515,7 +515,7 @@ def write_figures(out_dir, quick: bool = False, *, elements=CONVERGENCE_ELEMENTS
     always at the paper's meshes).
     Every registered element of ``elements`` (default
     :data:`CONVERGENCE_ELEMENTS`: the paper's dkt-spacar, ancf-tp, ancf-fp and
-    the improved dkt-batoz, ancf-fp-nl) enters the convergence plot, one
+    the improved dkt-batoz, ancf-fp-nl and the conforming ancf-tp48) enters the convergence plot, one
     panel per boundary condition and mode. ``progress``, if given, is called
     with a short text after each figure and each convergence run.
 

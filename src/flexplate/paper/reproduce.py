@@ -114,6 +114,12 @@ EXTRA_COLUMNS: dict[str, dict[str, Any]] = {
                        "in-plane rule of the ANCFfp column; deviation from the printed ANCFfp value (Table 5: "
                        "one such column beside each mesh, named 'ANCFfp_exact_mass NxN')",
     },
+    "ANCFtp48": {
+        "tables": [4, 6, 7, 8], "element": "ancf-tp48", "beside": "ANCFtp", "compare": "Ritz_converged",
+        "description": "ancf-tp48 (the conforming ANCF thin plate with the twist slope, not in the paper; "
+                       "docs/elements.md) on the ANCFtp column's mesh; deviation from the converged Ritz value "
+                       "(Table 4: one such column beside each mesh, named 'ANCFtp48 NxN')",
+    },
     "ANCFfp_rxz": {
         "tables": [7], "element": "ancf-fp", "mesh": "16x16", "options": {"mass_rule": 3},
         "extra_fixed": "tangential_director", "beside": "ANCFfp", "compare": "ANCFfp",
@@ -280,6 +286,9 @@ def _jobs(tables, quick: bool, paper: dict):
                     jobs.append((t, "modal-extra", ci, name, "ancf-fp", _mesh_n(col["mesh"])))
                 if label == "ANCFfp" and t in EXTRA_COLUMNS["ANCFfp_rxz"]["tables"]:
                     jobs.append((t, "modal-extra", ci, "ANCFfp_rxz", "ancf-fp", _mesh_n(col["mesh"])))
+                if label == "ANCFtp" and t in EXTRA_COLUMNS["ANCFtp48"]["tables"]:
+                    name = "ANCFtp48" + (f" {col['mesh']}" if table_el == "ANCFtp" else "")
+                    jobs.append((t, "modal-extra", ci, name, "ancf-tp48", _mesh_n(col["mesh"])))
         jobs.append((t, "modal-extra", "Ritz_converged", "Ritz_converged", "ritz", None))
         if t in NL_TABLES:
             jobs.append((t, "modal-extra", "ANCFfp-nl", "ANCFfp-nl", "ancf-fp-nl", 16))
