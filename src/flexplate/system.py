@@ -37,6 +37,11 @@ class Problem(Protocol):
         """``A^-1 r`` through ``flexplate.solvers``."""
         ...
 
+    def factorize(self, A, solver: str) -> Any:
+        """``solve(r) -> A^-1 r`` of one factorization through ``flexplate.solvers`` (kept by
+        modified Newton across iterations and increments)."""
+        ...
+
     def rebase(self, x) -> np.ndarray:
         """``x`` after a converged increment, with the element's frames re-based to it."""
         ...

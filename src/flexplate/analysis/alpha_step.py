@@ -10,6 +10,7 @@ import numpy as np
 
 from ..errors import DynamicsError
 from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
+from .newton import _at_round_off_floor, _Jacobian, _slow  # the kept matrix of modified Newton, shared with statics
 
 if TYPE_CHECKING:
     from .dynamic import DynamicSettings
@@ -95,10 +96,8 @@ _FLOOR = 64 * np.finfo(float).eps
 def _stagnated(hist) -> bool:
     """The residual stopped falling far below the force scale: its round-off
     floor (positions are stored, so stiff membranes limit the absolute force
-    precision; see analysis.nonlinear)."""
-    if len(hist) < 4 or hist[-1] > 1e-4:
-        return False
-    return max(hist[-3:]) <= 2.0 * min(hist[-3:])
+    precision; see analysis.newton)."""
+    return _at_round_off_floor(hist, 1e-4)
 
 
 def _predicted(s: DynamicSettings, coef, a, abar):
@@ -111,24 +110,12 @@ def _predicted(s: DynamicSettings, coef, a, abar):
     return ((1 - am) * ab1 - af * a + am * abar) / (1 - af)
 
 
-class _Jacobian:
-    """The factorized iteration matrix of modified Newton, kept across iterations and steps."""
-
-    def __init__(self):
-        self.solve = None
-        self.h = None
-        self.kept = False  # the step in progress started with a matrix of an earlier one
-
-    def clear(self):
-        self.solve, self.h, self.kept = None, None, False
-
-
 def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, jac: _Jacobian | None = None,
           full: bool = False):
     am, af, gamma, beta = coef
     jac = _Jacobian() if jac is None else jac
     full = full or s.newton == "full"
-    if jac.h != h or full:
+    if jac.key != h or full:
         jac.clear()
     jac.kept = jac.solve is not None
     t1 = t + h
@@ -153,7 +140,7 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, j
     for it in range(1, s.max_iter + 1):
         # modified Newton evaluates the tangent only where the kept matrix is refreshed
         # near the tolerance a flat residual is its round-off floor (``_stagnated``), not a stale matrix
-        slow = len(hist) >= 2 and hist[-1] > s.contraction * hist[-2] and hist[-1] > 100 * s.tol
+        slow = _slow(hist, s.contraction, s.tol)
         if slow and jac.kept and hist[-1] > hist[-2]:
             # the matrix of an earlier step drove the first iterates away: retried afresh (integrate)
             return None
@@ -192,7 +179,7 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, j
             except (RuntimeError, DynamicsError):
                 jac.clear()
                 return None
-            jac.h, jac.kept = h, False
+            jac.key, jac.kept = h, False
         da, dl = jac.solve(r, None if con is None else Phi)
         if fresh and hist[-1] <= 1e-4 and bp * np.abs(da).max() <= _FLOOR * np.abs(q1).max():
             # the correction is round-off of the positions: this iterate is as good as the next (only

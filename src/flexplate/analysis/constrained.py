@@ -37,6 +37,7 @@ import scipy.linalg as sl
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .. import solvers
 from ..errors import FlexplateError, InputError
 from ..solvers import factorize_lu
 from .newton import NewtonSettings, StaticPath, _load_control
@@ -101,29 +102,44 @@ class _ConstrainedProblem:
         """The loads at unit load factor on the free coordinates."""
         return self.red.vector(self.parts(q, 0.0, False)[0] - self.parts(q, 1.0, False)[0])
 
-    def solve(self, A, r, solver):
-        # saddle point: indefinite, zero diagonal block; LU with partial pivoting
+    def factorize(self, A, solver):
+        """``solve(r)`` of the saddle point ``A`` (indefinite, zero diagonal block): LU with
+        partial pivoting, one factorization kept for every right-hand side; a regularized one
+        for the right-hand sides it cannot solve (``_regularized``)."""
         A = sp.csc_matrix(A)
-        nq = self.nq
+        nq, q = self.nq, self._q
         try:
-            du = factorize_lu(A)(r)
-            # a zero pivot hidden by round-off solves "exactly" with garbage along the neutral
-            # direction: a step of ten sizes is that garbage, not a Newton step
-            if np.all(np.isfinite(du)) and np.linalg.norm(A @ du - r) <= 1e-8 * np.linalg.norm(r) \
-                    and np.abs(du[:nq]).max(initial=0.0) <= 10.0 * self._cap:
-                return du
+            lu = solvers.factorize_lu(A)
         except RuntimeError:
-            pass
-        # neutral directions (a hanging pendulum's spin about the vertical, a body not yet
-        # loaded): a step regularized by a small mass-proportional stiffness, which leaves
-        # the unloaded neutral directions alone and converges on the others
-        Mq = self.red.matrix(self.system.mass(self._q))
+            lu = None
+
+        def solve(r):
+            if lu is not None:
+                du = lu(r)
+                # a zero pivot hidden by round-off solves "exactly" with garbage along the neutral
+                # direction: a step of ten sizes is that garbage, not a Newton step
+                if np.all(np.isfinite(du)) and np.linalg.norm(A @ du - r) <= 1e-8 * np.linalg.norm(r) \
+                        and np.abs(du[:nq]).max(initial=0.0) <= 10.0 * self._cap:
+                    return du
+            return self._regularized(A, r, q)
+
+        return solve
+
+    def solve(self, A, r, solver):
+        return self.factorize(A, solver)(r)
+
+    def _regularized(self, A, r, q):
+        """The neutral directions (a hanging pendulum's spin about the vertical, a body not yet
+        loaded): a step regularized by a small mass-proportional stiffness, which leaves the
+        unloaded neutral directions alone and converges on the others."""
+        nq = self.nq
+        Mq = self.red.matrix(self.system.mass(q))
         d = np.abs(A.diagonal()[:nq])
         scale = max(float(d.max(initial=0.0)), 1e-300) / max(float(Mq.diagonal().max(initial=0.0)), 1e-300)
         for rel in (1e-10, 1e-7, 1e-4):
             D = sp.block_diag([rel * scale * Mq, sp.csr_matrix((A.shape[0] - nq, A.shape[0] - nq))], format="csc")
             try:
-                du = factorize_lu(A + D)(r)
+                du = solvers.factorize_lu(A + D)(r)
             except RuntimeError:
                 continue
             if np.all(np.isfinite(du)):

@@ -1,8 +1,14 @@
 """Newton's method for equilibrium paths, shared by the plate's statics
 (:mod:`flexplate.analysis.nonlinear`) and the constrained statics of rigid bodies and joints
-(:mod:`flexplate.analysis.constrained`): load control with step cutting, a backtracking line
-search, and Crisfield's cylindrical arc-length method. They know no element and no system: they
-drive a :class:`flexplate.system.Problem`.
+(:mod:`flexplate.analysis.constrained`): load control with step cutting, a line search on the
+energy slope, and Crisfield's cylindrical arc-length method, each by full or modified Newton. They
+know no element and no system: they drive a :class:`flexplate.system.Problem`.
+
+Modified Newton keeps the factorized matrix (:class:`_Jacobian`, shared with the time step of
+:mod:`flexplate.analysis.alpha_step`) across iterations and increments, and refreshes it at the
+current iterate when an iteration reduces the residual by less than ``contraction``
+(:func:`_slow`); an increment that fails with a kept matrix is tried again by full Newton before
+it is cut.
 """
 
 from __future__ import annotations
@@ -12,7 +18,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import AnalysisFailure, InputError
-from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
 from ..system import Problem
 
 
@@ -61,6 +66,20 @@ class NewtonSettings:
         the states at given load levels.
     solver : str
         Factorization backend.
+    newton : str
+        ``"full"`` (the default): a fresh tangent and factorization every iteration.
+        ``"modified"``: the factorized tangent is kept across iterations and increments, and
+        refreshed at the current iterate when an iteration reduces the residual by less than
+        ``contraction``; an increment that fails with a kept matrix is tried again by full Newton
+        before it is cut (load control and arc length, whose two solves per iteration share the
+        kept factorization). It spends residuals (the internal force alone) instead of tangents
+        and factorizations, and stops just below ``tol`` where full Newton lands far below it.
+    contraction : float
+        Modified Newton: the largest ratio of two successive residuals that keeps the matrix
+        (0 < contraction < 1). 0.25, not the time step's 0.5: a DKT strip rolled to a half circle
+        (16 x 2 cells, 4 increments) took 44 factorizations at 0.5 and 32 at 0.25 by load control
+        (full Newton 63), 56 and 28 by arc length (full 43): at 0.5 the kept matrix crawls far from
+        the path and its increments fail into full Newton.
     """
 
     n_steps: int = 10
@@ -77,10 +96,17 @@ class NewtonSettings:
     energy_tol: float = 1e-16
     floor_tol: float = 1e-4
     solver: str = "auto"
+    newton: str = "full"
+    contraction: float = 0.25
 
     def __post_init__(self):
         if self.n_steps < 1 or self.max_iter < 1:
             raise InputError("n_steps and max_iter must be >= 1")
+        if self.newton not in ("full", "modified"):
+            raise InputError(f"newton = {self.newton!r} is not allowed; allowed: full, modified")
+        if isinstance(self.contraction, bool) or not (isinstance(self.contraction, (int, float))
+                                                      and 0.0 < self.contraction < 1.0):
+            raise InputError(f"contraction = {self.contraction!r} is not allowed; allowed: 0 < contraction < 1")
 
 
 @dataclass
@@ -116,7 +142,31 @@ def _check_finite(vec, what):
         raise ConvergenceError(f"{what} is not finite (NaN or Inf)")
 
 
-def _at_round_off_floor(hist, s: NewtonSettings) -> bool:
+class _Jacobian:
+    """The factorized iteration matrix of modified Newton, kept across iterations and increments
+    (statics) or time steps (dynamics: ``key`` is the step size it was made for).
+
+    ``solve(r) -> A^-1 r``; ``kept``: the iteration in progress runs on a matrix made before it
+    (at an earlier increment or step), so that a failure is retried with a fresh one.
+    """
+
+    def __init__(self):
+        self.solve = None
+        self.key = None
+        self.kept = False
+
+    def clear(self):
+        self.solve, self.key, self.kept = None, None, False
+
+
+def _slow(hist, contraction: float, tol: float) -> bool:
+    """The last iteration reduced the (relative) residual by less than ``contraction``: the kept
+    matrix of modified Newton is refreshed. Not within ``100 tol`` of the tolerance, where a flat
+    residual is its round-off floor (:func:`_at_round_off_floor`), not a stale matrix."""
+    return len(hist) >= 2 and hist[-1] > contraction * hist[-2] and hist[-1] > 100 * tol
+
+
+def _at_round_off_floor(hist, floor_tol: float) -> bool:
     """The residual has stopped falling at a level far below the load.
 
     Positions are stored, not displacements, so the internal forces of a
@@ -125,7 +175,7 @@ def _at_round_off_floor(hist, s: NewtonSettings) -> bool:
     ``tol``. Three iterations within a factor of two below ``floor_tol``
     count as converged.
     """
-    if len(hist) < 4 or hist[-1] > s.floor_tol:
+    if len(hist) < 4 or hist[-1] > floor_tol:
         return False
     last = hist[-3:]
     return max(last) <= 2.0 * min(last)
@@ -193,29 +243,63 @@ def _line_search(prob: Problem, q, du, r, lam, max_evals: int = 6) -> float:
     return a
 
 
-def _newton(prob: Problem, q, lam, s: NewtonSettings, ref, line_search: bool = False):
-    """Newton at fixed load factor (with the slope line search when ``line_search``); returns
-    (q, history) or (None, history)."""
+def _matrix(prob: Problem, q, lam, hist, s: NewtonSettings, jac: _Jacobian | None, K):
+    """``(solve, fresh)``: the factorized matrix of this iteration and whether it is the tangent
+    at ``q``. ``K`` (the tangent at ``q``, or None) by full Newton and for a first or refreshed
+    matrix, else the kept one, refreshed at ``q`` when convergence is slow (:func:`_slow`)."""
+    if jac is not None and jac.solve is not None and K is None:
+        if not _slow(hist, s.contraction, s.tol):
+            return jac.solve, False
+        K = prob.residual_and_tangent(q, lam)[1]
+    solve = prob.factorize(K, s.solver)
+    if jac is not None:
+        jac.solve, jac.kept = solve, False
+    return solve, True
+
+
+def _newton(prob: Problem, q, lam, s: NewtonSettings, ref, line_search: bool = False,
+            jac: _Jacobian | None = None):
+    """Newton at fixed load factor (with the slope line search when ``line_search``; modified
+    Newton on the kept matrix ``jac`` unless it is None); returns (q, history) or (None, history).
+
+    A correction by a kept matrix that raises the residual is undone, and the iteration goes on
+    from the iterate it started from with that iterate's tangent: the secant predictor of a thin
+    plate starts at relative residuals of 1e2-1e3 (stretched chords), where the matrix of the last
+    increment's end throws the first iterate to 1e6-1e13 (an ANCF cantilever under an end load).
+    """
     hist: list[float] = []
     energy: list[float] = []
     steps: list[float] = []
+    if jac is not None:
+        jac.kept = jac.solve is not None
+    fresh = True  # the last correction came from the tangent of its iterate
+    back = None  # the iterate a kept matrix's correction started from
     for _ in range(s.max_iter):
-        r, K, _ = prob.residual_and_tangent(q, lam)
+        r, K, _ = prob.residual_and_tangent(q, lam, tangent=jac is None or jac.solve is None)
         nr = np.linalg.norm(r)
-        hist.append(nr / ref)
+        if back is not None and not nr <= hist[-1] * ref:
+            q = back
+            r, K, _ = prob.residual_and_tangent(q, lam)
+            nr = np.linalg.norm(r)
+        else:
+            hist.append(nr / ref)
         if not np.isfinite(nr):
             return None, hist
-        if nr <= s.tol * ref or _at_round_off_floor(hist, s):
+        # a kept matrix converges linearly: a flat residual is its round-off floor only after a
+        # correction by the iterate's own tangent
+        if nr <= s.tol * ref or (fresh and _at_round_off_floor(hist, s.floor_tol)):
             return q, (hist, energy, steps)
         try:
-            du = -prob.solve(K, r, s.solver)
+            solve, fresh = _matrix(prob, q, lam, hist, s, jac, K)
+            du = -solve(r)
         except RuntimeError:
             return None, hist
+        back = None if fresh else q
         if not np.all(np.isfinite(du)):
             return None, hist
         energy.append(abs(du @ r))
         steps.append(float(np.linalg.norm(du)))
-        if len(energy) > 1 and energy[-1] <= s.energy_tol * energy[0] and nr <= 1e-4 * ref:
+        if fresh and len(energy) > 1 and energy[-1] <= s.energy_tol * energy[0] and nr <= 1e-4 * ref:
             # at the round-off floor of the residual: positions carry ~1e-16 |X|,
             # so tiny loads cannot reach a relative residual of tol
             return prob.update(q, du), (hist, energy, steps)
@@ -242,6 +326,7 @@ def _load_control(prob: Problem, q, settings: NewtonSettings, ref, path: StaticP
     # triads behind (drilling and bending strains of membrane stiffness: a relative residual of
     # order 1-10 at every start, whatever the step)
     secant: tuple | None = None
+    jac = _Jacobian() if settings.newton == "modified" else None
     while lam < settings.target - 1e-14 * abs(settings.target):
         nxt = min([t for t in tuple(settings.stops) + (settings.target,) if t > lam + 1e-14 * abs(settings.target)])
         step = min(dlam, nxt - lam)
@@ -253,7 +338,11 @@ def _load_control(prob: Problem, q, settings: NewtonSettings, ref, path: StaticP
             # rotation in the re-based frames (a rotation vector is fixed by its rotation)
             k = step / secant[1]
             start = q + k * secant[0]
-        qn, hist = _newton(prob, start, lam + step, settings, ref)
+        qn, hist = _newton(prob, start, lam + step, settings, ref, jac=jac)
+        if qn is None and jac is not None:
+            # a fresh tangent before the increment is given up: full Newton from the same start
+            jac.clear()
+            qn, hist = _newton(prob, start, lam + step, settings, ref)
         if qn is None and settings.line_search:
             # full Newton steps first, the line search as the fallback of a failed increment: on
             # the slit annular plate the line search on every iteration tripled the run (the
@@ -290,47 +379,86 @@ def _load_control(prob: Problem, q, settings: NewtonSettings, ref, path: StaticP
     return path
 
 
+def _arc_increment(prob: Problem, q, lam, dl, prev, s: NewtonSettings, ref, jac: _Jacobian | None):
+    """One increment of arc length ``dl`` from the equilibrium ``(q, lam)`` along the side of the
+    last one (``prev``): ``(q_t, Dq, Dlam, history)``, ``q_t`` None when it fails. Modified Newton
+    (``jac``) solves for the residual and the load with the same kept factorization."""
+    if jac is None or jac.solve is None:
+        r, K, fe = prob.residual_and_tangent(q, lam)
+        solve = prob.factorize(K, s.solver)
+        if jac is not None:
+            jac.solve, jac.kept = solve, False
+    else:
+        r, _, fe = prob.residual_and_tangent(q, lam, tangent=False)
+        solve, jac.kept = jac.solve, True
+    dq_t = solve(fe)
+    sign = 1.0 if dq_t @ prev >= 0 else -1.0
+    Dlam = sign * dl / np.linalg.norm(dq_t)
+    Dq = Dlam * dq_t
+    hist: list[float] = []
+    fresh = True
+    back = None  # the increment a kept matrix's correction started from (undone if it raises |r|)
+    for _it in range(s.max_iter):
+        qt = prob.update(q, Dq)
+        r, K, fe = prob.residual_and_tangent(qt, lam + Dlam, tangent=jac is None)
+        nr = np.linalg.norm(r) / ref
+        if back is not None and not nr <= hist[-1]:
+            Dq, Dlam = back
+            qt = prob.update(q, Dq)
+            r, K, fe = prob.residual_and_tangent(qt, lam + Dlam)
+        else:
+            hist.append(nr)
+        if hist[-1] <= s.tol or (fresh and _at_round_off_floor(hist, s.floor_tol)):
+            return qt, Dq, Dlam, hist
+        solve, fresh = _matrix(prob, qt, lam + Dlam, hist, s, jac, K)
+        step = _on_cylinder(Dq, -solve(r), solve(fe), dl)
+        if step is None and not fresh:
+            # the kept matrix's correction misses the cylinder: this iterate's own tangent
+            solve, fresh = _matrix(prob, qt, lam + Dlam, hist, s, jac, prob.residual_and_tangent(qt, lam + Dlam)[1])
+            step = _on_cylinder(Dq, -solve(r), solve(fe), dl)
+        if step is None:
+            break
+        back = None if fresh else (Dq, Dlam)
+        Dq, Dlam = step[0], Dlam + step[1]
+    return None, Dq, Dlam, hist
+
+
+def _on_cylinder(Dq, dq_r, dq_t, dl):
+    """The corrected increment ``(Dq + dq_r + x dq_t, x)`` on the cylinder ``|.| = dl``, the root
+    ``x`` closer to the direction of ``Dq``; None when the corrected line misses the cylinder."""
+    a = dq_t @ dq_t
+    b = 2 * dq_t @ (Dq + dq_r)
+    c = (Dq + dq_r) @ (Dq + dq_r) - dl**2
+    disc = b * b - 4 * a * c
+    if not disc >= 0:
+        return None
+    roots = ((-b + np.sqrt(disc)) / (2 * a), (-b - np.sqrt(disc)) / (2 * a))
+    cand = [Dq + dq_r + x * dq_t for x in roots]
+    k = int(np.argmax([cd @ Dq for cd in cand]))
+    return cand[k], roots[k]
+
+
 def _arc_length(prob: Problem, q, s: NewtonSettings, ref, path, progress=None):
     """Crisfield's cylindrical arc length: ``|dq|^2 = dl^2`` on the free coordinates."""
     lam = 0.0
+    jac = _Jacobian() if s.newton == "modified" else None
     r, K, fe = prob.residual_and_tangent(q, lam)
-    dq_t = factorize(K, s.solver, NEWTON_SYMMETRIZE_RTOL)(fe)
+    solve = prob.factorize(K, s.solver)
+    if jac is not None:
+        jac.solve = solve
+    dq_t = solve(fe)
     dl = dl0 = s.arc_length_radius or np.linalg.norm(dq_t) * s.target / s.n_steps
     prev = dq_t / np.linalg.norm(dq_t)
     for _ in range(s.max_increments):
         if lam >= s.target:
             break
         for _cut in range(s.max_cuts + 1):
-            r, K, fe = prob.residual_and_tangent(q, lam)
-            solve = factorize(K, s.solver, NEWTON_SYMMETRIZE_RTOL)
-            dq_t = solve(fe)
-            sign = 1.0 if dq_t @ prev >= 0 else -1.0
-            dlam = sign * dl / np.linalg.norm(dq_t)
-            Dq = dlam * dq_t
-            Dlam = dlam
-            hist = []
-            ok = False
-            for _it in range(s.max_iter):
-                qt = prob.update(q, Dq)
-                r, K, fe = prob.residual_and_tangent(qt, lam + Dlam)
-                hist.append(np.linalg.norm(r) / ref)
-                if hist[-1] <= s.tol or _at_round_off_floor(hist, s):
-                    ok = True
-                    break
-                solve = factorize(K, s.solver, NEWTON_SYMMETRIZE_RTOL)
-                dq_r, dq_t = -solve(r), solve(fe)
-                # |Dq + dq_r + x dq_t|^2 = dl^2
-                a = dq_t @ dq_t
-                b = 2 * dq_t @ (Dq + dq_r)
-                c = (Dq + dq_r) @ (Dq + dq_r) - dl**2
-                disc = b * b - 4 * a * c
-                if disc < 0:
-                    break
-                roots = ((-b + np.sqrt(disc)) / (2 * a), (-b - np.sqrt(disc)) / (2 * a))
-                cand = [Dq + dq_r + x * dq_t for x in roots]
-                k = int(np.argmax([cd @ Dq for cd in cand]))
-                Dq, Dlam = cand[k], Dlam + roots[k]
-            if ok:
+            qt, Dq, Dlam, hist = _arc_increment(prob, q, lam, dl, prev, s, ref, jac)
+            if qt is None and jac is not None:
+                # a fresh tangent before the radius is cut: full Newton from the same start
+                jac.clear()
+                qt, Dq, Dlam, hist = _arc_increment(prob, q, lam, dl, prev, s, ref, None)
+            if qt is not None:
                 break
             dl /= 2
         else:

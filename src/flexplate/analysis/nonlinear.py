@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import solvers
 from ..elements.base import NodeRotations
 from ..loads import evaluate_loads
 from ..model import Model
-from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
+from ..solvers import NEWTON_SYMMETRIZE_RTOL
 from .newton import ConvergenceError, NewtonSettings, StaticPath, _arc_length, _load_control  # noqa: F401  (re-exported)
 
 
@@ -40,8 +41,12 @@ class _Problem:
         return q + self.model.expand(du)
 
     @staticmethod
-    def solve(K, r, solver):
-        return factorize(K, solver, NEWTON_SYMMETRIZE_RTOL)(r)
+    def factorize(K, solver):
+        """``solve(r) -> K^-1 r``, one factorization (through the module, so that it can be counted)."""
+        return solvers.factorize(K, solver, NEWTON_SYMMETRIZE_RTOL)
+
+    def solve(self, K, r, solver):
+        return self.factorize(K, solver)(r)
 
     def rebase(self, q):
         """The configuration re-based to new nodal frames, which the kernel takes on (elements

@@ -305,7 +305,9 @@ ANALYSES = {
                          "tol": (POSITIVE, 1e-9), "max_iter": (Int(1, 1000), 25), "max_cuts": (Int(0, 60), 10),
                          "line_search": (Bool(), True), "arc_length": (Bool(), False),
                          "arc_length_radius": (POSITIVE, None), "max_increments": (Int(1, 100000), 500),
-                         "extrapolate": (Bool(), True), "stops": (Stops(), ()), "solver": (Solver(), "auto")},
+                         "extrapolate": (Bool(), True), "stops": (Stops(), ()), "solver": (Solver(), "auto"),
+                         "newton": (Choice("full", "modified"), "full"),
+                         "contraction": (Num("a number in (0, 1)", lambda v: 0 < v < 1), 0.25)},
     "buckling": {"n_modes": (Int(1, 1000), 4), "solver": (Solver(), "auto")},
 }
 
