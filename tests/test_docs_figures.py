@@ -347,3 +347,12 @@ def test_the_hub_step_table_in_the_docs_is_the_benchmark():
     assert "nx = 48" in hs.model_text("dkt-batoz", 1.0, "full") and "ny = 9" in hs.model_text("dkt-batoz", 1.0, "full")
     assert {(r["element"], r["newton"]) for r in data["runs"]} == {(e, n) for e in ("dkt-batoz", "dkt-spacar")
                                                                      for n in ("full", "modified")}
+
+
+def test_the_statics_newton_table_in_the_docs_is_the_benchmark():
+    """docs/benchmarks.md, full against modified Newton in nonlinear statics: the block is
+    bench/statics_newton.json's (CPU seconds, factorizations), as bench/statics_newton.py renders it."""
+    sn = _bench("statics_newton")
+    data = json.loads((ROOT / "bench" / "statics_newton.json").read_text())
+    assert {r["newton"] for r in data["runs"]} == {"full", "modified"}
+    assert _block("benchmarks.md", "statics-newton") == sn.block(data)

@@ -87,15 +87,19 @@ def _lam(progress):
     return None if progress is None else (lambda lam: progress(f"load factor {lam:.4g}"))
 
 
-def rollup(element: str = "dkt-batoz", mesh: int = 32, n_steps: int = 16, progress=None, **options) -> dict:
+def rollup(element: str = "dkt-batoz", mesh: int = 32, n_steps: int = 16, progress=None, newton: str = "full",
+           arc_length: bool = False, **options) -> dict:
     """Cantilever strip rolled into a full circle by M = 2 pi EI / L (``options``: the
-    element's, e.g. ``curvature="unit-normal"`` for ancf-tp)."""
+    element's, e.g. ``curvature="unit-normal"`` for ancf-tp; ``newton`` and ``arc_length``:
+    ``NewtonSettings``'; by arc length the path ends at the first load factor past 1, and the
+    checks are against the circle of that factor)."""
     from ..analysis.nonlinear import NewtonSettings, solve_static
 
     model, sec = _strip(element, mesh, **options)
     EI = sec.D * B
     M = 2 * np.pi * EI / L
-    path = solve_static(model, _end_moment_loads(model, M), NewtonSettings(n_steps=n_steps, line_search=False),
+    path = solve_static(model, _end_moment_loads(model, M),
+                        NewtonSettings(n_steps=n_steps, line_search=False, newton=newton, arc_length=arc_length),
                         progress=_lam(progress))
     lam = np.array(path.load_factors)
     tips = np.array([_tip(model, q) for q in path.states])
@@ -113,8 +117,10 @@ def rollup(element: str = "dkt-batoz", mesh: int = 32, n_steps: int = 16, progre
         check("tip distance from the root at M = 2 pi EI/L, over L", err[-1], 0.0, tol),
         check("tip error on the half circle (lam = 0.5), over L", err[i_half], 0.0, tol),
         check("largest tip error along the path, over L", err.max(), 0.0, 1.5 * tol),
-        check("observed Newton order (at least)", order, 2.0, 0.3, at_least=True),
     ]
+    if newton == "full" and not arc_length:
+        # modified Newton converges linearly by design; the arc length records no corrections
+        checks.append(check("observed Newton order (at least)", order, 2.0, 0.3, at_least=True))
     return {
         "name": "rollup",
         "element": model.kernel.name,

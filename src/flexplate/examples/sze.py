@@ -63,11 +63,11 @@ def _deviation(got, table):
 
 
 def slit_plate(element: str = "dkt-batoz", mesh: int = 10, progress=None, levels: bool = True, n_steps: int = 20,
-               line_search: bool = True) -> dict:
+               line_search: bool = True, newton: str = "full") -> dict:
     """Sze's slit annular plate (Table 4a) on ``mesh x 8 mesh`` cells, the path stopped at every
     tabulated load level (default Newton settings otherwise: line search on the energy slope,
     the rotation-carrying secant predictor). ``levels = False``: no stops, the full load only
-    (the table's end values checked), in ``n_steps`` increments."""
+    (the table's end values checked), in ``n_steps`` increments; ``newton``: ``NewtonSettings.newton``."""
     from .. import meshgen
     from ..analysis.nonlinear import NewtonSettings, solve_static
     from ..loads import EdgeLoad
@@ -81,7 +81,8 @@ def slit_plate(element: str = "dkt-batoz", mesh: int = 10, progress=None, levels
     table = ref.TABLE_4A if levels else ref.TABLE_4A[-1:]
     levels_ = table[:, 0]
     path = solve_static(model, [EdgeLoad("slit_end", force=(0.0, 0.0, p["P_max"]))],
-                        NewtonSettings(n_steps=n_steps, stops=tuple(levels_[:-1]), line_search=line_search),
+                        NewtonSettings(n_steps=n_steps, stops=tuple(levels_[:-1]), line_search=line_search,
+                                       newton=newton),
                         progress=_lam(progress))
     lam = np.array(path.load_factors)
     face = m.node_set("slit_end")
