@@ -794,7 +794,13 @@ def test_modal_initial_velocity_with_a_body_starts_the_systems_mode(tmp_path):
     EI, rho_a, ratio = 1.0e5 * 0.1 * 0.01**3 / 12, 1.0e-3, 0.5
     eq = lambda b: 1 + np.cos(b) * np.cosh(b) + ratio * b * (np.cos(b) * np.sinh(b) - np.sin(b) * np.cosh(b))  # noqa
     w_exact = brentq(eq, 0.5, 1.875) ** 2 * np.sqrt(EI / rho_a)
-    spec = modelfile.load_text(TIP_MASS.format(dt=0.1, t_end=0.1), "tip.toml")
+    from flexplate.cli import _blas_threads
+    from flexplate.solvers.threads import limit_blas_threads
+
+    # the BLAS threads of the command below (its light body's eigenproblem carries BLAS's summation
+    # order to 1e-8): the two computations of the mode must be the same one
+    with limit_blas_threads(_blas_threads()):
+        spec = modelfile.load_text(TIP_MASS.format(dt=0.1, t_end=0.1), "tip.toml")
     w = spec.analyses[0].runner.modes[0]["omega"]
     assert w == pytest.approx(w_exact, rel=1e-6)  # 2.9e-7 measured
     dt = 2 * np.pi / w / 100

@@ -85,6 +85,8 @@ def test_the_secant_predictor_is_second_order_through_the_dkt_rebasing():
 class _Quartic:
     """A 1-D conservative problem, energy x^4/4 - f x: Newton from x = 1 towards x = 0.1^(1/3)."""
 
+    saddle_point = False
+
     def __init__(self, f):
         self.f = f
 

@@ -345,10 +345,14 @@ class Model:
                 return done
         from .elements import compiled
 
-        # the reference state of a small mesh is evaluated once: NumPy, not Numba's load (or compile)
-        few = compiled.few_cells() if q is None and self.mesh.n_cells <= REFERENCE_NUMPY_CELLS \
-            else contextlib.nullcontext()
         q = self.q0 if q is None else np.asarray(q, dtype=float)
+        # the reference state of a small mesh is evaluated once: NumPy, not Numba's load (or
+        # compile); however it is given (None or q0), by the same kernel, so that two analyses
+        # of one system agree to the last digit (an eigenproblem with a light body amplifies the
+        # two kernels' 1e-16 differences to 1e-8)
+        reference = self.mesh.n_cells <= REFERENCE_NUMPY_CELLS and du is None and v is None and \
+            q.shape == self.q0.shape and np.array_equal(q, self.q0)
+        few = compiled.few_cells() if reference else contextlib.nullcontext()
         acc = self._assemble_all(asm, None, None, what, None, None) if cells is not None else None
         with few:
             for sl, el, qc, (duc, vc) in self._pieces(q, du, v, cells=cells):

@@ -22,7 +22,10 @@ from .model import Model
 class Problem(Protocol):
     """An equilibrium problem ``r(x, lam) = 0`` on its unknowns ``x`` (a plate's coordinates; a
     constrained system's coordinates and multipliers), as the load control and arc length of
-    ``flexplate.analysis.newton`` use it."""
+    ``flexplate.analysis.newton`` use it. ``saddle_point``: the unknowns include multipliers, so
+    ``du . r`` is no energy slope (the line search backtracks on ``|r|`` instead)."""
+
+    saddle_point: bool
 
     def residual_and_tangent(self, x, lam: float, tangent: bool = True) -> tuple[np.ndarray, Any, Any]:
         """``(r, A, f_ext)`` at ``x`` and load factor ``lam`` on the free unknowns: the residual,

@@ -50,6 +50,8 @@ class SingularSystemError(FlexplateError):
 class _ConstrainedProblem:
     """Unknowns ``x = [q; mu]``; the residual and tangent of the equilibrium on the free ones."""
 
+    saddle_point = True  # multipliers among the unknowns
+
     def __init__(self, system, t: float = 0.0):
         self.system, self.t = system, t
         self.n = system.n

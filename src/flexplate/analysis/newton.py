@@ -187,6 +187,17 @@ def _slope(prob: Problem, q, du, lam, alpha):
     return float(du @ rt), float(np.linalg.norm(rt))
 
 
+def _backtrack(prob: Problem, q, du, r, lam, max_evals: int = 6) -> float:
+    """The first of 1, 1/2, 1/4, ... that lowers ``|r|`` (1 when none does in ``max_evals``)."""
+    nr, a = float(np.linalg.norm(r)), 1.0
+    for _ in range(max_evals):
+        rt, _, _ = prob.residual_and_tangent(prob.update(q, a * du), lam, tangent=False)
+        if np.isfinite(np.linalg.norm(rt)) and np.linalg.norm(rt) < nr:
+            return a
+        a *= 0.5
+    return 1.0
+
+
 def _line_search(prob: Problem, q, du, r, lam, max_evals: int = 6) -> float:
     """Step length along the Newton correction ``du``: 1 unless the energy has passed its
     minimum along it, else a root of the slope ``s(alpha) = du . r(q + alpha du)`` (regula
@@ -199,6 +210,10 @@ def _line_search(prob: Problem, q, du, r, lam, max_evals: int = 6) -> float:
     and increments cut to 1e-6 of the load). A step is shortened only when the slope says the
     energy rises again before ``alpha = 1``.
     """
+    if prob.saddle_point:
+        # the multipliers of a constrained system: no energy along du; backtrack on |r| (a
+        # mechanism's first step, a hub swinging a quarter turn under gravity, overshoots)
+        return _backtrack(prob, q, du, r, lam, max_evals)
     s0 = float(du @ r)
     if not np.isfinite(s0) or s0 >= 0.0:
         return 1.0  # not a descent direction of the energy (e.g. past a limit point): Newton's own step
@@ -338,7 +353,10 @@ def _load_control(prob: Problem, q, settings: NewtonSettings, ref, path: StaticP
             # rotation in the re-based frames (a rotation vector is fixed by its rotation)
             k = step / secant[1]
             start = q + k * secant[0]
-        qn, hist = _newton(prob, start, lam + step, settings, ref, jac=jac)
+        # by full Newton a constrained system backtracks on |r| in every iteration (its mechanisms'
+        # first steps overshoot); a plate, and modified Newton, take full steps first (below)
+        every = settings.line_search and prob.saddle_point and jac is None
+        qn, hist = _newton(prob, start, lam + step, settings, ref, line_search=every, jac=jac)
         if qn is None and jac is not None:
             # a fresh tangent before the increment is given up: full Newton from the same start
             jac.clear()

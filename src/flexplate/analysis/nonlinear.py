@@ -21,6 +21,8 @@ class _Problem:
     """A plate under loads: residual and tangent on the free coordinates (plate axes),
     assembled by ``Model`` in one chunked, reduced pass."""
 
+    saddle_point = False  # the plate's coordinates: du . r is the energy's slope
+
     def __init__(self, model: Model, loads, solver):
         self.model, self.loads, self.solver = model, list(loads), solver
 
