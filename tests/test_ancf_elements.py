@@ -16,6 +16,7 @@ from flexplate.material import Material, Section
 from flexplate.mesh import from_arrays, rectangle_quads
 from flexplate.model import Model
 from flexplate.rotations import expmap
+from _fd import assert_energy_derivatives
 
 ELEMENTS = (ANCFThinPlate, ANCFFullPlate, ANCFFullPlateNL)
 
@@ -124,19 +125,8 @@ def test_force_and_tangent_match_finite_differences_at_large_deformation(cls, rn
     Q = expmap(np.array([[1.1, -0.4, 2.0]]))[0]
     q = el.rigid_transform(el.initial_coordinates() + rng.normal(size=n) * 0.3, Q, np.ones(3))
     assert np.abs(el.strains(q)).max() > 0.2  # large strains, large rotation
-    f, K = el.force_and_tangent(q)
-    h = 1e-6
-    fd, Kfd = np.zeros(n), np.zeros((n, n))
-    for i in range(n):
-        d = np.zeros(n)
-        d[i] = h
-        fd[i] = (el.strain_energy(q + d) - el.strain_energy(q - d))[0] / (2 * h)
-        Kfd[:, i] = (el.internal_force(q + d) - el.internal_force(q - d))[0] / (2 * h)
-    assert np.abs(fd - f[0]).max() < 1e-6 * np.abs(f).max()
-    assert np.abs(Kfd - K[0]).max() < 1e-6 * np.abs(K).max()
-    np.testing.assert_allclose(K[0], K[0].T, atol=1e-13 * np.abs(K).max())
-    np.testing.assert_allclose(el.tangent(q), K, rtol=0, atol=0)
-    np.testing.assert_allclose(el.internal_force(q), f, rtol=0, atol=0)
+    assert_energy_derivatives(el, q)
+    np.testing.assert_allclose(el.internal_force(q), el.force_and_tangent(q)[0], rtol=0, atol=0)
 
 
 def test_thin_plate_curvature_and_bending_energy_of_constant_curvature():

@@ -24,6 +24,7 @@ from flexplate.model import Model
 from flexplate.reference import navier
 from flexplate.reference.ritz import ritz_transverse
 from flexplate.rotations import expmap
+from _fd import assert_energy_derivatives
 
 SEC = Section(Material(1.0, 0.3, 1.0), 0.01)
 PARALLELOGRAM = ((0.0, 0.0), (1.3, 0.0), (1.6, 0.9), (0.3, 0.9))
@@ -163,17 +164,7 @@ def test_force_and_tangent_are_the_derivatives_of_the_energy_at_large_deformatio
     Q = expmap(np.array([[1.1, -0.4, 2.0]]))[0]
     q = el.rigid_transform(el.initial_coordinates() + rng.normal(size=n) * 0.3, Q, np.ones(3))
     assert np.abs(el.strains(q)).max() > 0.2
-    f, K = el.force_and_tangent(q)
-    h = 1e-6
-    fd, Kfd = np.zeros(n), np.zeros((n, n))
-    for i in range(n):
-        d = np.zeros(n)
-        d[i] = h
-        fd[i] = (el.strain_energy(q + d) - el.strain_energy(q - d))[0] / (2 * h)
-        Kfd[:, i] = (el.internal_force(q + d) - el.internal_force(q - d))[0] / (2 * h)
-    assert np.abs(fd - f[0]).max() < 1e-6 * np.abs(f).max()
-    assert np.abs(Kfd - K[0]).max() < 1e-6 * np.abs(K).max()
-    np.testing.assert_allclose(K[0], K[0].T, atol=1e-13 * np.abs(K).max())
+    assert_energy_derivatives(el, q)
 
 
 def test_compiled_kernel_equals_the_numpy_reference(rng, monkeypatch):

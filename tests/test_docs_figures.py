@@ -27,9 +27,12 @@ def _bench(name):
     return mod
 
 
-def _block(doc: str, key: str) -> str:
+def _block(doc: str, key: str, begin: str | None = None, end: str | None = None) -> str:
+    """The text between a page's ``<!-- key:begin -->`` and ``<!-- key:end -->`` lines (or the
+    markers ``begin``, ``end``)."""
     text = (ROOT / "docs" / doc).read_text()
-    begin, end = f"<!-- {key}:begin -->\n", f"\n<!-- {key}:end -->"
+    begin = f"<!-- {key}:begin -->\n" if begin is None else begin
+    end = f"\n<!-- {key}:end -->" if end is None else end
     assert begin in text and end in text, f"docs/{doc} has no {key} block"
     return text.split(begin, 1)[1].split(end, 1)[0]
 
@@ -313,10 +316,7 @@ def test_the_tp48_orders_benchmark_matches_the_code(element, bc, a, b):
 
 
 def _perf_section(name):
-    text = (ROOT / "docs" / "performance.md").read_text()
-    begin, end = f"<!-- bench:{name} -->\n", f"\n<!-- /bench:{name} -->"
-    assert begin in text and end in text, f"docs/performance.md has no {name} section"
-    return text.split(begin, 1)[1].split(end, 1)[0]
+    return _block("performance.md", name, f"<!-- bench:{name} -->\n", f"\n<!-- /bench:{name} -->")
 
 
 def test_the_time_to_accuracy_table_is_the_benchmarks():
