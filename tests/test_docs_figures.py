@@ -75,11 +75,10 @@ def _rerun(name, element):
     want = _examples()[name][element]
     assert [c["what"] for c in got] == [c["what"] for c in want]
     for g, w in zip(got, want, strict=True):
-        # a check against zero measured a thousand times below its tolerance is round-off (e.g. the
-        # Coriolis coupling's change of the flapwise frequencies, 4.4e-11 on one BLAS thread, 5.4e-11
-        # on two, tolerance 1e-8): pinned to a hundredth of its tolerance, not to its digits
-        roundoff = w["reference"] == 0 and not w["relative"] and abs(w["measured"]) < 1e-3 * w["tolerance"]
-        floor = 1e-2 * w["tolerance"] if roundoff else 0.0
+        # a check against zero is pinned to 1e-10 absolute: below that its digits are summation-order
+        # round-off (the Coriolis coupling's change of the flapwise frequencies: 2.6e-11 to 5.4e-11
+        # with the BLAS thread count; its tolerance is 1e-8)
+        floor = 1e-10 if w["reference"] == 0 and not w["relative"] else 0.0
         assert g["measured"] == pytest.approx(w["measured"], rel=1e-6, abs=max(1e-12, floor)), (name, element, g["what"])
         assert g["passed"] == w["passed"]
 
