@@ -10,7 +10,7 @@ to ``PERIODS`` periods, estimated from a first run of ``t_end``, then counted in
 the tip about the axle). Recorded: the periods run, the largest energy the integration created
 ``max |E - E0 - W| / scale`` (the run's own balance, docs/dynamics.md#long-runs), the largest
 drift of the conserved angular momentum (the hub: ``Lz``), CPU seconds. docs/dynamics.md renders
-the table (the em-long block); tests/test_docs_figures.py checks the rendering.
+the table where it has an em-long block (not yet: the pendulum's run stops at t = 70 s, CHANGELOG).
 """
 
 from __future__ import annotations
@@ -94,7 +94,8 @@ def main(argv=None) -> int:
     data = json.loads(Path(args.json).read_text())
     import _common
 
-    _common.render_block(ROOT / "docs" / "dynamics.md", "em-long", table(data))
+    if "<!-- em-long:begin -->" in (ROOT / "docs" / "dynamics.md").read_text():
+        _common.render_block(ROOT / "docs" / "dynamics.md", "em-long", table(data))
     print(table(data))
     return 0
 
