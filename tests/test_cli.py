@@ -230,3 +230,15 @@ def test_commands_run_with_one_blas_thread_unless_told(monkeypatch, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "FLEXPLATE_BLAS_THREADS = '0' is not allowed" in err[0]
     assert max(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas") == before
+
+
+def test_the_blas_limit_falls_back_without_threadpoolctl(monkeypatch):
+    """An install without its dependencies (the MPI set-up's system Python) may lack threadpoolctl:
+    the limit is then no limit, and the command runs."""
+    import sys as _sys
+
+    from flexplate.solvers.threads import limit_blas_threads
+
+    monkeypatch.setitem(_sys.modules, "threadpoolctl", None)  # import fails
+    with limit_blas_threads(1):
+        assert main(["ritz", "--bc", "SSSS", "--modes", "2", "--paper-units"]) == 0

@@ -19,7 +19,14 @@ def limit_blas_threads(n: int | None):
         return
     import numpy  # noqa: F401  -- load the BLAS libraries first
     import scipy.linalg  # noqa: F401
-    from threadpoolctl import threadpool_limits
+
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        # a dependency, but an install without its dependencies (the system Python of an MPI
+        # set-up, `pip install --no-deps`) may lack it: the BLAS keeps its own threads
+        yield
+        return
 
     from . import preload
 
