@@ -197,3 +197,35 @@ def test_reproduce_neither_loads_nor_compiles_the_kernels(tmp_path):
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                        env={**__import__("os").environ, "FLEXPLATE_KERNELS": "auto"})
     assert r.stdout.strip().splitlines()[-1] == "0 False"
+
+
+@pytest.mark.parametrize("kind", ["triangles", "quads"])
+def test_the_compiled_csr_pattern_equals_the_numpy_one(kind, monkeypatch):
+    """The assembler's column indices by the compiled loop and by the NumPy gathers, with a keep
+    mask that drops single coordinates and whole nodes; and the assembled matrix against a COO
+    sum of the same element matrices."""
+    import scipy.sparse as sp
+
+    from flexplate import assembly
+    from flexplate.mesh import rectangle_triangles
+
+    mesh = rectangle_triangles(7, 5, 1.0, 1.0) if kind == "triangles" else rectangle_quads(7, 5, 1.0, 1.0)
+    nd = 6 if kind == "triangles" else 9
+    rng = np.random.default_rng(3)
+    keep = rng.random(len(mesh.nodes) * nd) > 0.2
+    keep[:nd] = False
+    out = {}
+    for choice in ("numpy", "compiled"):
+        monkeypatch.setenv("FLEXPLATE_KERNELS", choice)
+        monkeypatch.setattr(assembly, "COMPILED_PATTERN_NNZ", 0)
+        A = assembly.Assembler.from_cells(mesh.cells, len(mesh.nodes), nd, keep)
+        out[choice] = (A._indices.copy(), A._indptr.copy())
+    assert np.array_equal(out["numpy"][0], out["compiled"][0])
+    assert np.array_equal(out["numpy"][1], out["compiled"][1])
+    k = mesh.cells.shape[1] * nd
+    Ke = rng.standard_normal((len(mesh.cells), k, k))
+    dofs = (mesh.cells[:, :, None] * nd + np.arange(nd)).reshape(len(mesh.cells), -1)
+    rows, cols = np.broadcast_to(dofs[:, :, None], Ke.shape), np.broadcast_to(dofs[:, None, :], Ke.shape)
+    full = sp.coo_matrix((Ke.ravel(), (rows.ravel(), cols.ravel())), shape=(keep.size,) * 2).tocsr()
+    ref = full[keep][:, keep].toarray()
+    assert np.abs(A.matrix(Ke).toarray() - ref).max() <= 1e-12 * np.abs(ref).max()

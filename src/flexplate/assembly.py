@@ -27,6 +27,34 @@ def _index_dtype(maxval: int):
     return np.int32 if maxval < _I32 else np.int64
 
 
+#: patterns of at least this many entries are built by the compiled loop (when Numba imports and
+#: ``FLEXPLATE_KERNELS`` allows): below it, loading Numba costs more than the NumPy gathers
+COMPILED_PATTERN_NNZ = 1 << 22
+
+
+def _columns(rp, pJ, w, first, nf, row_start, cw, row_node, indptr, nnz: int, idt) -> np.ndarray:
+    """The column index of every CSR entry, (nnz,) of ``idt``: a node's kept rows share the
+    columns of its node pairs (docs/performance.md#note-on-reference-state-assembly)."""
+    from .elements import compiled
+
+    if nnz >= COMPILED_PATTERN_NNZ and compiled.enabled():
+        from .elements.compiled.pattern import csr_columns
+
+        out = np.empty(nnz, dtype=idt)
+        csr_columns(rp, pJ.astype(np.int64), w.astype(np.int64), first.astype(np.int64), nf, row_start, out)
+        return out
+    return _columns_numpy(pJ, w, first, cw, rp, row_node, indptr, nnz, idt)
+
+
+def _columns_numpy(pJ, w, first, cw, rp, row_node, indptr, nnz: int, idt) -> np.ndarray:
+    """The NumPy reference of :func:`_columns`: the column pattern of each node's rows, gathered
+    once per kept coordinate."""
+    pattern = np.repeat(first[pJ] - cw[:-1], w) + np.arange(cw[-1])
+    seg = np.repeat(cw[rp[row_node]] - indptr[:-1].astype(np.int64), np.diff(indptr).astype(np.int64))
+    seg += np.arange(nnz)
+    return pattern[seg].astype(idt)
+
+
 class Assembler:
     """Scatter ``(n_cells, k, k)`` element matrices into one CSR matrix.
 
@@ -90,12 +118,7 @@ class Assembler:
         indptr = np.empty(self.n_dofs + 1, dtype=pdt)
         indptr[:-1] = start[row_node] + row_a * L[row_node]
         indptr[-1] = nnz
-        # the column pattern of a node's rows, then repeated for each kept coordinate
-        pattern = np.repeat(first[pJ] - cw[:-1], w) + np.arange(cw[-1])
-        seg = np.repeat(cw[rp[row_node]] - indptr[:-1].astype(np.int64), np.diff(indptr).astype(np.int64))
-        seg += np.arange(nnz)
-        self._indices = pattern[seg].astype(idt)
-        del seg, pattern
+        self._indices = _columns(rp, pJ, w, first, nf, start[:-1], cw, row_node, indptr, nnz, idt)
         self._indptr = indptr
         self._start = start[:-1].astype(pdt)
         self._rowlen = L.astype(pdt)

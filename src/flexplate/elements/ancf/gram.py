@@ -25,7 +25,8 @@ Because ``Pi`` is quadratic in the coordinates, ``Pi_1 - Pi_0 = X_mid dX^T + dX 
 exactly, so ``f . (q_1 - q_0) = sigma_bar : dPi = W_1 - W_0`` (energy), and ``f`` is a
 combination of ``dPi / dX`` at ``X_mid``, orthogonal to the rigid motions of the midpoint
 configuration (linear and angular momentum). The membrane energy is quadratic in ``Pi``: its
-correction vanishes and its part is Simo and Tarnow's mean stress.
+correction vanishes and its part is Simo and Tarnow's mean stress, so only the bending energy's
+excess is formed (``membrane_energy``, ``bending_energy``).
 """
 
 from __future__ import annotations
@@ -44,10 +45,28 @@ def gram(X: np.ndarray) -> np.ndarray:
 def gram_energy(Pi: np.ndarray, wt: np.ndarray, Dm: np.ndarray, Db: np.ndarray, p: float):
     """``(W, sigma)``: the energy per point (..,) and ``sigma = dW/dPi`` (..., 5, 5), symmetric,
     of the Gram matrices ``Pi`` (..., 5, 5) with the points' weights ``wt`` (..,) [J]."""
+    (Wm, sm), (Wb, sb) = membrane_energy(Pi, wt, Dm), bending_energy(Pi, wt, Db, p)
+    return Wm + Wb, sm + sb
+
+
+def membrane_energy(Pi: np.ndarray, wt: np.ndarray, Dm: np.ndarray):
+    """``(W_m, sigma_m)`` of the membrane strains (38): quadratic in ``Pi``, so its midpoint
+    stress is its exact discrete gradient [J]."""
     A, B, C = Pi[..., 0, 0], Pi[..., 1, 1], Pi[..., 0, 1]
-    al, be, ga = Pi[..., 0, 2:], Pi[..., 1, 2:], Pi[..., 2:, 2:]
     eps = np.stack([(A - 1.0) / 2.0, (B - 1.0) / 2.0, C], -1)
     Deps = eps @ Dm.T
+    W = 0.5 * wt * np.einsum("...s,...s->...", eps, Deps)
+    sig = np.zeros(Pi.shape)
+    sig[..., 0, 0] = 0.5 * wt * Deps[..., 0]
+    sig[..., 1, 1] = 0.5 * wt * Deps[..., 1]
+    sig[..., 0, 1] = sig[..., 1, 0] = 0.5 * wt * Deps[..., 2]
+    return W, sig
+
+
+def bending_energy(Pi: np.ndarray, wt: np.ndarray, Db: np.ndarray, p: float):
+    """``(W_b, sigma_b)`` of the curvatures (39): a rational function of ``Pi`` [J]."""
+    A, B, C = Pi[..., 0, 0], Pi[..., 1, 1], Pi[..., 0, 1]
+    al, be, ga = Pi[..., 0, 2:], Pi[..., 1, 2:], Pi[..., 2:, 2:]
     g = A * B - C * C
     Da, Db_ = al @ Db.T, be @ Db.T
     aDa = np.einsum("...k,...k->...", al, Da)
@@ -56,15 +75,14 @@ def gram_energy(Pi: np.ndarray, wt: np.ndarray, Dm: np.ndarray, Db: np.ndarray, 
     trDG = np.einsum("kl,...kl->...", Db, ga)
     T = g * trDG - B * aDa + 2.0 * C * aDb - A * bDb
     gp = g**-p
-    W = 0.5 * wt * (np.einsum("...s,...s->...", eps, Deps) + T * gp)
+    W = 0.5 * wt * T * gp
     # dW_b = wt/2 (dT g^-p - p T g^-(p+1) dg); dg = B dA + A dB - 2 C dC
     hb = 0.5 * wt * gp
     c = -p * T * gp / g * 0.5 * wt
     sig = np.zeros(Pi.shape)
-    sig[..., 0, 0] = 0.5 * wt * Deps[..., 0] + hb * (B * trDG - bDb) + c * B
-    sig[..., 1, 1] = 0.5 * wt * Deps[..., 1] + hb * (A * trDG - aDa) + c * A
-    s01 = 0.5 * (wt * Deps[..., 2] + hb * (-2.0 * C * trDG + 2.0 * aDb) - 2.0 * c * C)
-    sig[..., 0, 1] = sig[..., 1, 0] = s01
+    sig[..., 0, 0] = hb * (B * trDG - bDb) + c * B
+    sig[..., 1, 1] = hb * (A * trDG - aDa) + c * A
+    sig[..., 0, 1] = sig[..., 1, 0] = 0.5 * (hb * (-2.0 * C * trDG + 2.0 * aDb) - 2.0 * c * C)
     s0k = 0.5 * hb[..., None] * (-2.0 * B[..., None] * Da + 2.0 * C[..., None] * Db_)
     s1k = 0.5 * hb[..., None] * (2.0 * C[..., None] * Da - 2.0 * A[..., None] * Db_)
     sig[..., 0, 2:] = s0k
@@ -82,13 +100,18 @@ def discrete_gradient(Phi: np.ndarray, e0: np.ndarray, e1: np.ndarray, wt: np.nd
     X0, X1 = Phi @ e0[:, None], Phi @ e1[:, None]
     P0, P1 = gram(X0), gram(X1)
     dP = P1 - P0
-    # the ends' energies and the mean's stresses in one batched evaluation
-    (W0, W1, _), (_, _, sig) = gram_energy(np.stack([P0, P1, 0.5 * (P0 + P1)]), wt[None], Dm, Db, p)
+    # the membrane's midpoint stress is exact; only the bending energy gets Gonzalez's correction,
+    # whose excess W1 - W0 - sigma : dPi is a difference of nearly equal numbers: with the far
+    # larger membrane energy in it, its round-off divided by |dPi|^2 was the scheme's force noise
+    Pm = 0.5 * (P0 + P1)
+    _, sig = membrane_energy(Pm, wt, Dm)
+    (W0, W1, _), (_, _, sig_b) = bending_energy(np.stack([P0, P1, Pm]), wt[None], Db, p)
     dd = np.einsum("...ij,...ij->...", dP, dP)
     size = np.einsum("...ij,...ij->...", P0 + P1, P0 + P1)
     big = dd > (_SMALL**2) * size
-    excess = W1 - W0 - np.einsum("...ij,...ij->...", sig, dP)
+    excess = W1 - W0 - np.einsum("...ij,...ij->...", sig_b, dP)
     coef = np.where(big, excess / np.where(big, dd, 1.0), 0.0)
+    sig = sig + sig_b
     sig = sig + coef[..., None, None] * dP
     dX = 2.0 * sig @ (0.5 * (X0 + X1))  # (n, P, 5, 3)
     n, P, M, A = Phi.shape
