@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..elements.base import DiscreteGradient, require
+from ..elements.base import DiscreteGradient, capable
 from ..errors import DynamicsError, InputError
 from ..solvers import factorize
 from ..system import PlateSystem, _rebase, momenta, rigid_velocity  # noqa: F401  (re-exported)
@@ -43,8 +43,15 @@ from .alpha_step import (
     _step,
 )
 from .checkpoint import _load_checkpoint, _save_checkpoint
+from .ec_step import check_system, ec_step
 from .em_step import em_step
 from .energy_balance import EnergyMonitor
+
+
+#: the time integration schemes (``DynamicSettings.scheme``)
+SCHEMES = ("generalized-alpha", "energy-momentum", "energy-conserving")
+#: the midpoint schemes: no velocity projection, the supports' work over the step
+MIDPOINT = ("energy-momentum", "energy-conserving")
 
 
 @dataclass(frozen=True)
@@ -123,6 +130,10 @@ class DynamicSettings:
         momentum of a free motion to the Newton tolerance at any step size, and the joints' rows
         exactly. For elements of constant mass with a discrete gradient (ancf-tp); without
         numerical dissipation, so the modes a step does not resolve keep their energy (bounded).
+        ``"energy-conserving"``: a midpoint rule for every element, the DKT's configuration-dependent
+        mass included (``analysis.ec_step``): it keeps the energy and the linear momentum of a free
+        motion to the Newton tolerance, the angular momentum to O(dt^2); plates without joints or
+        rigid bodies (supports and pins allowed).
     """
 
     dt: float
@@ -161,8 +172,8 @@ class DynamicSettings:
             raise InputError(f"newton = {self.newton!r} is not allowed; allowed: modified, full")
         if not (isinstance(self.contraction, (int, float)) and 0.0 < self.contraction < 1.0):
             raise InputError(f"contraction = {self.contraction!r} is not allowed; allowed: 0 < contraction < 1")
-        if self.scheme not in ("generalized-alpha", "energy-momentum"):
-            raise InputError(f"scheme = {self.scheme!r} is not allowed; allowed: generalized-alpha, energy-momentum")
+        if self.scheme not in SCHEMES:
+            raise InputError(f"scheme = {self.scheme!r} is not allowed; allowed: {', '.join(SCHEMES)}")
         if self.method not in ("generalized-alpha", "newmark"):
             raise InputError(f"method = {self.method!r} is not allowed; allowed: generalized-alpha, newmark")
 
@@ -268,8 +279,13 @@ def integrate(
         checkpoint whose tag differs (another model's), with a clear error.
     """
     sysm = _plate_system(model, settings, loads, gravity, load_factor)
-    if settings.scheme == "energy-momentum":
-        require(sysm.model.layout, DiscreteGradient, "the energy-momentum scheme")
+    if settings.scheme == "energy-momentum" and not isinstance(sysm.model.layout, DiscreteGradient):
+        name = sysm.model.element_type.name
+        raise InputError(f"element {name!r} does not provide DiscreteGradient (the energy-momentum scheme); "
+                         f"allowed: the elements that do: {capable(DiscreteGradient)}, or scheme = "
+                         "'energy-conserving' (every element, the DKT's rotation-dependent mass included)")
+    if settings.scheme == "energy-conserving":
+        check_system(sysm)
     red = sysm.reduction
     if q0 is None and sysm.reference_state() is not None:
         # from the reference: the element's reference state too (an earlier analysis of the
@@ -285,7 +301,7 @@ def integrate(
     v, a, r0, mu = _initial_state(sysm, red, settings, q, v, a, M)
     abar = a.copy()
     res = DynamicResult(system=sysm)
-    mon = EnergyMonitor(sysm, settings, q, v, M, red.support_power(r0, v), res, settings.scheme == "energy-momentum")
+    mon = EnergyMonitor(sysm, settings, q, v, M, red.support_power(r0, v), res, settings.scheme in MIDPOINT)
     record = _Recorder(res, sysm, mon, settings.save_every)
     record(t, q, v, a, M, 0, mu)
     n_steps = int(round(settings.t_end / settings.dt))
@@ -402,6 +418,8 @@ def _grid_step(sysm, red, prescribe, mon, settings: DynamicSettings, coef, jac, 
             # the joints' rows hold on the positions, and the scheme keeps their forces workless:
             # no velocity projection (it would take energy out)
             out = em_step(sysm, red, prescribe, q, v, a, t, h, settings)
+        elif settings.scheme == "energy-conserving":
+            out = ec_step(sysm, red, prescribe, q, v, a, t, h, settings)
         else:
             out = _generalized_alpha_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings, jac)
         why = (sysm.last_failure or "Newton did not converge") if out is None else mon.try_accept(out, t + h, h)

@@ -494,7 +494,7 @@ def _dynamic_schema():
         "velocity_tol": (POSITIVE, d["velocity_tol"]),
         "predictor": (Choice("acceleration", "velocity"), d["predictor"]),
         "newton": (Choice("full", "modified"), d["newton"]),
-        "scheme": (Choice("generalized-alpha", "energy-momentum"), d["scheme"]),
+        "scheme": (Choice("generalized-alpha", "energy-momentum", "energy-conserving"), d["scheme"]),
         "gravity": (Vec3(), None),
         "initial_velocity": (RigidVelocityTable(), None),
         "pin": (Points(single=True), ()),

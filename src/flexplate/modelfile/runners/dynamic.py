@@ -52,11 +52,14 @@ class DynamicRunner:
         if s["method"] == "newmark" and s["rho_inf"] is not None:
             raise src.error(f"{p}.rho_inf", "rho_inf applies to method = 'generalized-alpha' only (Newmark's "
                             "average acceleration has no parameter)")
-        if s["scheme"] == "energy-momentum":
+        if s["scheme"] != "generalized-alpha":
             for key in ("rho_inf", "method", "predictor", "newton"):
                 if key in block:
                     raise src.error(f"{p}.{key}", f"{key} applies to scheme = 'generalized-alpha' only (the "
-                                    "energy-momentum scheme is the midpoint rule, without parameters)")
+                                    f"{s['scheme']} scheme is a midpoint rule, without parameters)")
+        if s["scheme"] == "energy-conserving" and (self.bodies or self.joints):
+            raise src.error(f"{p}.scheme", "'energy-conserving' is not allowed with rigid bodies and joints; allowed: "
+                            "'energy-momentum' (ancf-tp) or 'generalized-alpha'")
         if s["rho_inf"] is None:
             s["rho_inf"] = 1.0
         n = int(round(s["t_end"] / s["dt"]))
@@ -106,7 +109,8 @@ class DynamicRunner:
         if s["scheme"] == "energy-momentum" and not isinstance(model.layout, DiscreteGradient):
             raise src.error(f"{p}.scheme", f"'energy-momentum' is not allowed for element {model.element.name!r}; "
                             f"allowed: the elements of constant mass with a discrete gradient "
-                            f"({', '.join(capable(DiscreteGradient))}), or scheme = 'generalized-alpha'")
+                            f"({', '.join(capable(DiscreteGradient))}), or scheme = 'energy-conserving' (every "
+                            "element) or 'generalized-alpha'")
         record = _nearest_nodes(mesh, s["record_nodes"], src, f"{p}.record_nodes") if s["record_nodes"] else []
         v0 = None
         if s["initial_velocity"] is not None:
@@ -356,7 +360,7 @@ class DynamicRunner:
             raise AnalysisFailure(f"{failure}; the {len(res.t) - 1} steps to t = {res.t[-1]:.6g} s are written",
                                   summary)
         bal = f", energy balance {doc['energy']['balance']:.3g} of the potential released" if released > 0 else ""
-        how = "energy-momentum" if s["scheme"] == "energy-momentum" else f"{s['method']}, rho_inf = {s['rho_inf']:g}"
+        how = s["scheme"] if s["scheme"] != "generalized-alpha" else f"{s['method']}, rho_inf = {s['rho_inf']:g}"
         lines = [f"{a.name}: dynamic ({how}), {len(res.t) - 1} steps of "
                  f"dt = {s['dt']:g} s to t = {res.t[-1]:.6g} s"
                  + (f" (resumed at step {start})" if start else "")
