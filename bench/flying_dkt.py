@@ -55,7 +55,14 @@ def measure() -> dict:
         if dt == DT:
             series[scheme] = {"t": list(res.t), "energy": res.energy.tolist(),
                               "angular_momentum": np.array(res.angular_momentum).tolist()}
-    return {"element": ELEMENT, "mesh": MESH, "t_end": T_END, "tol": TOL, "rows": rows, "series": series}
+    import datetime
+
+    import _common
+
+    return {"element": ELEMENT, "mesh": MESH, "t_end": T_END, "tol": TOL, "rows": rows, "series": series,
+            "machine": next((ln.split(":", 1)[1].strip() for ln in _common.machine().splitlines()
+                             if ln.startswith("- CPU")), "?") + " (shared)", "date": datetime.date.today().isoformat(),
+            "command": "python bench/flying_dkt.py"}
 
 
 def table(data: dict) -> str:
@@ -65,6 +72,15 @@ def table(data: dict) -> str:
         name = r["scheme"] + (", rho_inf = 1" if r["scheme"] == "generalized-alpha" else "")
         lines.append(f"| {name} | {r['dt']:g} | {r['energy_drift']:.1e} | {r['linear_momentum_drift']:.1e} | "
                      f"{r['angular_momentum_drift']:.1e} | {r['cpu_seconds']:.1f} |")
+    rows = {(r["scheme"], r["dt"]): r for r in data["rows"]}
+    dt = min(k[1] for k in rows)
+    ec, ga, half = rows[("energy-conserving", 2 * dt)], rows[("generalized-alpha", 2 * dt)], rows[("energy-conserving", dt)]
+    lines += ["", f"At dt = {2 * dt:g} s generalized-alpha's energy drift is {ga['energy_drift'] / ec['energy_drift']:.1e} "
+              f"times the energy-conserving scheme's; halving dt divides the latter's angular momentum drift by "
+              f"{ec['angular_momentum_drift'] / half['angular_momentum_drift']:.1f} (O(dt^2): 4); its CPU time is "
+              f"{ec['cpu_seconds'] / ga['cpu_seconds']:.1f} times generalized-alpha's. The largest strain energy is "
+              f"{100 * ec['strain_over_kinetic']:.0f} % of the initial kinetic energy. CPU seconds on "
+              f"{data.get('machine', '?')}, {data.get('date', '?')}."]
     return "\n".join(lines)
 
 

@@ -245,11 +245,14 @@ def test_the_flying_dkt_block_in_the_docs_is_the_benchmark():
 
 @pytest.mark.slow
 def test_the_flying_dkt_benchmark_matches_the_code():
-    """The JSON's first row re-run (100 steps): the same drifts to the digits the run repeats."""
+    """The JSON's energy-conserving row at dt = 0.01 s re-run: the angular momentum's drift (the
+    scheme's O(dt^2) error, not round-off) and the largest strain energy to 1e-6; energy and
+    linear momentum within their bounds."""
     fd = _bench("flying_dkt")
     data = json.loads((ROOT / "bench" / "flying_dkt.json").read_text())
-    rec = next(r for r in data["rows"] if r["scheme"] == "generalized-alpha" and r["dt"] == 0.01)
-    res, _ = fd.run("generalized-alpha", 0.01, data["t_end"])
+    rec = next(r for r in data["rows"] if r["scheme"] == "energy-conserving" and r["dt"] == 0.01)
+    res, _ = fd.run("energy-conserving", 0.01, data["t_end"])
     got = fd.drifts(res)
-    for k in ("energy_drift", "angular_momentum_drift"):
-        assert got[k] == pytest.approx(rec[k], rel=1e-6)
+    assert got["angular_momentum_drift"] == pytest.approx(rec["angular_momentum_drift"], rel=1e-6)
+    assert max(res.strain) / res.kinetic[0] == pytest.approx(rec["strain_over_kinetic"], rel=1e-6)
+    assert got["energy_drift"] <= 1e-9 and got["linear_momentum_drift"] <= 1e-10

@@ -47,7 +47,6 @@ from .ec_step import check_system, ec_step
 from .em_step import em_step
 from .energy_balance import EnergyMonitor
 
-
 #: the time integration schemes (``DynamicSettings.scheme``)
 SCHEMES = ("generalized-alpha", "energy-momentum", "energy-conserving")
 #: the midpoint schemes: no velocity projection, the supports' work over the step

@@ -262,20 +262,19 @@ def ec_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
     """
     start = StepEnds(sysm, q, v)
     q1 = q + h * v + 0.5 * h * h * a
-    scale, total, it_ = None, 0, None
+    it_ = _Iterate(sysm, red, prescribe, start, t, h, q1, True, False)
+    scale = max(np.linalg.norm(red.vector(start.M @ it_.a1)), np.linalg.norm(red.vector(it_.f)),
+                np.linalg.norm(red.vector(start.M @ it_.v1)) / h, 1e-300)
+    total = 0
     for corrected, tol in ((False, max(s.tol, _STAGE_TOL)), (True, s.tol)):
         def make(q1, tangent, corrected=corrected):
             return _Iterate(sysm, red, prescribe, start, t, h, q1, tangent, corrected)
 
-        it_ = make(q1, True)
-        if scale is None:
-            scale = max(np.linalg.norm(red.vector(start.M @ it_.a1)), np.linalg.norm(red.vector(it_.f)),
-                        np.linalg.norm(red.vector(start.M @ it_.v1)) / h, 1e-300)
-        got = _newton(sysm, red, make, it_, scale, tol, h, s)
+        got = _newton(sysm, red, make, it_ if not corrected else make(it_.q1, True), scale, tol, h, s)
         if got is None:
             return None
         it_, n = got
-        total, q1 = total + n, it_.q1
+        total += n
     return (it_.q1.copy(), it_.v1.copy(), it_.a1.copy(), it_.a1.copy(), total, it_.M1,
             red.support_power(it_.r_full, 0.5 * h * (v + it_.v1)), None, None)
 
