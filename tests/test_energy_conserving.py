@@ -256,3 +256,62 @@ def test_the_flying_dkt_benchmark_matches_the_code():
     assert got["angular_momentum_drift"] == pytest.approx(rec["angular_momentum_drift"], rel=1e-6)
     assert max(res.strain) / res.kinetic[0] == pytest.approx(rec["strain_over_kinetic"], rel=1e-6)
     assert got["energy_drift"] <= 1e-9 and got["linear_momentum_drift"] <= 1e-10
+
+
+def test_the_pinned_dkt_pendulum_under_gravity(tmp_path, capsys):
+    """examples/pendulum.toml with dkt-batoz (a corner pinned: its reaction works nothing) under
+    gravity to 0.6 s: the energy balance closes to 1e-9 of the potential released, where
+    generalized-alpha rho_inf = 1 leaves 1e-3 (gravity is in V: the DKT's potential depends on
+    its rotations through the mass)."""
+    out = {}
+    for scheme, edit in (("energy-conserving", 'scheme = "energy-conserving"'), ("generalized-alpha", "rho_inf = 1.0")):
+        path = _model_file(tmp_path, "pendulum.toml", {r'^element\s*=.*$': 'element = "dkt-batoz"',
+                                                       r"^rho_inf\s*=.*$": edit,
+                                                       r"^output\s*=.*$": 'output = ["json"]'}, 0.6)
+        assert main(["run", str(path), "--out", str(tmp_path / scheme), "--quiet"]) == 0
+        out[scheme] = json.loads((tmp_path / scheme / "pendulum.json").read_text())["energy"]
+    capsys.readouterr()
+    ec, ga = out["energy-conserving"], out["generalized-alpha"]
+    assert ec["gravity_released"] > 0.05  # it swings (0.069 J of 0.5 m g L)
+    assert abs(ec["balance"]) <= 1e-9 and abs(ga["balance"]) >= 100 * abs(ec["balance"]) + 1e-4
+
+
+def test_a_thrown_dkt_plate_falls_with_its_weights_impulse():
+    """The flying DKT plate under gravity g (30 steps of 0.01 s): the linear momentum grows by
+    ``m g t`` exactly (the correction has no translation rows), the energy with its potential
+    is kept."""
+    m, v0 = _thrown("dkt-batoz", 2)
+    g = np.array([0.5, -2.0, -9.81])
+    r = integrate(m, DynamicSettings(dt=0.01, t_end=0.3, scheme="energy-conserving", tol=1e-12), v0=v0,
+                  gravity=tuple(g))
+    mass = 1.0 * 0.02 * 1.0 * 1.0  # rho h a b
+    P = np.array(r.momentum)
+    np.testing.assert_allclose(P - P[0], mass * np.outer(r.t, g), rtol=0, atol=1e-10 * mass * 9.81 * 0.3 * 10)
+    E = r.energy
+    assert np.abs(E - E[0]).max() <= 1e-9 * (abs(r.gravity[-1] - r.gravity[0]) + r.kinetic[0])
+    assert r.gravity[-1] < r.gravity[0] - 0.01  # it has fallen
+
+
+def test_resume_gives_the_uninterrupted_run(tmp_path):
+    m, v0 = _thrown("dkt-batoz", 2)
+    s = DynamicSettings(dt=0.01, t_end=0.2, scheme="energy-conserving")
+    full = integrate(m, s, v0=v0)
+    ck = tmp_path / "ec.ckpt"
+    integrate(m, DynamicSettings(dt=0.01, t_end=0.1, scheme="energy-conserving"), v0=v0, checkpoint=ck,
+              checkpoint_every=5)
+    res = integrate(m, s, v0=v0, checkpoint=ck, checkpoint_every=5, resume=True)
+    np.testing.assert_allclose(res.q[-1], full.q[-1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(res.energy, full.energy, rtol=1e-12)
+
+
+def test_a_pure_translation_takes_the_guard():
+    """A DKT plate thrown without rotation or deformation: ``dq . w = 0`` (both numerators
+    vanish), the step is the trapezoidal one and the plate moves rigidly at its velocity."""
+    from flexplate.system import rigid_velocity
+
+    m = Model(rectangle_triangles(2, pattern="diamond"), "dkt-batoz", Section(Material(1.0e5, 0.3, 1.0), 0.02),
+              "FFFF", "full")
+    v0 = rigid_velocity(m, m.q0, np.zeros(3), (0.3, -0.2, 0.5))
+    r = integrate(m, DynamicSettings(dt=0.05, t_end=0.5, scheme="energy-conserving"), v0=v0)
+    np.testing.assert_allclose(r.q[-1], m.q0 + 0.5 * v0, rtol=0, atol=1e-13)
+    assert np.abs(r.energy - r.energy[0]).max() <= 1e-13 * r.energy[0] and max(r.strain) <= 1e-20  # round-off
