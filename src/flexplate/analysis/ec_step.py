@@ -59,6 +59,10 @@ _KEEP = 0.02
 #: the relative residual to which the first stage (without the energy correction) is solved
 _STAGE_TOL = 1e-6
 
+#: ``dq . w`` below this fraction of ``dq . Mbar dq``: a pure translation (its translations
+#: removed, ``P dq`` is round-off), where both numerators vanish and the correction is left out
+_PURE = 1e-24
+
 if TYPE_CHECKING:
     from .dynamic import DynamicSettings
 
@@ -129,9 +133,10 @@ def discrete_convective(sysm, start: StepEnds, q1, h: float):
     U = translations(model, qm)
     g0 = h_conv + U @ (U.T @ (dM @ vbar / h - h_conv))
     D = 0.25 * (v1 @ (dM @ v1) + v0 @ (dM @ v0))
-    w = _direction(0.5 * (start.M + M1), dq, U)
+    Mbar = 0.5 * (start.M + M1)
+    w = _direction(Mbar, dq, U)
     den = float(dq @ w)
-    g = g0 if den <= 1e-28 * float(dq @ dq) else g0 + ((D - float(g0 @ dq)) / den) * w
+    g = g0 if den <= _PURE * float(dq @ (Mbar @ dq)) else g0 + ((D - float(g0 @ dq)) / den) * w
     return g, g0, D
 
 
@@ -172,7 +177,7 @@ class _Iterate:
         w = _direction(Mbar, dq, U)
         den = float(dq @ w)
         Fb, c = F, None
-        if self.corrected and den > 1e-28 * float(dq @ dq):  # else a pure translation: both numerators vanish
+        if self.corrected and den > _PURE * float(dq @ (Mbar @ dq)):  # else a pure translation
             c = (D + dV - float(F @ dq)) / den
             F = F + c * w
         fe, Ke = evaluate_loads(model, sysm.loads, qm) if sysm.loads else (np.zeros_like(qm), None)
