@@ -28,7 +28,7 @@ from flexplate.multibody import Fixed, Multibody, Revolute, RigidBody
 
 KERNEL = ("force_and_tangent", "internal_force", "tangent", "mass", "convective_force", "convective_tangent",
           "strain_energy", "gravity_force", "gravity_potential", "pressure_force", "field_quadratic",
-          "gyroscopic", "stress_stiffness")
+          "gyroscopic", "stress_stiffness", "motion_terms", "gravity_potentials")
 SEC = Section(Material(1.0e5, 0.3, 1.0), 0.01)
 import flexplate.elements.base as _base  # noqa: E402
 

@@ -112,9 +112,10 @@ def test_the_dkt_result_does_not_depend_on_the_thread_count():
         dkt.cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, True, True, W, f, K, nt)
         TC, Wm = dkt_inertia._inertia_arrays(el)
         inertia = [np.empty((n, 18, 18)), np.empty((n, 18)), np.empty((n, 18, 18)), np.empty((n, 18)),
-                   np.empty((n, 18, 18))]
+                   np.empty((n, 18, 18)), np.empty((n, 18)), np.empty((n, 18)), np.empty(n)]
         w = np.ascontiguousarray(x.reshape(-1, 3, 6)[..., 3:])
-        dkt_inertia.inertia(cn, dE, ddE, TC, Wm, w, np.array([0.0, 1.0, -9.81]), np.ones(4, dtype=np.bool_), *inertia, nt)
+        dkt_inertia.inertia(cn, E, dE, ddE, TC, Wm, x, w, np.cos(x), np.sin(x), np.array([0.0, 1.0, -9.81]),
+                            np.ones(8, dtype=np.bool_), *inertia, nt)
         out.append((E, dE, ddE, W, f, K, *inertia))
     for other in out[1:]:
         assert all(np.array_equal(a, b) for a, b in zip(out[0], other))
@@ -204,3 +205,52 @@ def test_the_kept_axes_follow_the_state(monkeypatch):
     el.set_state(el.rebase(q)[1])
     check(el)
     check(other)
+
+
+MOTION_KEYS = ("energy", "force", "convective", "mass_a", "mass_v", "gravity", "gravity_potential", "tangent",
+               "convective_tangent", "mass", "gravity_stiffness")
+
+
+@pytest.mark.parametrize("cls", ELEMENTS)
+def test_compiled_dkt_motion_terms_equal_the_numpy_ones(monkeypatch, cls):
+    """The one-pass terms of a time step's iteration (``motion_terms``: energy, internal and
+    convective force, ``M a`` and ``M v`` without the mass, gravity with its potential and, with the
+    tangent, the matrices), compiled = NumPy to 1e-12 at every state of the kernel test (large
+    rotations, beyond the series) and in re-based frames, with and without gravity."""
+    el = cls(rectangle_triangles(3, 2, 1.0, 0.7, pattern="diamond"), SEC)
+    rng = np.random.default_rng(29)
+    states = _states(el, rng)
+    q1, frames = el.rebase(states["near pi"])
+    for label, q in [*states.items(), ("rebased", q1)]:
+        if label == "rebased":
+            el.set_state(frames)
+        v, a = rng.standard_normal(q.shape), rng.standard_normal(q.shape)
+        for g, tangent in (((0.3, -1.0, -9.81), True), ((0.3, -1.0, -9.81), False), (None, True)):
+            res = {}
+            for choice in ("numpy", "compiled"):
+                monkeypatch.setenv("FLEXPLATE_KERNELS", choice)
+                res[choice] = el.motion_terms(q, v, a, g, tangent)
+            for key in MOTION_KEYS:
+                ref, out = res["numpy"][key], res["compiled"][key]
+                if ref is None:
+                    assert out is None and (g is None and "grav" in key or not tangent), (label, key)
+                    continue
+                assert np.abs(ref).max() > 0 and _rel(ref, out) < 1e-12, (label, key, g, tangent, _rel(ref, out))
+
+
+@pytest.mark.parametrize("choice", ["numpy", "compiled"])
+def test_the_dkt_gravity_potential_per_cell_has_the_gravity_force_as_gradient(monkeypatch, choice):
+    """``gravity_potentials`` (per cell, for the energy balance of a step) against central
+    differences: ``dV/dq . dq = -f_g . dq`` along a random direction at a large rotation, and the
+    cells sum to ``gravity_potential``."""
+    monkeypatch.setenv("FLEXPLATE_KERNELS", choice)
+    el = DKTSpacar(rectangle_triangles(3, 3, 1.0, 0.8, pattern="/"), SEC)
+    rng = np.random.default_rng(31)
+    q = _states(el, rng)["rotated"]
+    dq, g, eps = rng.standard_normal(q.shape), (0.5, 2.0, -9.81), 1e-6
+    V = lambda x: float(np.sum(el.gravity_potentials(x, g)))  # noqa: E731
+    slope = (V(q + eps * dq) - V(q - eps * dq)) / (2 * eps)
+    f = el.gravity_force(q, g)[0]
+    work = float(np.sum(f * el.gather(dq)))
+    assert abs(slope + work) < 1e-7 * abs(work)
+    assert el.gravity_potential(q, g) == pytest.approx(V(q), rel=1e-14)

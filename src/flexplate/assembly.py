@@ -164,7 +164,10 @@ class Assembler:
         np.add.at(data, self.slots(cells).ravel(), np.asarray(element_matrices, dtype=float).ravel())
 
     def add_vectors(self, out: np.ndarray, element_vectors: np.ndarray, cells=slice(None)) -> None:
-        np.add.at(out, self.dof_slots(cells).ravel(), np.asarray(element_vectors, dtype=float).ravel())
+        """Add the element vectors ``(m, k)`` of the cells ``cells`` into ``out`` (n_dofs + 1,), in cell
+        order; or several at once, ``(m, k, j)`` into ``out`` (n_dofs + 1, j)."""
+        idx = self.dof_slots(cells).ravel()
+        np.add.at(out, idx, np.asarray(element_vectors, dtype=float).reshape((idx.size,) + out.shape[1:]))
 
     def csr(self, data: np.ndarray) -> sp.csr_matrix:
         """The CSR matrix of assembled ``data`` (from :meth:`new_data`)."""

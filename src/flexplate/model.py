@@ -405,6 +405,49 @@ class Model:
         f = out["force"] + out["convective"] if moving else out["force"]
         return f, out.get("tangent"), out.get("convective_tangent")
 
+    def motion_terms(self, q, v, a, gravity=None, load_factor: float = 1.0, tangent: bool = False) -> dict:
+        """Everything one iteration of a time step needs at ``(q, v)``, in one pass over the cells
+        (``elements.base.MotionTerms``), on all coordinates: ``f = f_int + h(q, v) - lam f_g`` (the
+        gravity ``gravity`` [m/s^2] at the load factor ``lam``), ``Ma = M(q) a`` and ``Mv = M(q) v``
+        (no mass matrix assembled), the strain energy ``strain`` and the gravity potential
+        ``gravity_potential`` [J]; with ``tangent`` the matrices ``K = K_t - lam K_g``, ``Ct = dh/dv``
+        and ``M``, else None."""
+        from .elements import compiled
+        from .elements.base import MotionTerms, require
+
+        if not self.__dict__.get("_motion_terms_ok"):
+            require(self.layout, MotionTerms, "the one-pass motion terms")
+            self.__dict__["_motion_terms_ok"] = True
+        asm = self.assembler
+        add_vectors, add_matrices = asm.add_vectors, asm.add_matrices
+        if compiled.enabled(self.mesh.n_cells):  # the same ordered additions, compiled
+            from .elements.compiled import scatter
+
+            add_vectors = lambda *args: scatter.add_vectors(asm, *args)  # noqa: E731
+            add_matrices = lambda *args: scatter.add_matrices(asm, *args)  # noqa: E731
+        q = np.asarray(q, dtype=float)
+        vec = np.zeros((asm.n_dofs + 1, 3))
+        mats = [asm.new_data() for _ in range(3)] if tangent else None
+        W = Vg = 0.0
+        for sl, el, qc, (vc, ac) in self._pieces(q, v, a):
+            p = el.motion_terms(qc, vc, ac, gravity, tangent)
+            f = p["force"] + p["convective"]
+            if gravity is not None:
+                f = f - load_factor * p["gravity"]
+                Vg += float(np.sum(p["gravity_potential"]))
+            W += float(np.sum(p["energy"]))
+            add_vectors(vec, np.stack([f, p["mass_a"], p["mass_v"]], axis=-1), sl)
+            if mats is not None:
+                K = p["tangent"] if gravity is None else p["tangent"] - load_factor * p["gravity_stiffness"]
+                for data, A in zip(mats, (K, p["convective_tangent"], p["mass"])):
+                    add_matrices(data, A, sl)
+        f, Ma, Mv = np.ascontiguousarray(vec[:-1].T)
+        out = {"f": f, "Ma": Ma, "Mv": Mv, "strain": W, "gravity_potential": Vg,
+               "K": None, "Ct": None, "M": None}
+        if mats is not None:
+            out.update(zip(("K", "Ct", "M"), (asm.csr(d) for d in mats)))
+        return out
+
     @cached_property
     def _congruence(self):
         """``(representative cells, class of every cell)`` of the cells' translation classes,

@@ -254,13 +254,20 @@ def moment_to_generalized(psi, m_body, follower: bool):
     -------
     g : (n, 3), dg : (n, 3, 3) with ``dg[:, :, i] = dg/dpsi_i``
     """
+    y, dy = moment_maps(psi, follower)
+    # y[n, m] = J_l(s psi) e_m: apply to m_body by linearity
+    g = np.einsum("nmk,nm->nk", y, m_body)
+    dg = np.einsum("nmki,nm->nki", dy, m_body)
+    return g, dg
+
+
+def moment_maps(psi, follower: bool):
+    """``(y, dy)``: ``y[n, m] = J_l(s psi) e_m`` (s = 1 follower, -1 dead) and its psi-derivatives,
+    the linear maps of :func:`moment_to_generalized` (``g = sum_m y[:, m] m_m``), to apply to several
+    moments at one ``psi``."""
     psi = np.asarray(psi, dtype=float)
     phi = np.linalg.norm(psi, axis=-1)
     _, b, _, d, _, _ = coefficient_functions(phi)
     gc, hc = _gc_hc(phi)
     s = 1.0 if follower else -1.0
-    y, dy = _apply_series(psi, np.eye(3), s * b, gc, s * d, hc, order=1)
-    # y[n, m] = J_l(s psi) e_m: apply to m_body by linearity
-    g = np.einsum("nmk,nm->nk", y, m_body)
-    dg = np.einsum("nmki,nm->nki", dy, m_body)
-    return g, dg
+    return _apply_series(psi, np.eye(3), s * b, gc, s * d, hc, order=1)

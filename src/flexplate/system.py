@@ -9,11 +9,12 @@ drive: the plate's statics and the constrained statics each provide one.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from .elements.base import NodeRotations, RigidKinematics, require
+from .elements.base import MotionTerms, NodeRotations, RigidKinematics, require
 from .loads import evaluate_loads
 from .model import Model
 
@@ -72,13 +73,33 @@ def rigid_velocity(model: Model, q, omega, v_origin=(0.0, 0.0, 0.0), origin=(0.0
     return require(model.kernel, RigidKinematics, "rigid velocities").rigid_rates(q, omega, v_origin, origin)
 
 
-def momenta(model: Model, q, v, M=None):
-    """Linear and angular momentum (about the origin) of the state, global axes."""
-    M = model.mass(q) if M is None else M
-    Mv = M @ v
+def momenta(model: Model, q, v, M=None, Mv=None):
+    """Linear and angular momentum (about the origin) of the state, global axes; from the product
+    ``Mv = M(q) v`` when given (else of the mass ``M``, or the model's at ``q``)."""
+    if Mv is None:
+        Mv = (model.mass(q) if M is None else M) @ v
     p = np.array([rigid_velocity(model, q, np.zeros(3), e) @ Mv for e in np.eye(3)])
     L = np.array([rigid_velocity(model, q, e) @ Mv for e in np.eye(3)])
     return p, L
+
+
+@dataclass
+class Motion:
+    """The terms of the equations of motion at one iterate ``(q, v, a)`` (``PlateSystem.motion_terms``):
+    the forces ``f`` (internal, convective, damping, minus the loads), ``Ma = M(q) a``, ``Mv = M(q) v``
+    and, where asked, the mass ``M``, the tangent ``K`` and the velocity tangent ``Ct`` (else None)."""
+
+    f: Any
+    Ma: Any
+    Mv: Any
+    M: Any = None
+    K: Any = None
+    Ct: Any = None
+
+    @classmethod
+    def of(cls, M, f, a, v, K=None, Ct=None) -> Motion:
+        """The terms of an assembled mass ``M``."""
+        return cls(f, None if a is None else M @ a, M @ v, M, K, Ct)
 
 
 class PlateSystem:
@@ -110,6 +131,12 @@ class PlateSystem:
         self._moving_terms = [t for t in self.terms if not any(t is u for u in steady)]
         self._f_gravity = (evaluate_loads(model, [Gravity(self.gravity)], model.q0)[0]
                            if self.gravity is not None and self.el.constant_mass else None)
+        # a configuration-dependent mass evaluated in one pass per iteration (Model.motion_terms):
+        # gravity in the pass, the other loads as terms
+        self._one_pass = not self.el.constant_mass and isinstance(self.el, MotionTerms)
+        self._pass_loads = [t for t in self._moving_terms if not isinstance(t, Gravity)]
+        #: (q, element state, strain energy, gravity potential) of the last one-pass evaluation
+        self._energies_at: tuple | None = None
 
     # layout
     @property
@@ -154,6 +181,46 @@ class PlateSystem:
             Ct = self.C0 if Ct is None else Ct + self.C0
         return f, K, Ct
 
+    def motion_terms(self, q, v, a, t, want_tangent) -> Motion:
+        """The terms of the equations of motion at ``(q, v, a)`` and time ``t``: ``M(q) a``, ``M(q) v``
+        and ``forces(q, v, t, want_tangent)``; the mass matrix only with ``want_tangent``. An element
+        of configuration-dependent mass with ``MotionTerms`` evaluates its cells once
+        (``Model.motion_terms``: no mass assembled for the products), and the strain energy and the
+        gravity potential of ``q`` are kept for :meth:`strain_energy` and :meth:`gravity_potential`."""
+        if not self._one_pass:
+            return self._assembled_motion_terms(q, v, a, t, want_tangent)
+        model = self.model
+        lt = self.lam_t(t)
+        out = model.motion_terms(q, v, a, self.gravity, lt, want_tangent)
+        f, K, Ct = out["f"], out["K"], out["Ct"]
+        if self._pass_loads:
+            fe, Ke = evaluate_loads(model, self._pass_loads, q)
+            f = f - lt * fe
+            if K is not None and Ke is not None:
+                K = K - lt * Ke
+        if self.C0 is not None:
+            f = f + self.C0 @ v
+            Ct = self.C0 if Ct is None else Ct + self.C0
+        self._energies_at = (np.array(q, dtype=float), self.el.state(), out["strain"], out["gravity_potential"])
+        return Motion(f, out["Ma"], out["Mv"], out["M"], K, Ct)
+
+    def _assembled_motion_terms(self, q, v, a, t, want_tangent) -> Motion:
+        """:meth:`motion_terms` from the assembled mass and :meth:`forces`."""
+        M = self.mass(q)
+        f, K, Ct = self.forces(q, v, t, want_tangent)
+        return Motion.of(M, f, a, v, K, Ct)
+
+    def _kept_energy(self, q, k: int):
+        """The strain energy (k = 2) or the gravity potential (k = 3) of ``q`` from the last one-pass
+        evaluation, when it was at ``q`` and the element's current state; else None."""
+        at = self._energies_at
+        if at is None or not np.array_equal(at[0], q):
+            return None
+        state = self.el.state()
+        same = (at[1] is None and state is None) or (at[1] is not None and state is not None
+                                                    and np.array_equal(at[1], state))
+        return at[k] if same else None
+
     def mean_forces(self, q0, q1, v0, v1, t, want_tangent):
         """The forces of one step of the energy-momentum scheme from ``q0`` to ``q1``: ``(f, S)``,
         ``f`` the discrete gradient of the strain energy plus the damping at the mean velocity
@@ -193,6 +260,8 @@ class PlateSystem:
     # invariants
     def strain_energy(self, q) -> float:
         """The strain energy at ``q`` [J]."""
+        if (kept := self._kept_energy(q, 2)) is not None:
+            return kept
         return self.model.sum_cells(q, lambda el, qc: el.strain_energy(qc))
 
     def gravity_potential(self, q) -> float:
@@ -201,11 +270,14 @@ class PlateSystem:
             return 0.0
         if self._f_gravity is not None:  # a constant mass: V = -f_g . q (Element.gravity_potential)
             return -float(self._f_gravity @ q)
+        if (kept := self._kept_energy(q, 3)) is not None:
+            return kept
         return self.model.sum_cells(q, lambda el, qc: el.gravity_potential(qc, g))
 
-    def momenta(self, q, v, M):
-        """Linear and angular momentum (about the origin) of the state, global axes."""
-        return momenta(self.model, q, v, M)
+    def momenta(self, q, v, M=None, Mv=None):
+        """Linear and angular momentum (about the origin) of the state, global axes (from the product
+        ``Mv = M(q) v`` when given)."""
+        return momenta(self.model, q, v, M, Mv)
 
     # rotations
     def rebase(self, q, v, a, abar):
@@ -226,7 +298,7 @@ class PlateSystem:
 
 def _rebase(el, q, v, a, abar, rot):
     """Absorb the rotations into the frames; carry rates over with ``J_r(psi)``."""
-    from .rotations import moment_to_generalized
+    from .rotations import moment_maps
 
     nd = el.n_dofs_per_node
     Q = q.reshape(-1, nd)
@@ -237,12 +309,13 @@ def _rebase(el, q, v, a, abar, rot):
         w = V[:, list(rot)]
         out.append((V, w))
     vv = out[0][1]
-    # body angular velocity omega_b = J_r(psi) psi_dot; its rate adds dJ_r/dt psi_dot
-    g_v, dg_v = moment_to_generalized(psi, vv, follower=False)
-    corr = np.einsum("nki,ni->nk", dg_v, vv)
+    # body angular velocity omega_b = J_r(psi) psi_dot (rotations.moment_to_generalized's map, once
+    # for the three rates); its rate adds dJ_r/dt psi_dot
+    y, dy = moment_maps(psi, follower=False)
+    corr = np.einsum("nki,ni->nk", np.einsum("nmki,nm->nki", dy, vv), vv)
     new = []
     for k, (V, w) in enumerate(out):
-        g, _ = moment_to_generalized(psi, w, follower=False)
+        g = np.einsum("nmk,nm->nk", y, w)
         V[:, list(rot)] = g + (corr if k > 0 else 0.0)
         new.append(V.ravel())
     q, frames = el.rebase(q)

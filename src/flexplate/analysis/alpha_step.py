@@ -10,6 +10,7 @@ import numpy as np
 
 from ..errors import DynamicsError
 from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
+from ..system import Motion
 from .newton import _at_round_off_floor, _Jacobian, _slow  # the kept matrix of modified Newton, shared with statics
 
 if TYPE_CHECKING:
@@ -42,19 +43,20 @@ def _on_velocity_constraint(sysm, red, out, tol):
     """The step's result with its velocity projected onto the velocity constraint when it has
     left it by more than ``tol |v|`` (systems with joints; the others unchanged); None (the step
     fails and is cut) when the projection is singular."""
-    qn, vn, an, abn, it, M, power, con, lam = out
+    qn, vn, an, abn, it, mt, power, con, lam = out
     if con is None:
         return out
     _, G, _, Phi_t, _ = con
     if np.linalg.norm(G @ vn + Phi_t) <= tol * max(np.linalg.norm(vn), 1e-300):
         return out
+    M = sysm.mass(qn) if mt.M is None else mt.M
     try:
         vf = _project_velocity(M, con, vn, red)
     except DynamicsError as exc:
         sysm.last_failure = f"the velocity projection onto the joints failed: {exc}"
         return None
     vn = vn + red.expand(vf - red.vector(vn))
-    return (qn, vn, an, abn, it, M, power, con, lam)
+    return (qn, vn, an, abn, it, Motion.of(M, mt.f, None, vn, mt.K, mt.Ct), power, con, lam)
 
 
 def _initial_acceleration(M, f, con, v, a, red):
@@ -147,10 +149,11 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, j
         fresh = full or jac.solve is None or slow
         # a diverging iterate may overflow: the isfinite test below fails the step (it is cut), quietly
         with np.errstate(over="ignore", invalid="ignore"):
-            M = sysm.mass(q1)
-            f, K, Ct = sysm.forces(q1, v1, t1, fresh)
+            # M(q1) a1 without the mass matrix where the element can (it is formed when fresh)
+            mt = sysm.motion_terms(q1, v1, a1, t1, fresh)
+            f, K, Ct = mt.f, mt.K, mt.Ct
             con = sysm.constraints(q1, t1)
-            r_full = M @ a1 + f
+            r_full = mt.Ma + f
             if con is not None:
                 Phi, G, H, _, _ = con
                 if lam is None:
@@ -160,8 +163,8 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, j
             if scale is None:
                 # |M v| / h: the force that would stop the motion within the step, a floor for
                 # a (near-)rigid motion whose inertia and elastic forces both vanish
-                scale = max(np.linalg.norm(red.vector(M @ a1)), np.linalg.norm(red.vector(f)),
-                            np.linalg.norm(red.vector(M @ v1)) / h, 1e-300)
+                scale = max(np.linalg.norm(red.vector(mt.Ma)), np.linalg.norm(red.vector(f)),
+                            np.linalg.norm(red.vector(mt.Mv)) / h, 1e-300)
             nr = np.linalg.norm(r)
             nc = 0.0 if con is None else np.linalg.norm(Phi) / max(1.0, np.abs(q1).max())
         if not np.isfinite(nr + nc):
@@ -171,11 +174,11 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, j
         hist.append(nr / scale + nc)
         if (nr <= s.tol * scale and nc <= s.tol) or _stagnated(hist):
             # con: the constraints at the converged q1 (the velocity projection's)
-            return (q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it, M, red.support_power(r_full, v1), con,
+            return (q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it, mt, red.support_power(r_full, v1), con,
                     None if lam is None else lam.copy())
         if fresh:
             try:
-                jac.solve = _factorize_step(red, M, K, Ct, con, lam, bp, gp, s)
+                jac.solve = _factorize_step(red, mt.M, K, Ct, con, lam, bp, gp, s)
             except (RuntimeError, DynamicsError):
                 jac.clear()
                 return None
@@ -184,7 +187,7 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, j
         if fresh and hist[-1] <= 1e-4 and bp * np.abs(da).max() <= _FLOOR * np.abs(q1).max():
             # the correction is round-off of the positions: this iterate is as good as the next (only
             # with the tangent of this iterate: a kept matrix may map a residual onto stiff directions)
-            return (q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it, M, red.support_power(r_full, v1), con,
+            return (q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it, mt, red.support_power(r_full, v1), con,
                     None if lam is None else lam.copy())
         if not np.all(np.isfinite(da)):
             jac.clear()

@@ -287,7 +287,7 @@ def integrate(
     res = DynamicResult(system=sysm)
     mon = EnergyMonitor(sysm, settings, q, v, M, red.support_power(r0, v), res, settings.scheme == "energy-momentum")
     record = _Recorder(res, sysm, mon, settings.save_every)
-    record(t, q, v, a, M, 0, mu)
+    record(t, q, v, a, sysm.momenta(q, v, M), 0, mu)
     n_steps = int(round(settings.t_end / settings.dt))
     step = 0
     if checkpoint is not None and resume:
@@ -298,10 +298,10 @@ def integrate(
     coef = settings.coefficients()
     jac = _Jacobian()
     while step < n_steps:
-        t, q, v, a, abar, iters, mu = _grid_step(sysm, red, prescribe, mon, settings, coef, jac, res,
-                                                 t, q, v, a, abar, mu)
+        t, q, v, a, abar, iters, mu, pL = _grid_step(sysm, red, prescribe, mon, settings, coef, jac, res,
+                                                     t, q, v, a, abar, mu)
         step += 1
-        record(t, q, v, a, sysm.mass(q), iters, mu)
+        record(t, q, v, a, pL, iters, mu)
         _check_energy(mon, settings, t, res)
         if checkpoint is not None and (step % checkpoint_every == 0 or step == n_steps):
             _save_checkpoint(checkpoint, t, step, q, v, a, abar, sysm, res, mon.state(), checkpoint_tag)
@@ -368,14 +368,15 @@ class _Recorder:
     def __init__(self, res: DynamicResult, sysm, mon, save_every: int):
         self.res, self.sysm, self.mon, self.save_every = res, sysm, mon, save_every
 
-    def __call__(self, t, qq, vv, aa, MM, iters, mu):
+    def __call__(self, t, qq, vv, aa, pL, iters, mu):
+        """The state at ``t`` with its linear and angular momentum ``pL = (p, L)``."""
         res, energies = self.res, self.mon.E
         res.t.append(t)
         res.kinetic.append(energies[0])
         res.strain.append(energies[1])
         res.gravity.append(energies[2])
         res.work.append(self.mon.W)
-        p, L = self.sysm.momenta(qq, vv, MM)
+        p, L = pL
         res.momentum.append(p)
         res.angular_momentum.append(L)
         res.iterations.append(iters)
@@ -391,7 +392,8 @@ class _Recorder:
 
 def _grid_step(sysm, red, prescribe, mon, settings: DynamicSettings, coef, jac, res, t, q, v, a, abar, mu):
     """From t to the next grid time t + dt, cutting the step (and its sub-steps) in halves as
-    needed, at most ``max_cuts`` times: ``(t, q, v, a, abar, iterations, mu)`` at the grid time."""
+    needed, at most ``max_cuts`` times: ``(t, q, v, a, abar, iterations, mu, (p, L))`` at the grid time,
+    the momenta of the last sub-step's converged state (before its re-base: the same motion)."""
     dt = settings.dt
     t_target, h = t + dt, dt
     h_min = dt / 2**settings.max_cuts
@@ -412,11 +414,12 @@ def _grid_step(sysm, red, prescribe, mon, settings: DynamicSettings, coef, jac, 
                                     f"dt = {dt:g} s: {why}", res)
             h /= 2
             continue
-        qn, vn, an, abn, iters, *_, mu = out
+        qn, vn, an, abn, iters, mt, *_, mu = out
         t += h
+        pL = sysm.momenta(qn, vn, Mv=mt.Mv)
         q, v, a, abar = sysm.rebase(qn, vn, an, abn)
         mon.accept()
-    return t_target, q, v, a, abar, iters, mu
+    return t_target, q, v, a, abar, iters, mu, pL
 
 
 def _generalized_alpha_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings: DynamicSettings, jac):

@@ -19,7 +19,7 @@ class EnergyMonitor:
     def __init__(self, sysm, settings, q, v, M, p_support, res, step_work: bool = False):
         self.sysm, self.s = sysm, settings
         self.step_work = step_work
-        self.E = self._energies(q, v, M)
+        self.E = self._energies(q, v, M @ v)
         self.E0 = sum(self.E)
         self.Vg0 = self.E[2]
         self.P = sysm.load_power(q, v, 0.0) + (0.0 if step_work else p_support)
@@ -27,8 +27,9 @@ class EnergyMonitor:
         self.scale = self._scale(self.E, 0.0)
         self._pending = None
 
-    def _energies(self, q, v, M):
-        return (0.5 * float(v @ (M @ v)), self.sysm.strain_energy(q), self.sysm.gravity_potential(q))
+    def _energies(self, q, v, Mv):
+        """Kinetic, strain and gravity energy of the state; ``Mv = M(q) v``."""
+        return (0.5 * float(v @ Mv), self.sysm.strain_energy(q), self.sysm.gravity_potential(q))
 
     def _scale(self, E, W):
         # the energy that moves around: kinetic and strain, the potential released, the work done
@@ -36,8 +37,8 @@ class EnergyMonitor:
 
     def try_accept(self, out, t1, h):
         """None if the step's energy is plausible (then ``accept`` keeps it), else why not."""
-        qn, vn, _, _, _, Mn, p_support, *_ = out
-        E = self._energies(qn, vn, Mn)
+        qn, vn, _, _, _, mt, p_support, *_ = out  # mt: the step's system.Motion at (qn, vn)
+        E = self._energies(qn, vn, mt.Mv)
         P = self.sysm.load_power(qn, vn, t1) + (0.0 if self.step_work else p_support)
         W = self.W + 0.5 * (self.P + P) * h + (p_support if self.step_work else 0.0)
         gain = (sum(E) - sum(self.E)) - (W - self.W)
@@ -63,7 +64,7 @@ class EnergyMonitor:
         return np.array([self.E0, self.Vg0, self.P, self.W, self.scale])
 
     def restore(self, state, q, v, M):
-        self.E = self._energies(q, v, M)
+        self.E = self._energies(q, v, M @ v)
         if state is None:  # a checkpoint without it: balanced at the resumed step
             self.W, self.P = sum(self.E) - self.E0, 0.0
             self.scale = max(self.scale, self._scale(self.E, self.W))

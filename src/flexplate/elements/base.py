@@ -109,9 +109,16 @@ class Element(ABC):
 
     @property
     def cell_dofs(self) -> np.ndarray:
-        """Global coordinate indices of each cell, (n_cells, dofs per cell)."""
+        """Global coordinate indices of each cell, (n_cells, dofs per cell), read-only (kept: every
+        :meth:`gather` of a time step's iteration reads it)."""
+        kept = self.__dict__.get("_cell_dofs")
+        if kept is not None and kept[0] is self.mesh:
+            return kept[1]
         n = self.n_dofs_per_node
-        return (self.mesh.cells[:, :, None] * n + np.arange(n)).reshape(self.mesh.n_cells, -1)
+        idx = (self.mesh.cells[:, :, None] * n + np.arange(n)).reshape(self.mesh.n_cells, -1)
+        idx.setflags(write=False)
+        self.__dict__["_cell_dofs"] = (self.mesh, idx)
+        return idx
 
     def dof_index(self, name: str) -> int:
         try:
@@ -385,6 +392,19 @@ class DiscreteGradient(Protocol):
         the internal force at ``q`` when ``q0 = q1 = q``; with ``tangent`` its derivative in ``q1``
         (n_cells, k, k) to first order in the step (half the tangent stiffness when q0 = q1), else
         None."""
+
+
+@runtime_checkable
+class MotionTerms(Protocol):
+    """Elements of a configuration-dependent mass that evaluate every cell term of one iteration of
+    a time step in one pass (``Model.motion_terms``: the residual ``M(q) a + f`` without the mass
+    matrix, which is formed only where the iteration matrix is refreshed)."""
+
+    def motion_terms(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, g=None, tangent: bool = False) -> dict:
+        """Per cell at ``(q, v)``: ``energy`` (n,), ``force``, ``convective``, ``mass_a`` (``M(q) a``),
+        ``mass_v`` (``M(q) v``), ``gravity`` (of the acceleration ``g``, or None) (n, k),
+        ``gravity_potential`` (n,) or None; with ``tangent`` the matrices ``tangent``,
+        ``convective_tangent``, ``mass``, ``gravity_stiffness`` (n, k, k), else None."""
 
 
 @runtime_checkable

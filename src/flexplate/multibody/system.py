@@ -269,12 +269,21 @@ class Multibody(PlateSystem):
         g = np.asarray(self.gravity)
         return Vp - sum(b.mass * g @ q[self.body_slice(k)][:3] for k, b in enumerate(self.bodies))
 
-    def momenta(self, q, v, M):
-        """Linear and angular momentum (about the origin) of plate and bodies, global axes."""
+    def motion_terms(self, q, v, a, t, want_tangent):
+        """``PlateSystem.motion_terms`` of the assembled mass of plate and bodies."""
+        return self._assembled_motion_terms(q, v, a, t, want_tangent)
+
+    def momenta(self, q, v, M=None, Mv=None):
+        """Linear and angular momentum (about the origin) of plate and bodies, global axes (from the
+        product ``Mv = M(q) v`` when given)."""
         from ..system import momenta
 
-        Mp = M[: self.n_plate][:, : self.n_plate]
-        p, L = momenta(self.model, q[: self.n_plate], v[: self.n_plate], Mp)
+        n = self.n_plate
+        if Mv is not None:
+            p, L = momenta(self.model, q[:n], v[:n], Mv=Mv[:n])
+        else:
+            Mp = (self.mass(q) if M is None else M)[:n][:, :n]
+            p, L = momenta(self.model, q[:n], v[:n], Mp)
         for k, b in enumerate(self.bodies):
             s = self.body_slice(k)
             x, d = q[s][:3], q[s][3:].reshape(3, 3)

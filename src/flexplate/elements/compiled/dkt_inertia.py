@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .dkt import _arrays, axes
+from .dkt import _arrays, axes, cells
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
@@ -133,28 +133,63 @@ def _loads(Wm, Cb, ddt, qs, fc, Kc):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _gravity(Wm, Cb, ddt, g, qs, fc, Kc):
-    """``fc = C^T W g_slots`` and its stiffness ``Kc`` (overwritten)."""
+def _gravity(Wm, Cb, ddt, g, qs, fc, Kc, stiffness=True):
+    """``fc = C^T W g_slots`` and (``stiffness``) its stiffness ``Kc`` (overwritten)."""
     qs[:] = 0.0
     for i in range(3):
         for d in range(3):
             qs[3 * i, d] = g[d]
+    if not stiffness:
+        _slot_force(Wm, Cb, qs, fc)
+        return
     Kc[:] = 0.0
     _loads(Wm, Cb, ddt, qs, fc, Kc)
 
 
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _mass_times(Wm, Cb, nd, y, ys, out):
+    """``out = M y = C^T W (C y)`` (18,) of the cell coordinates' rates ``y`` (18,): the slots'
+    rates ``ys = C y`` (9, 3), then :func:`_slot_force` (no 18 x 18 mass formed)."""
+    for i in range(3):
+        for d in range(3):
+            ys[3 * i, d] = y[6 * i + d]
+        for s in range(2):
+            a = 3 * i + 1 + s
+            for d in range(3):
+                ys[a, d] = Cb[a, d, 0] * y[6 * i + 3] + Cb[a, d, 1] * y[6 * i + 4] + Cb[a, d, 2] * y[6 * i + 5]
+    _slot_force(Wm, Cb, ys, out)
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _potential(c, nd, x, E, TC, Wm, g, qs):
+    """``-sum_ab (W_ab g_b) . q_a`` of the cell: minus the work of gravity on the field (20), the
+    slots' values ``q_a`` (positions, edge tangents) into ``qs``."""
+    _slot_values(c, nd, x, E, TC, qs)
+    V = 0.0
+    for a in range(9):
+        for d in range(3):
+            acc = 0.0
+            for i in range(3):
+                acc += Wm[a, 3 * i] * g[d]
+            V += acc * qs[a, d]
+    return -V
+
+
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def inertia(cells_nodes, dE, ddE, TC, Wm, w, g, want, M, h, dh, fg, Kg, nt=1):
+def inertia(cells_nodes, E, dE, ddE, TC, Wm, x, w, av, vv, g, want, M, h, dh, fg, Kg, Ma, Mv, Vg, nt=1):
     """The DKT's inertia terms of every cell, written in place, those asked for by ``want``
-    (mass, convective force, convective tangent, gravity): the mass ``M = C^T W C`` (26), the
-    convective force ``h = C^T W (d2q/dx2 [v, v])`` (28) and its velocity tangent
-    ``dh/dv = 2 C^T W d2q/dx2 [v, .]``, the gravity force ``fg = C^T W g_slots`` and its stiffness
-    ``Kg``. ``w`` (n, 3, 3) the rotation rates per cell node, ``g`` (3,) the gravity; ``TC``
-    (n, 3, 2, 2) the tangent coefficients (21), ``Wm`` (n, 9, 9) the slot weights (27). An
-    output not asked for may be a one-cell dummy."""
+    (mass, convective force, convective tangent, gravity force, mass times ``av``, mass times ``vv``,
+    gravity potential, gravity stiffness), in one pass: the mass ``M = C^T W C`` (26), the convective force
+    ``h = C^T W (d2q/dx2 [v, v])`` (28) and its velocity tangent ``dh/dv = 2 C^T W d2q/dx2 [v, .]``,
+    the gravity force ``fg = C^T W g_slots`` and its stiffness ``Kg``, the products ``Ma = M av``
+    and ``Mv = M vv`` of the cells' rates (n, 18) without the matrix, and the cells' gravity
+    potential ``Vg`` (n,) at their coordinates ``x`` (n, 18) and nodal axes ``E``. ``w`` (n, 3, 3)
+    the rotation rates per cell node, ``g`` (3,) the gravity; ``TC`` (n, 3, 2, 2) the tangent
+    coefficients (21), ``Wm`` (n, 9, 9) the slot weights (27). An input or output not needed may
+    be a one-cell dummy."""
     n = cells_nodes.shape[0]
     nt = max(1, min(nt, n))
-    order = 2 if (want[1] or want[2] or want[3]) else 1
+    order = 2 if (want[1] or want[2] or want[7]) else 1
     for t in prange(nt):
         Cb = np.empty((9, 3, 3))
         Qb = np.empty((9, 3, 3))
@@ -172,7 +207,13 @@ def inertia(cells_nodes, dE, ddE, TC, Wm, w, g, want, M, h, dh, fg, Kg, nt=1):
                 if want[2]:
                     _slot_product(Wm[c], Cb, Qb, dh[c])
             if want[3]:
-                _gravity(Wm[c], Cb, ddt, g, qs, fg[c], Kg[c])
+                _gravity(Wm[c], Cb, ddt, g, qs, fg[c], Kg[c], want[7])
+            if want[4]:
+                _mass_times(Wm[c], Cb, nd, av[c], qs, Ma[c])
+            if want[5]:
+                _mass_times(Wm[c], Cb, nd, vv[c], qs, Mv[c])
+            if want[6]:
+                Vg[c] = _potential(c, nd, x, E, TC, Wm[c], g, qs)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
@@ -242,25 +283,68 @@ def rotating(cells_nodes, x, E, dE, ddE, TC, Wm, S, P, want, G, V, fq, Kq, nt=1)
                 _loads(Wm[c], Cb, ddt, qP, fq[c], Kc)
 
 
-def inertia_terms(el, q, want, v=None, g=None):
+def inertia_terms(el, q, want, v=None, g=None, a=None, vv=None):
     """The inertia terms of ``elements.dkt.inertia`` asked for by ``want`` (mass, convective
-    force, convective tangent, gravity force): ``(M, h, dh/dv, (fg, Kg))`` per cell, None where
-    not asked."""
+    force, convective tangent, gravity force with its stiffness; then optionally the mass times
+    ``a``, the mass times ``vv``, the gravity potential, and the gravity stiffness when not with
+    the force): ``(M, h, dh/dv, (fg, Kg or None), Ma, Mv, Vg)`` per cell, None where not asked."""
     from . import threads_for
 
+    want = tuple(want) + (False,) * (7 - len(want))
+    want = want[:7] + (want[3] if len(want) < 8 else want[7],)
     cn = _arrays(el)[0]
     TC, Wm = _inertia_arrays(el)
     n = len(cn)
-    order = 2 if (want[1] or want[2] or want[3]) else 1
-    _, dE, ddE = axes(el, q, order)
+    order = 2 if (want[1] or want[2] or want[7]) else 1
+    E, dE, ddE = axes(el, q, order)
+
+    def cells(y, on):
+        return np.ascontiguousarray(el.gather(y)) if on else np.zeros((1, 18))
+
     w = np.zeros((1, 3, 3)) if v is None else np.ascontiguousarray(el.gather(v).reshape(-1, 3, 6)[..., 3:])
     gv = np.zeros(3) if g is None else np.asarray(g, dtype=float).reshape(3)
-    out = [np.empty((n if want[k] else 1,) + shape) for k, shape in ((0, (18, 18)), (1, (18,)), (2, (18, 18)),
-                                                                       (3, (18,)), (3, (18, 18)))]
-    inertia(cn, dE, ddE, TC, Wm, w, gv, np.array(want, dtype=np.bool_), *out, threads_for(n))
-    M, h, dh, fg, Kg = out
+    out = [np.empty((n if on else 1,) + shape) for on, shape in ((want[0], (18, 18)), (want[1], (18,)),
+                                                                  (want[2], (18, 18)), (want[3], (18,)),
+                                                                  (want[7], (18, 18)), (want[4], (18,)),
+                                                                  (want[5], (18,)), (want[6], ()))]
+    inertia(cn, E, dE, ddE, TC, Wm, cells(q, want[6]), w, cells(a, want[4]), cells(vv, want[5]), gv,
+            np.array(want, dtype=np.bool_), *out, threads_for(n))
+    M, h, dh, fg, Kg, Ma, Mv, Vg = out
     return (M if want[0] else None, h if want[1] else None, dh if want[2] else None,
-            (fg, Kg) if want[3] else None)
+            (fg, Kg if want[7] else None) if want[3] else None, Ma if want[4] else None,
+            Mv if want[5] else None, Vg if want[6] else None)
+
+
+def motion_terms(el, q, v, a, g, tangent):
+    """``DKTInertia.motion_terms`` compiled: the nodal axes once (second order), then the cell pass of
+    the inertia terms (:func:`inertia`: convective force, gravity, ``M a``, ``M v``, the gravity
+    potential, and with ``tangent`` the mass, the convective tangent and the gravity stiffness) and
+    that of the stiffness (``dkt.cells``: energy, force, tangent) on the cells' coordinates gathered
+    once."""
+    from . import threads_for
+
+    cn, L, Sm, Sb, kd, Wr, Wi = _arrays(el)
+    TC, Wm = _inertia_arrays(el)
+    n = len(cn)
+    E, dE, ddE = axes(el, q, 2)
+    x, vc, ac = (np.ascontiguousarray(el.gather(y)) for y in (q, v, a))
+    w = np.ascontiguousarray(vc.reshape(-1, 3, 6)[..., 3:])
+    has_g = g is not None
+    gv = np.zeros(3) if g is None else np.asarray(g, dtype=float).reshape(3)
+    want = np.array([tangent, True, tangent, has_g, True, True, has_g, has_g and tangent], dtype=np.bool_)
+    big, one = (n, 18, 18), (1, 18, 18)
+    M, dh, Kg = (np.empty(big if on else one) for on in (tangent, tangent, has_g and tangent))
+    h, fg, Ma, Mv = (np.empty((n if on else 1, 18)) for on in (True, has_g, True, True))
+    Vg = np.empty(n if has_g else 1)
+    nt = threads_for(n)
+    inertia(cn, E, dE, ddE, TC, Wm, x, w, ac, vc, gv, want, M, h, dh, fg, Kg, Ma, Mv, Vg, nt)
+    W, f = np.empty(n), np.empty((n, 18))
+    K = np.empty(big if tangent else one)
+    cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, bool(el.drilling), tangent, W, f, K, nt)
+    return {"energy": W, "force": f, "convective": h, "mass_a": Ma, "mass_v": Mv,
+            "gravity": fg if has_g else None, "gravity_potential": Vg if has_g else None,
+            "tangent": K if tangent else None, "convective_tangent": dh if tangent else None,
+            "mass": M if tangent else None, "gravity_stiffness": Kg if has_g and tangent else None}
 
 
 def _inertia_arrays(el):

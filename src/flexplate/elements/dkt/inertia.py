@@ -118,6 +118,12 @@ class DKTInertia:
 
     def gravity_potential(self, q, g):
         """``-sum_slots (W g_slots) . q_slots``: minus the work of gravity on the field (20)."""
+        return float(np.sum(self.gravity_potentials(q, g)))
+
+    def gravity_potentials(self, q, g):
+        """The gravity potential of every cell (n_cells,) [J]: :meth:`gravity_potential` per cell."""
+        if (jit := _jit(self, q, (False,) * 6 + (True, False), g=g)) is not None:
+            return jit[6]
         t, _, _ = self._tangent_vectors(q, order=1)
         r, _ = self._split(q)
         n = len(r)
@@ -125,7 +131,34 @@ class DKTInertia:
         gs = np.zeros((n, 3, 3, 3))
         gs[:, :, 0] = np.asarray(g, dtype=float)
         Wg = np.einsum("nst,ntc->nsc", self.mass_coefficients, gs.reshape(n, 9, 3))
-        return -float(np.einsum("nsc,nsc->", Wg, slots))
+        return -np.einsum("nsc,nsc->n", Wg, slots)
+
+    def motion_terms(self, q, v, a, g=None, tangent=False):
+        """Every cell term of one iteration of a time step at ``(q, v)``, in one pass over the cells
+        (``elements.base.MotionTerms``): a dict of the strain energy ``energy`` (n,), the internal
+        force ``force``, the convective force ``convective`` (28), the products ``mass_a = M(q) a``
+        and ``mass_v = M(q) v`` (n, 18) without the mass matrix, with the gravity ``g`` (3,) its
+        force ``gravity`` and the potential ``gravity_potential`` (n,) (else None); with
+        ``tangent`` the matrices (n, 18, 18) ``tangent``, ``convective_tangent``, ``mass`` and
+        ``gravity_stiffness`` (None without gravity)."""
+        if compiled.enabled(self.mesh.n_cells):
+            from ..compiled import dkt_inertia
+
+            return dkt_inertia.motion_terms(self, q, v, a, g, tangent)
+        W = self.strain_energy(q)
+        f, K = self._kernel(q, tangent)
+        h = self.convective_force(q, v)
+        Mc = self.mass(q)
+        Ma = np.einsum("nij,nj->ni", Mc, self.gather(a))
+        Mv = np.einsum("nij,nj->ni", Mc, self.gather(v))
+        M = Mc if tangent else None
+        dh = self.convective_tangent(q, v) if tangent else None
+        grav = None if g is None else self.gravity_force(q, g)
+        Vg = None if g is None else self.gravity_potentials(q, g)
+        return {"energy": W, "force": f, "convective": h, "mass_a": Ma, "mass_v": Mv,
+                "gravity": None if grav is None else grav[0], "gravity_potential": Vg, "tangent": K,
+                "convective_tangent": dh, "mass": M, "gravity_stiffness": None if grav is None or not tangent
+                else grav[1]}
 
     def convective_tangent(self, q, v):
         """dh/dv = 2 C^T W d2q/dx2[v, .] (the gyroscopic matrix), (n_cells, 18, 18)."""

@@ -489,25 +489,33 @@ class DKTSpacar(DKTInertia, Element):
     def rebase(self, q):
         """``(q', frames')``: the frames turned by the rotation vectors, which ``q'`` zeroes
         (``NodeRotations.rebase``; ``self.frames`` unchanged)."""
-        from ...rotations import expmap
-
         x = np.array(q, dtype=float).reshape(-1, 6)
-        frames = self.frames @ expmap(x[:, 3:])
+        frames = self._rate_maps(x[:, 3:])[0].copy()  # R = R_b exp(psi), kept from the momenta at q
         x[:, 3:] = 0.0
         return x.ravel(), frames
 
     def rigid_rates(self, q, omega, v_origin=(0.0, 0.0, 0.0), origin=(0.0, 0.0, 0.0)):
         """Closed form: positions ``v_origin + omega x (x - origin)``, rotation vectors
         ``psi_dot = J_r(psi)^-1 R^T omega`` (``R = R_b exp(psi)`` the node triad)."""
-        from ...rotations import expmap, right_jacobian_inverse
-
         x = np.asarray(q, dtype=float).reshape(-1, 6)
         w = np.asarray(omega, float)
         out = np.empty_like(x)
         out[:, :3] = np.asarray(v_origin, float) + np.cross(w, x[:, :3] - np.asarray(origin, float))
-        R = self.frames @ expmap(x[:, 3:])
-        out[:, 3:] = np.einsum("nij,nj->ni", right_jacobian_inverse(x[:, 3:]), np.einsum("nji,j->ni", R, w))
+        R, Jinv = self._rate_maps(x[:, 3:])
+        out[:, 3:] = np.einsum("nij,nj->ni", Jinv, np.einsum("nji,j->ni", R, w))
         return out.ravel()
+
+    def _rate_maps(self, psi):
+        """``(R, J_r(psi)^-1)`` of the rotation vectors ``psi`` in the current frames; those of the
+        last call again at the same ``psi`` and frames (the six rigid motions of the momenta)."""
+        from ...rotations import expmap, right_jacobian_inverse
+
+        last = self.__dict__.get("_last_rate_maps")
+        if last is not None and np.array_equal(last[0], psi) and np.array_equal(last[1], self.frames):
+            return last[2]
+        maps = (self.frames @ expmap(psi), right_jacobian_inverse(psi))
+        self._last_rate_maps = (psi.copy(), np.array(self.frames), maps)
+        return maps
 
     def rigid_motions(self):
         """At the reference (psi = 0, reference triads ``frames0``, the plate frame on a bare
