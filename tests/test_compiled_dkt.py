@@ -112,10 +112,10 @@ def test_the_dkt_result_does_not_depend_on_the_thread_count():
         dkt.cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, True, True, W, f, K, nt)
         TC, Wm = dkt_inertia._inertia_arrays(el)
         inertia = [np.empty((n, 18, 18)), np.empty((n, 18)), np.empty((n, 18, 18)), np.empty((n, 18)),
-                   np.empty((n, 18, 18)), np.empty((n, 18)), np.empty((n, 18)), np.empty(n)]
+                   np.empty((n, 18, 18)), np.empty((n, 18)), np.empty((n, 18)), np.empty(n), np.empty((n, 18))]
         w = np.ascontiguousarray(x.reshape(-1, 3, 6)[..., 3:])
         dkt_inertia.inertia(cn, E, dE, ddE, TC, Wm, x, w, np.cos(x), np.sin(x), np.array([0.0, 1.0, -9.81]),
-                            np.ones(8, dtype=np.bool_), *inertia, nt)
+                            np.ones(9, dtype=np.bool_), *inertia, nt)
         out.append((E, dE, ddE, W, f, K, *inertia))
     for other in out[1:]:
         assert all(np.array_equal(a, b) for a, b in zip(out[0], other))
@@ -207,8 +207,8 @@ def test_the_kept_axes_follow_the_state(monkeypatch):
     check(other)
 
 
-MOTION_KEYS = ("energy", "force", "convective", "mass_a", "mass_v", "gravity", "gravity_potential", "tangent",
-               "convective_tangent", "mass", "gravity_stiffness")
+MOTION_KEYS = ("energy", "force", "convective", "mass_a", "mass_v", "gravity", "gravity_potential", "inertia",
+               "tangent", "convective_tangent", "mass", "gravity_stiffness")
 
 
 @pytest.mark.parametrize("cls", ELEMENTS)
@@ -225,17 +225,25 @@ def test_compiled_dkt_motion_terms_equal_the_numpy_ones(monkeypatch, cls):
         if label == "rebased":
             el.set_state(frames)
         v, a = rng.standard_normal(q.shape), rng.standard_normal(q.shape)
-        for g, tangent in (((0.3, -1.0, -9.81), True), ((0.3, -1.0, -9.81), False), (None, True)):
+        for g, tangent, split in (((0.3, -1.0, -9.81), True, True), ((0.3, -1.0, -9.81), False, True),
+                                  ((0.3, -1.0, -9.81), True, False), (None, False, False), (None, True, True)):
             res = {}
             for choice in ("numpy", "compiled"):
                 monkeypatch.setenv("FLEXPLATE_KERNELS", choice)
-                res[choice] = el.motion_terms(q, v, a, g, tangent)
+                res[choice] = el.motion_terms(q, v, a, g, tangent, split)
             for key in MOTION_KEYS:
                 ref, out = res["numpy"][key], res["compiled"][key]
                 if ref is None:
-                    assert out is None and (g is None and "grav" in key or not tangent), (label, key)
+                    assert out is None, (label, key, g, tangent, split)
                     continue
                 assert np.abs(ref).max() > 0 and _rel(ref, out) < 1e-12, (label, key, g, tangent, _rel(ref, out))
+            if not split:  # the residual's inertia in one product: M a + h - f_g of the separate terms
+                monkeypatch.setenv("FLEXPLATE_KERNELS", "numpy")
+                sep = el.motion_terms(q, v, a, g, False, True)
+                want = sep["mass_a"] + sep["convective"] - (0.0 if g is None else sep["gravity"])
+                assert _rel(want, res["compiled"]["inertia"]) < 1e-12
+            monkeypatch.setenv("FLEXPLATE_KERNELS", "compiled")
+            assert _rel(el.mass(q) @ el.gather(v)[..., None], el.mass_times(q, v)[..., None]) < 1e-12
 
 
 @pytest.mark.parametrize("choice", ["numpy", "compiled"])

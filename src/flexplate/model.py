@@ -405,48 +405,52 @@ class Model:
         f = out["force"] + out["convective"] if moving else out["force"]
         return f, out.get("tangent"), out.get("convective_tangent")
 
-    def motion_terms(self, q, v, a, gravity=None, load_factor: float = 1.0, tangent: bool = False) -> dict:
-        """Everything one iteration of a time step needs at ``(q, v)``, in one pass over the cells
-        (``elements.base.MotionTerms``), on all coordinates: ``f = f_int + h(q, v) - lam f_g`` (the
-        gravity ``gravity`` [m/s^2] at the load factor ``lam``), ``Ma = M(q) a`` and ``Mv = M(q) v``
-        (no mass matrix assembled), the strain energy ``strain`` and the gravity potential
-        ``gravity_potential`` [J]; with ``tangent`` the matrices ``K = K_t - lam K_g``, ``Ct = dh/dv``
-        and ``M``, else None."""
-        from .elements import compiled
-        from .elements.base import MotionTerms, require
+    def motion_terms(self, q, v, a, gravity=None, load_factor: float = 1.0, tangent: bool = False,
+                     split: bool = True) -> dict:
+        """One time step's iteration at ``(q, v)`` in one pass over the cells (``elements.base.MotionTerms``),
+        all coordinates: with ``split`` ``f = f_int + h(q, v) - lam f_g`` (the gravity ``gravity`` [m/s^2]
+        at the load factor ``lam``), ``Ma = M(q) a``, ``Mv = M(q) v`` (no mass matrix) and the gravity
+        potential [J], else only ``r = M(q) a + f``; the strain energy ``strain`` [J]; with ``tangent``
+        ``K = K_t - lam K_g``, ``Ct = dh/dv`` and ``M``. What is not asked for is None."""
+        if "_motion_layout" not in self.__dict__:
+            from .elements.base import MotionTerms, require
 
-        if not self.__dict__.get("_motion_terms_ok"):
-            require(self.layout, MotionTerms, "the one-pass motion terms")
-            self.__dict__["_motion_terms_ok"] = True
-        asm = self.assembler
-        add_vectors, add_matrices = asm.add_vectors, asm.add_matrices
-        if compiled.enabled(self.mesh.n_cells):  # the same ordered additions, compiled
-            from .elements.compiled import scatter
+            self.__dict__["_motion_layout"] = require(self.layout, MotionTerms, "the one-pass motion terms")
+        from .elements.compiled import adders  # compiled with the kernels, the same ordered additions
 
-            add_vectors = lambda *args: scatter.add_vectors(asm, *args)  # noqa: E731
-            add_matrices = lambda *args: scatter.add_matrices(asm, *args)  # noqa: E731
-        q = np.asarray(q, dtype=float)
-        vec = np.zeros((asm.n_dofs + 1, 3))
-        mats = [asm.new_data() for _ in range(3)] if tangent else None
+        add_vectors, add_matrices = adders(self.assembler, self.mesh.n_cells)
+        g = None if gravity is None else (np.asarray(gravity, float) * (1.0 if split else load_factor))
+        lam = load_factor if split else 1.0  # (the cells' inertia of ``split=False`` has lam g in it)
+        keys = ("f", "Ma", "Mv") if split else ("r",)
+        vec = np.zeros((self.assembler.n_dofs + 1, len(keys)))
+        mats = [self.assembler.new_data() for _ in range(3)] if tangent else None
         W = Vg = 0.0
-        for sl, el, qc, (vc, ac) in self._pieces(q, v, a):
-            p = el.motion_terms(qc, vc, ac, gravity, tangent)
-            f = p["force"] + p["convective"]
-            if gravity is not None:
-                f = f - load_factor * p["gravity"]
-                Vg += float(np.sum(p["gravity_potential"]))
+        for sl, el, qc, (vc, ac) in self._pieces(np.asarray(q, dtype=float), v, a):
+            p = el.motion_terms(qc, vc, ac, g, tangent, split)
             W += float(np.sum(p["energy"]))
-            add_vectors(vec, np.stack([f, p["mass_a"], p["mass_v"]], axis=-1), sl)
+            if split:
+                f = p["force"] + p["convective"] - (0.0 if g is None else lam * p["gravity"])
+                Vg += 0.0 if g is None else float(np.sum(p["gravity_potential"]))
+            cols = [f, p["mass_a"], p["mass_v"]] if split else [p["force"] + p["inertia"]]
+            add_vectors(vec, np.stack(cols, -1), sl)
             if mats is not None:
-                K = p["tangent"] if gravity is None else p["tangent"] - load_factor * p["gravity_stiffness"]
+                K = p["tangent"] if g is None else p["tangent"] - lam * p["gravity_stiffness"]
                 for data, A in zip(mats, (K, p["convective_tangent"], p["mass"])):
                     add_matrices(data, A, sl)
-        f, Ma, Mv = np.ascontiguousarray(vec[:-1].T)
-        out = {"f": f, "Ma": Ma, "Mv": Mv, "strain": W, "gravity_potential": Vg,
-               "K": None, "Ct": None, "M": None}
-        if mats is not None:
-            out.update(zip(("K", "Ct", "M"), (asm.csr(d) for d in mats)))
+        out = {**dict.fromkeys(("f", "Ma", "Mv", "r", "K", "Ct", "M")), "gravity_potential": Vg if split else None}
+        out.update(zip(keys, np.ascontiguousarray(vec[:-1].T)), strain=W)
+        out.update(zip(("K", "Ct", "M"), (self.assembler.csr(d) for d in mats or ())))
         return out
+
+    def mass_times(self, q, y) -> np.ndarray:
+        """``M(q) y`` on all coordinates without the mass matrix (``MotionTerms.mass_times``)."""
+        from .elements.compiled import adders
+
+        add_vectors = adders(self.assembler, self.mesh.n_cells)[0]
+        out = np.zeros((self.assembler.n_dofs + 1, 1))
+        for sl, el, qc, (yc,) in self._pieces(np.asarray(q, dtype=float), y):
+            add_vectors(out, el.mass_times(qc, yc)[..., None], sl)
+        return out[:-1, 0].copy()
 
     @cached_property
     def _congruence(self):

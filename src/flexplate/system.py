@@ -9,7 +9,6 @@ drive: the plate's statics and the constrained statics each provide one.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -78,28 +77,36 @@ def momenta(model: Model, q, v, M=None, Mv=None):
     ``Mv = M(q) v`` when given (else of the mass ``M``, or the model's at ``q``)."""
     if Mv is None:
         Mv = (model.mass(q) if M is None else M) @ v
-    p = np.array([rigid_velocity(model, q, np.zeros(3), e) @ Mv for e in np.eye(3)])
-    L = np.array([rigid_velocity(model, q, e) @ Mv for e in np.eye(3)])
+    rates = require(model.kernel, RigidKinematics, "rigid velocities").rigid_rates  # (the protocol test once)
+    p = np.array([rates(q, np.zeros(3), e) @ Mv for e in np.eye(3)])
+    L = np.array([rates(q, e) @ Mv for e in np.eye(3)])
     return p, L
 
 
-@dataclass
 class Motion:
     """The terms of the equations of motion at one iterate ``(q, v, a)`` (``PlateSystem.motion_terms``):
-    the forces ``f`` (internal, convective, damping, minus the loads), ``Ma = M(q) a``, ``Mv = M(q) v``
-    and, where asked, the mass ``M``, the tangent ``K`` and the velocity tangent ``Ct`` (else None)."""
+    the residual ``r = M(q) a + f`` of the forces ``f`` (internal, convective, damping, minus the
+    loads) and, where asked, ``f`` and ``Ma = M(q) a`` apart, the mass ``M``, the tangent ``K`` and
+    the velocity tangent ``Ct`` (else None); ``Mv = M(q) v``, given or computed on first use
+    (``mass_times``, at the element state of the evaluation)."""
 
-    f: Any
-    Ma: Any
-    Mv: Any
-    M: Any = None
-    K: Any = None
-    Ct: Any = None
+    def __init__(self, r, f=None, Ma=None, Mv=None, M=None, K=None, Ct=None, mass_times=None):
+        self.r, self.f, self.Ma, self.M, self.K, self.Ct = r, f, Ma, M, K, Ct
+        self._Mv, self._mass_times = Mv, mass_times
+
+    @property
+    def Mv(self):
+        """``M(q) v`` [kg m/s per coordinate]: the momenta and the kinetic energy of the iterate."""
+        if self._Mv is None:
+            assert self._mass_times is not None
+            self._Mv, self._mass_times = self._mass_times(), None
+        return self._Mv
 
     @classmethod
     def of(cls, M, f, a, v, K=None, Ct=None) -> Motion:
-        """The terms of an assembled mass ``M``."""
-        return cls(f, None if a is None else M @ a, M @ v, M, K, Ct)
+        """The terms of an assembled mass ``M`` (``a`` None: no residual)."""
+        Ma = None if a is None else M @ a
+        return cls(None if Ma is None else Ma + f, f, Ma, M @ v, M, K, Ct)
 
 
 class PlateSystem:
@@ -181,31 +188,51 @@ class PlateSystem:
             Ct = self.C0 if Ct is None else Ct + self.C0
         return f, K, Ct
 
-    def motion_terms(self, q, v, a, t, want_tangent) -> Motion:
-        """The terms of the equations of motion at ``(q, v, a)`` and time ``t``: ``M(q) a``, ``M(q) v``
-        and ``forces(q, v, t, want_tangent)``; the mass matrix only with ``want_tangent``. An element
-        of configuration-dependent mass with ``MotionTerms`` evaluates its cells once
-        (``Model.motion_terms``: no mass assembled for the products), and the strain energy and the
-        gravity potential of ``q`` are kept for :meth:`strain_energy` and :meth:`gravity_potential`."""
+    def motion_terms(self, q, v, a, t, want_tangent, split=True) -> Motion:
+        """The terms of the equations of motion at ``(q, v, a)`` and time ``t``: the residual
+        ``M(q) a + f`` of ``forces(q, v, t, want_tangent)``, with ``split`` its two parts apart, and
+        ``M(q) v``; the mass matrix only with ``want_tangent``. An element of configuration-dependent
+        mass with ``MotionTerms`` evaluates its cells once (``Model.motion_terms``: no mass assembled
+        for the products; without ``split`` the inertia terms of a cell in one product, and ``M v``
+        on first use), and the strain energy and the gravity potential of ``q`` are kept for
+        :meth:`strain_energy` and :meth:`gravity_potential`."""
         if not self._one_pass:
             return self._assembled_motion_terms(q, v, a, t, want_tangent)
         model = self.model
         lt = self.lam_t(t)
-        out = model.motion_terms(q, v, a, self.gravity, lt, want_tangent)
-        f, K, Ct = out["f"], out["K"], out["Ct"]
+        out = model.motion_terms(q, v, a, self.gravity, lt, want_tangent, split)
+        r, f, K, Ct = out["r"], out["f"], out["K"], out["Ct"]
+        extra = 0.0
         if self._pass_loads:
             fe, Ke = evaluate_loads(model, self._pass_loads, q)
-            f = f - lt * fe
+            extra = -lt * fe
             if K is not None and Ke is not None:
                 K = K - lt * Ke
         if self.C0 is not None:
-            f = f + self.C0 @ v
+            extra = extra + self.C0 @ v
             Ct = self.C0 if Ct is None else Ct + self.C0
-        self._energies_at = (np.array(q, dtype=float), self.el.state(), out["strain"], out["gravity_potential"])
-        return Motion(f, out["Ma"], out["Mv"], out["M"], K, Ct)
+        if split:
+            f = f + extra
+            r = out["Ma"] + f
+        else:
+            r = r + extra
+        qc, vc, state = np.array(q, dtype=float), np.array(v, dtype=float), self.el.state()
+        self._energies_at = (qc, state, out["strain"], out["gravity_potential"])
+        return Motion(r, f, out["Ma"], out["Mv"], out["M"], K, Ct, lambda: self._mass_times(qc, vc, state))
 
-    def _assembled_motion_terms(self, q, v, a, t, want_tangent) -> Motion:
-        """:meth:`motion_terms` from the assembled mass and :meth:`forces`."""
+    def _mass_times(self, q, v, state):
+        """``M(q) v`` at the element state ``state`` (restored afterwards)."""
+        now = self.el.state()
+        if state is None or np.array_equal(now, state):
+            return self.model.mass_times(q, v)
+        self.el.set_state(state)
+        try:
+            return self.model.mass_times(q, v)
+        finally:
+            self.el.set_state(now)
+
+    def _assembled_motion_terms(self, q, v, a, t, want_tangent, split=True) -> Motion:
+        """:meth:`motion_terms` from the assembled mass and :meth:`forces` (always split)."""
         M = self.mass(q)
         f, K, Ct = self.forces(q, v, t, want_tangent)
         return Motion.of(M, f, a, v, K, Ct)

@@ -56,7 +56,7 @@ def _on_velocity_constraint(sysm, red, out, tol):
         sysm.last_failure = f"the velocity projection onto the joints failed: {exc}"
         return None
     vn = vn + red.expand(vf - red.vector(vn))
-    return (qn, vn, an, abn, it, Motion.of(M, mt.f, None, vn, mt.K, mt.Ct), power, con, lam)
+    return (qn, vn, an, abn, it, Motion(mt.r, mt.f, mt.Ma, M @ vn, M, mt.K, mt.Ct), power, con, lam)
 
 
 def _initial_acceleration(M, f, con, v, a, red):
@@ -149,11 +149,12 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, j
         fresh = full or jac.solve is None or slow
         # a diverging iterate may overflow: the isfinite test below fails the step (it is cut), quietly
         with np.errstate(over="ignore", invalid="ignore"):
-            # M(q1) a1 without the mass matrix where the element can (it is formed when fresh)
-            mt = sysm.motion_terms(q1, v1, a1, t1, fresh)
-            f, K, Ct = mt.f, mt.K, mt.Ct
+            # M(q1) a1 without the mass matrix where the element can (formed when fresh); the first
+            # iteration's inertia and forces apart, for the scale
+            mt = sysm.motion_terms(q1, v1, a1, t1, fresh, split=scale is None)
+            K, Ct = mt.K, mt.Ct
             con = sysm.constraints(q1, t1)
-            r_full = mt.Ma + f
+            r_full = mt.r
             if con is not None:
                 Phi, G, H, _, _ = con
                 if lam is None:
@@ -163,7 +164,7 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, j
             if scale is None:
                 # |M v| / h: the force that would stop the motion within the step, a floor for
                 # a (near-)rigid motion whose inertia and elastic forces both vanish
-                scale = max(np.linalg.norm(red.vector(mt.Ma)), np.linalg.norm(red.vector(f)),
+                scale = max(np.linalg.norm(red.vector(mt.Ma)), np.linalg.norm(red.vector(mt.f)),
                             np.linalg.norm(red.vector(mt.Mv)) / h, 1e-300)
             nr = np.linalg.norm(r)
             nc = 0.0 if con is None else np.linalg.norm(Phi) / max(1.0, np.abs(q1).max())

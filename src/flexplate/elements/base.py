@@ -400,11 +400,16 @@ class MotionTerms(Protocol):
     a time step in one pass (``Model.motion_terms``: the residual ``M(q) a + f`` without the mass
     matrix, which is formed only where the iteration matrix is refreshed)."""
 
-    def motion_terms(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, g=None, tangent: bool = False) -> dict:
-        """Per cell at ``(q, v)``: ``energy`` (n,), ``force``, ``convective``, ``mass_a`` (``M(q) a``),
-        ``mass_v`` (``M(q) v``), ``gravity`` (of the acceleration ``g``, or None) (n, k),
-        ``gravity_potential`` (n,) or None; with ``tangent`` the matrices ``tangent``,
-        ``convective_tangent``, ``mass``, ``gravity_stiffness`` (n, k, k), else None."""
+    def motion_terms(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, g=None, tangent: bool = False,
+                     split: bool = True) -> dict:
+        """Per cell at ``(q, v)``: ``energy`` (n,), ``force``; with ``split`` ``convective``, ``mass_a``
+        (``M(q) a``), ``mass_v`` (``M(q) v``), ``gravity`` (of the acceleration ``g``, or None)
+        (n, k), ``gravity_potential`` (n,) or None, else ``inertia = M(q) a + h - f_g`` (n, k); with
+        ``tangent`` the matrices ``tangent``, ``convective_tangent``, ``mass``, ``gravity_stiffness``
+        (n, k, k). What is not asked for is None."""
+
+    def mass_times(self, q: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """``M(q) y`` per cell (n, k), without the mass matrix."""
 
 
 @runtime_checkable

@@ -269,9 +269,9 @@ class Multibody(PlateSystem):
         g = np.asarray(self.gravity)
         return Vp - sum(b.mass * g @ q[self.body_slice(k)][:3] for k, b in enumerate(self.bodies))
 
-    def motion_terms(self, q, v, a, t, want_tangent):
+    def motion_terms(self, q, v, a, t, want_tangent, split=True):
         """``PlateSystem.motion_terms`` of the assembled mass of plate and bodies."""
-        return self._assembled_motion_terms(q, v, a, t, want_tangent)
+        return self._assembled_motion_terms(q, v, a, t, want_tangent, split)
 
     def momenta(self, q, v, M=None, Mv=None):
         """Linear and angular momentum (about the origin) of plate and bodies, global axes (from the

@@ -79,3 +79,14 @@ def threads_for(n_cells: int) -> int:
     k = max(1, min(numba.config.NUMBA_NUM_THREADS, n_cells // CELLS_PER_THREAD))  # type: ignore[attr-defined]
     numba.set_num_threads(k)
     return k
+
+
+def adders(asm, n_cells: int):
+    """``(add_vectors, add_matrices)`` for an assembler ``asm``: compiled when the kernels of
+    ``n_cells`` cells are (:func:`enabled`; the same ordered additions, ``compiled.scatter``), else
+    the assembler's own (NumPy)."""
+    if not enabled(n_cells):
+        return asm.add_vectors, asm.add_matrices
+    from . import scatter
+
+    return (lambda *x: scatter.add_vectors(asm, *x)), (lambda *x: scatter.add_matrices(asm, *x))

@@ -176,44 +176,63 @@ def _potential(c, nd, x, E, TC, Wm, g, qs):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def inertia(cells_nodes, E, dE, ddE, TC, Wm, x, w, av, vv, g, want, M, h, dh, fg, Kg, Ma, Mv, Vg, nt=1):
+def inertia(cells_nodes, E, dE, ddE, TC, Wm, x, w, av, vv, g, want, M, h, dh, fg, Kg, Ma, Mv, Vg, R, nt=1):
     """The DKT's inertia terms of every cell, written in place, those asked for by ``want``
     (mass, convective force, convective tangent, gravity force, mass times ``av``, mass times ``vv``,
-    gravity potential, gravity stiffness), in one pass: the mass ``M = C^T W C`` (26), the convective force
-    ``h = C^T W (d2q/dx2 [v, v])`` (28) and its velocity tangent ``dh/dv = 2 C^T W d2q/dx2 [v, .]``,
-    the gravity force ``fg = C^T W g_slots`` and its stiffness ``Kg``, the products ``Ma = M av``
-    and ``Mv = M vv`` of the cells' rates (n, 18) without the matrix, and the cells' gravity
-    potential ``Vg`` (n,) at their coordinates ``x`` (n, 18) and nodal axes ``E``. ``w`` (n, 3, 3)
-    the rotation rates per cell node, ``g`` (3,) the gravity; ``TC`` (n, 3, 2, 2) the tangent
-    coefficients (21), ``Wm`` (n, 9, 9) the slot weights (27). An input or output not needed may
-    be a one-cell dummy."""
+    gravity potential, gravity stiffness, the residual's inertia), in one pass: the mass
+    ``M = C^T W C`` (26), the convective force ``h = C^T W (d2q/dx2 [v, v])`` (28) and its velocity
+    tangent ``dh/dv = 2 C^T W d2q/dx2 [v, .]``, the gravity force ``fg = C^T W g_slots`` and its
+    stiffness ``Kg``, the products ``Ma = M av`` and ``Mv = M vv`` of the cells' rates (n, 18)
+    without the matrix, the cells' gravity potential ``Vg`` (n,) at their coordinates ``x``
+    (n, 18) and nodal axes ``E``, and ``R = M av + h - fg`` as one product
+    ``C^T W (C av + d2q/dx2 [v, v] - g_slots)`` (18,) per cell. ``w`` (n, 3, 3) the rotation rates
+    per cell node, ``g`` (3,) the gravity; ``TC`` (n, 3, 2, 2) the tangent coefficients (21),
+    ``Wm`` (n, 9, 9) the slot weights (27). An input or output not needed may be a one-cell dummy."""
     n = cells_nodes.shape[0]
     nt = max(1, min(nt, n))
-    order = 2 if (want[1] or want[2] or want[7]) else 1
+    order = 2 if (want[1] or want[2] or want[7] or want[8]) else 1
     for t in prange(nt):
         Cb = np.empty((9, 3, 3))
         Qb = np.empty((9, 3, 3))
         ddt = np.empty((3, 2, 3, 3, 3))
         qs = np.empty((9, 3))
+        ys = np.empty((9, 3))
         for c in range(t * n // nt, (t + 1) * n // nt):
             nd = cells_nodes[c]
             _slot_blocks(nd, dE, ddE, TC[c], order, Cb, ddt)
             if want[0]:
                 _mass_product(Wm[c], Cb, M[c])
-            if want[1] or want[2]:
+            if want[1] or want[2] or want[8]:
                 _convective_slots(ddt, w[c], qs, Qb)
                 if want[1]:
                     _slot_force(Wm[c], Cb, qs, h[c])
                 if want[2]:
                     _slot_product(Wm[c], Cb, Qb, dh[c])
-            if want[3]:
-                _gravity(Wm[c], Cb, ddt, g, qs, fg[c], Kg[c], want[7])
+                if want[8]:
+                    _residual_slots(Cb, av[c], g, qs)
+                    _slot_force(Wm[c], Cb, qs, R[c])
+            if want[3] or want[7]:
+                _gravity(Wm[c], Cb, ddt, g, qs, fg[c if want[3] else 0], Kg[c if want[7] else 0], want[7])
             if want[4]:
-                _mass_times(Wm[c], Cb, nd, av[c], qs, Ma[c])
+                _mass_times(Wm[c], Cb, nd, av[c], ys, Ma[c])
             if want[5]:
-                _mass_times(Wm[c], Cb, nd, vv[c], qs, Mv[c])
+                _mass_times(Wm[c], Cb, nd, vv[c], ys, Mv[c])
             if want[6]:
-                Vg[c] = _potential(c, nd, x, E, TC, Wm[c], g, qs)
+                Vg[c] = _potential(c, nd, x, E, TC, Wm[c], g, ys)
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _residual_slots(Cb, y, g, qs):
+    """``qs += C y - g_slots``: the slots' accelerations of the cell rates ``y`` (18,) (a node's
+    position: its own; an edge tangent: ``dt y_psi``) added to the convective ones, gravity off the
+    positions."""
+    for i in range(3):
+        for d in range(3):
+            qs[3 * i, d] += y[6 * i + d] - g[d]
+        for s in range(2):
+            a = 3 * i + 1 + s
+            for d in range(3):
+                qs[a, d] += Cb[a, d, 0] * y[6 * i + 3] + Cb[a, d, 1] * y[6 * i + 4] + Cb[a, d, 2] * y[6 * i + 5]
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
@@ -308,19 +327,19 @@ def inertia_terms(el, q, want, v=None, g=None, a=None, vv=None):
                                                                   (want[7], (18, 18)), (want[4], (18,)),
                                                                   (want[5], (18,)), (want[6], ()))]
     inertia(cn, E, dE, ddE, TC, Wm, cells(q, want[6]), w, cells(a, want[4]), cells(vv, want[5]), gv,
-            np.array(want, dtype=np.bool_), *out, threads_for(n))
+            np.array(want + (False,), dtype=np.bool_), *out, np.zeros((1, 18)), threads_for(n))
     M, h, dh, fg, Kg, Ma, Mv, Vg = out
     return (M if want[0] else None, h if want[1] else None, dh if want[2] else None,
             (fg, Kg if want[7] else None) if want[3] else None, Ma if want[4] else None,
             Mv if want[5] else None, Vg if want[6] else None)
 
 
-def motion_terms(el, q, v, a, g, tangent):
+def motion_terms(el, q, v, a, g, tangent, split=True):
     """``DKTInertia.motion_terms`` compiled: the nodal axes once (second order), then the cell pass of
-    the inertia terms (:func:`inertia`: convective force, gravity, ``M a``, ``M v``, the gravity
-    potential, and with ``tangent`` the mass, the convective tangent and the gravity stiffness) and
-    that of the stiffness (``dkt.cells``: energy, force, tangent) on the cells' coordinates gathered
-    once."""
+    the inertia terms (:func:`inertia`: with ``split`` the convective force, gravity, ``M a``,
+    ``M v`` and the gravity potential, else ``M a + h - f_g`` as one product; with ``tangent`` the
+    mass, the convective tangent and the gravity stiffness) and that of the stiffness
+    (``dkt.cells``: energy, force, tangent) on the cells' coordinates gathered once."""
     from . import threads_for
 
     cn, L, Sm, Sb, kd, Wr, Wi = _arrays(el)
@@ -331,20 +350,27 @@ def motion_terms(el, q, v, a, g, tangent):
     w = np.ascontiguousarray(vc.reshape(-1, 3, 6)[..., 3:])
     has_g = g is not None
     gv = np.zeros(3) if g is None else np.asarray(g, dtype=float).reshape(3)
-    want = np.array([tangent, True, tangent, has_g, True, True, has_g, has_g and tangent], dtype=np.bool_)
+    sg = split and has_g
+    want = np.array([tangent, split, tangent, sg, split, split, sg, has_g and tangent, not split], dtype=np.bool_)
     big, one = (n, 18, 18), (1, 18, 18)
     M, dh, Kg = (np.empty(big if on else one) for on in (tangent, tangent, has_g and tangent))
-    h, fg, Ma, Mv = (np.empty((n if on else 1, 18)) for on in (True, has_g, True, True))
-    Vg = np.empty(n if has_g else 1)
+    h, fg, Ma, Mv, R = (np.empty((n if on else 1, 18)) for on in (split, sg, split, split, not split))
+    Vg = np.empty(n if sg else 1)
     nt = threads_for(n)
-    inertia(cn, E, dE, ddE, TC, Wm, x, w, ac, vc, gv, want, M, h, dh, fg, Kg, Ma, Mv, Vg, nt)
+    inertia(cn, E, dE, ddE, TC, Wm, x, w, ac, vc, gv, want, M, h, dh, fg, Kg, Ma, Mv, Vg, R, nt)
     W, f = np.empty(n), np.empty((n, 18))
     K = np.empty(big if tangent else one)
     cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, bool(el.drilling), tangent, W, f, K, nt)
-    return {"energy": W, "force": f, "convective": h, "mass_a": Ma, "mass_v": Mv,
-            "gravity": fg if has_g else None, "gravity_potential": Vg if has_g else None,
-            "tangent": K if tangent else None, "convective_tangent": dh if tangent else None,
-            "mass": M if tangent else None, "gravity_stiffness": Kg if has_g and tangent else None}
+    pick = lambda arr, on: arr if on else None  # noqa: E731
+    return {"energy": W, "force": f, "convective": pick(h, split), "mass_a": pick(Ma, split),
+            "mass_v": pick(Mv, split), "gravity": pick(fg, sg), "gravity_potential": pick(Vg, sg),
+            "inertia": pick(R, not split), "tangent": pick(K, tangent), "convective_tangent": pick(dh, tangent),
+            "mass": pick(M, tangent), "gravity_stiffness": pick(Kg, has_g and tangent)}
+
+
+def mass_times(el, q, y):
+    """``M(q) y`` per cell (n, 18) of the cells' rates of ``y``, without the mass matrix."""
+    return inertia_terms(el, q, (False,) * 4 + (True, False, False, False), a=y)[4]
 
 
 def _inertia_arrays(el):

@@ -8,6 +8,7 @@ the last bit; ``np.add.at`` spends about 30 ns an entry on its general indexing,
 from __future__ import annotations
 
 import numpy as np
+
 from numba import njit
 
 
@@ -36,3 +37,4 @@ def add_vectors(asm, out, element_vectors, cells=slice(None)):
 def add_matrices(asm, data, element_matrices, cells=slice(None)):
     """``Assembler.add_matrices`` (into the CSR data array of the pattern computed once), compiled."""
     scatter(data, asm.slots(cells).ravel(), np.ascontiguousarray(element_matrices, dtype=float).ravel())
+

@@ -133,32 +133,43 @@ class DKTInertia:
         Wg = np.einsum("nst,ntc->nsc", self.mass_coefficients, gs.reshape(n, 9, 3))
         return -np.einsum("nsc,nsc->n", Wg, slots)
 
-    def motion_terms(self, q, v, a, g=None, tangent=False):
+    def motion_terms(self, q, v, a, g=None, tangent=False, split=True):
         """Every cell term of one iteration of a time step at ``(q, v)``, in one pass over the cells
         (``elements.base.MotionTerms``): a dict of the strain energy ``energy`` (n,), the internal
-        force ``force``, the convective force ``convective`` (28), the products ``mass_a = M(q) a``
-        and ``mass_v = M(q) v`` (n, 18) without the mass matrix, with the gravity ``g`` (3,) its
-        force ``gravity`` and the potential ``gravity_potential`` (n,) (else None); with
+        force ``force`` and, with ``split``, the convective force ``convective`` (28), the products
+        ``mass_a = M(q) a`` and ``mass_v = M(q) v`` (n, 18) without the mass matrix, with the
+        gravity ``g`` (3,) its force ``gravity`` and the potential ``gravity_potential`` (n,); without
+        ``split`` in their place ``inertia = M(q) a + h - f_g`` (one product per cell); with
         ``tangent`` the matrices (n, 18, 18) ``tangent``, ``convective_tangent``, ``mass`` and
-        ``gravity_stiffness`` (None without gravity)."""
+        ``gravity_stiffness`` (None without gravity). What is not asked for is None."""
         if compiled.enabled(self.mesh.n_cells):
             from ..compiled import dkt_inertia
 
-            return dkt_inertia.motion_terms(self, q, v, a, g, tangent)
+            return dkt_inertia.motion_terms(self, q, v, a, g, tangent, split)
         W = self.strain_energy(q)
         f, K = self._kernel(q, tangent)
         h = self.convective_force(q, v)
         Mc = self.mass(q)
         Ma = np.einsum("nij,nj->ni", Mc, self.gather(a))
-        Mv = np.einsum("nij,nj->ni", Mc, self.gather(v))
-        M = Mc if tangent else None
-        dh = self.convective_tangent(q, v) if tangent else None
         grav = None if g is None else self.gravity_force(q, g)
-        Vg = None if g is None else self.gravity_potentials(q, g)
-        return {"energy": W, "force": f, "convective": h, "mass_a": Ma, "mass_v": Mv,
-                "gravity": None if grav is None else grav[0], "gravity_potential": Vg, "tangent": K,
-                "convective_tangent": dh, "mass": M, "gravity_stiffness": None if grav is None or not tangent
-                else grav[1]}
+        out = {"energy": W, "force": f, "convective": h, "mass_a": Ma, "mass_v": self.mass_times(q, v),
+               "gravity": None if grav is None else grav[0],
+               "gravity_potential": None if g is None else self.gravity_potentials(q, g), "inertia": None,
+               "tangent": K, "convective_tangent": self.convective_tangent(q, v) if tangent else None,
+               "mass": Mc if tangent else None,
+               "gravity_stiffness": None if grav is None or not tangent else grav[1]}
+        if not split:
+            out["inertia"] = Ma + h - (0.0 if grav is None else grav[0])
+            out.update(dict.fromkeys(("convective", "mass_a", "mass_v", "gravity", "gravity_potential")))
+        return out
+
+    def mass_times(self, q, y):
+        """``M(q) y`` per cell (n_cells, 18) of the cells' rates of ``y``, without the mass matrix."""
+        if compiled.enabled(self.mesh.n_cells):
+            from ..compiled import dkt_inertia
+
+            return dkt_inertia.mass_times(self, q, y)
+        return np.einsum("nij,nj->ni", self.mass(q), self.gather(y))
 
     def convective_tangent(self, q, v):
         """dh/dv = 2 C^T W d2q/dx2[v, .] (the gyroscopic matrix), (n_cells, 18, 18)."""
