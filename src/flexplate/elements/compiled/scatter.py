@@ -8,7 +8,6 @@ the last bit; ``np.add.at`` spends about 30 ns an entry on its general indexing,
 from __future__ import annotations
 
 import numpy as np
-
 from numba import njit
 
 
