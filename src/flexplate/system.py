@@ -109,6 +109,12 @@ class Motion:
         return cls(None if Ma is None else Ma + f, f, Ma, M @ v, M, K, Ct)
 
 
+def mass_velocity(m, v):
+    """``M v`` of a step's mass terms ``m``: a :class:`Motion`'s ``Mv`` (at its own velocity), or a
+    mass matrix times ``v`` (the midpoint schemes' steps carry the matrix)."""
+    return m.Mv if isinstance(m, Motion) else m @ v
+
+
 class PlateSystem:
     """The equations of motion of a model: what the integrator needs.
 

@@ -33,7 +33,7 @@ import numpy as np
 from ..elements.base import DiscreteGradient, require
 from ..errors import DynamicsError, InputError
 from ..solvers import factorize
-from ..system import PlateSystem, _rebase, momenta, rigid_velocity  # noqa: F401  (re-exported)
+from ..system import PlateSystem, _rebase, mass_velocity, momenta, rigid_velocity  # noqa: F401  (re-exported)
 from .alpha_step import (
     _initial_acceleration,
     _Jacobian,
@@ -414,9 +414,9 @@ def _grid_step(sysm, red, prescribe, mon, settings: DynamicSettings, coef, jac, 
                                     f"dt = {dt:g} s: {why}", res)
             h /= 2
             continue
-        qn, vn, an, abn, iters, mt, *_, mu = out
+        qn, vn, an, abn, iters, Mn, *_, mu = out
         t += h
-        pL = sysm.momenta(qn, vn, Mv=mt.Mv)
+        pL = sysm.momenta(qn, vn, Mv=mass_velocity(Mn, vn))
         q, v, a, abar = sysm.rebase(qn, vn, an, abn)
         mon.accept()
     return t_target, q, v, a, abar, iters, mu, pL

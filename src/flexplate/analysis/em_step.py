@@ -28,7 +28,6 @@ import numpy as np
 
 from ..errors import DynamicsError
 from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
-from ..system import Motion
 from .alpha_step import _FLOOR, _non_finite_report, _stagnated
 
 if TYPE_CHECKING:
@@ -83,7 +82,7 @@ class _Iterate:
 
 def em_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
     """One step from ``(q, v)`` at ``t`` to ``t + h`` (``a``: the last step's mean acceleration,
-    for the first guess): ``(q1, v1, a1, a1, iterations, Motion (of the step's mass M), support work, constraints at q1,
+    for the first guess): ``(q1, v1, a1, a1, iterations, M, support work, constraints at q1,
     multipliers)``, or None when Newton does not converge (the step is cut).
 
     A correction that makes the residual grow more than tenfold is halved (up to six times)
@@ -123,7 +122,7 @@ def em_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
             # the correction is round-off of the positions: this iterate is as good as the next
             done = fresh and hist[-1] <= 1e-4 and np.abs(dq).max() <= _FLOOR * np.abs(it_.q1).max()
         if done:
-            return (it_.q1.copy(), it_.v1.copy(), it_.a1.copy(), it_.a1.copy(), it, Motion.of(M, it_.f, None, it_.v1),
+            return (it_.q1.copy(), it_.v1.copy(), it_.a1.copy(), it_.a1.copy(), it, M,
                     red.support_power(it_.r_full, 0.5 * h * (v + it_.v1)), it_.con, None if lam is None else lam.copy())
         last_fresh = fresh
         lam_new = lam if dl is None else lam + dl

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..system import mass_velocity
+
 
 class EnergyMonitor:
     """The energy balance of a run: ``E = T + V_strain + V_gravity`` against the work ``W`` of
@@ -37,8 +39,8 @@ class EnergyMonitor:
 
     def try_accept(self, out, t1, h):
         """None if the step's energy is plausible (then ``accept`` keeps it), else why not."""
-        qn, vn, _, _, _, mt, p_support, *_ = out  # mt: the step's system.Motion at (qn, vn)
-        E = self._energies(qn, vn, mt.Mv)
+        qn, vn, _, _, _, Mn, p_support, *_ = out  # Mn: the step's system.Motion or mass matrix
+        E = self._energies(qn, vn, mass_velocity(Mn, vn))
         P = self.sysm.load_power(qn, vn, t1) + (0.0 if self.step_work else p_support)
         W = self.W + 0.5 * (self.P + P) * h + (p_support if self.step_work else 0.0)
         gain = (sum(E) - sum(self.E)) - (W - self.W)
