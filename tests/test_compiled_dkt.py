@@ -231,6 +231,9 @@ def test_compiled_dkt_motion_terms_equal_the_numpy_ones(monkeypatch, cls):
             for choice in ("numpy", "compiled"):
                 monkeypatch.setenv("FLEXPLATE_KERNELS", choice)
                 res[choice] = el.motion_terms(q, v, a, g, tangent, split)
+            monkeypatch.setenv("FLEXPLATE_KERNELS", "numpy")
+            assert res["numpy"]["energy"] is None  # (the NumPy path leaves it to strain_energy)
+            res["numpy"]["energy"] = el.strain_energy(q)
             for key in MOTION_KEYS:
                 ref, out = res["numpy"][key], res["compiled"][key]
                 if ref is None:

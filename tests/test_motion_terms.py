@@ -52,16 +52,22 @@ def test_model_motion_terms_equal_the_assembled_terms(monkeypatch, choice, chunk
     for ref, got in ((K - lam * Kg, out["K"]), (Ct, out["Ct"]), (M, out["M"])):
         assert _rel(ref.toarray(), got.toarray()) < 1e-12
     sysm = PlateSystem(model, gravity=G)
-    assert out["strain"] == pytest.approx(sysm.strain_energy(q), rel=1e-12) and out["strain"] > 0
+    if choice == "compiled":  # (the NumPy path leaves the energy to strain_energy: None)
+        assert out["strain"] == pytest.approx(sysm.strain_energy(q), rel=1e-12) and out["strain"] > 0
+    else:
+        assert out["strain"] is None
     assert out["gravity_potential"] == pytest.approx(model.sum_cells(q, lambda el, x: el.gravity_potential(x, G)),
                                                      rel=1e-12)
     bare = model.motion_terms(q, v, a, None, 1.0, tangent=False)
     assert bare["K"] is None and bare["M"] is None and _rel(f, bare["f"]) < 1e-12
 
 
-def test_plate_system_motion_terms_keep_the_energies_of_their_state():
+def test_plate_system_motion_terms_keep_the_energies_of_their_state(monkeypatch):
     """``PlateSystem.motion_terms`` with a nodal load and Rayleigh damping equals ``mass`` and
-    ``forces``; the strain energy and gravity potential it keeps serve only its own state and frames."""
+    ``forces``; the strain energy and gravity potential it keeps (compiled kernels) serve only its
+    own state and frames."""
+    pytest.importorskip("numba")
+    monkeypatch.setenv("FLEXPLATE_KERNELS", "compiled")
     model = Model(rectangle_triangles(3, 3, 1.0, 1.0, pattern="/"), "dkt-spacar", SEC, "CFFF", "full")
     q, v, a = _state(model, 5)
     tip = int(np.argmax(model.mesh.points @ (1.0, 1.0, 0.0)))
@@ -73,7 +79,7 @@ def test_plate_system_motion_terms_keep_the_energies_of_their_state():
     for ref, got in ((K, mt.K), (Ct, mt.Ct), (M, mt.M)):
         assert _rel(ref.toarray(), got.toarray()) < 1e-12
     U = model.sum_cells(q, lambda el, x: el.strain_energy(x))
-    assert sysm._kept_energy(q, 2) == pytest.approx(U, rel=1e-12)
+    assert sysm._kept_energy(q, 2) == pytest.approx(U, rel=1e-12) and sysm._kept_energy(q, 3) is not None
     q2 = q.copy()
     q2[3] += 1e-3
     assert sysm._kept_energy(q2, 2) is None  # another state

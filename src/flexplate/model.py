@@ -29,6 +29,7 @@ import scipy.sparse as sp
 
 from .assembly import Assembler
 from .elements.base import Element, StressStiffness, element_class
+from .elements.compiled import adders  # the assembler's scatter, compiled with the kernels
 from .errors import ElementMeshError, InputError
 from .material import Section
 from .mesh import Mesh
@@ -410,24 +411,23 @@ class Model:
         """One time step's iteration at ``(q, v)`` in one pass over the cells (``elements.base.MotionTerms``),
         all coordinates: with ``split`` ``f = f_int + h(q, v) - lam f_g`` (the gravity ``gravity`` [m/s^2]
         at the load factor ``lam``), ``Ma = M(q) a``, ``Mv = M(q) v`` (no mass matrix) and the gravity
-        potential [J], else only ``r = M(q) a + f``; the strain energy ``strain`` [J]; with ``tangent``
+        potential [J], else only ``r = M(q) a + f``; the strain energy ``strain`` [J] (or None); with ``tangent``
         ``K = K_t - lam K_g``, ``Ct = dh/dv`` and ``M``. What is not asked for is None."""
         if "_motion_layout" not in self.__dict__:
             from .elements.base import MotionTerms, require
 
             self.__dict__["_motion_layout"] = require(self.layout, MotionTerms, "the one-pass motion terms")
-        from .elements.compiled import adders  # compiled with the kernels, the same ordered additions
-
         add_vectors, add_matrices = adders(self.assembler, self.mesh.n_cells)
         g = None if gravity is None else (np.asarray(gravity, float) * (1.0 if split else load_factor))
         lam = load_factor if split else 1.0  # (the cells' inertia of ``split=False`` has lam g in it)
         keys = ("f", "Ma", "Mv") if split else ("r",)
         vec = np.zeros((self.assembler.n_dofs + 1, len(keys)))
         mats = [self.assembler.new_data() for _ in range(3)] if tangent else None
-        W = Vg = 0.0
+        W: float | None = 0.0
+        Vg = 0.0
         for sl, el, qc, (vc, ac) in self._pieces(np.asarray(q, dtype=float), v, a):
             p = el.motion_terms(qc, vc, ac, g, tangent, split)
-            W += float(np.sum(p["energy"]))
+            W = None if W is None or p["energy"] is None else W + float(np.sum(p["energy"]))
             if split:
                 f = p["force"] + p["convective"] - (0.0 if g is None else lam * p["gravity"])
                 Vg += 0.0 if g is None else float(np.sum(p["gravity_potential"]))
@@ -444,8 +444,6 @@ class Model:
 
     def mass_times(self, q, y) -> np.ndarray:
         """``M(q) y`` on all coordinates without the mass matrix (``MotionTerms.mass_times``)."""
-        from .elements.compiled import adders
-
         add_vectors = adders(self.assembler, self.mesh.n_cells)[0]
         out = np.zeros((self.assembler.n_dofs + 1, 1))
         for sl, el, qc, (yc,) in self._pieces(np.asarray(q, dtype=float), y):

@@ -402,7 +402,7 @@ class MotionTerms(Protocol):
 
     def motion_terms(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, g=None, tangent: bool = False,
                      split: bool = True) -> dict:
-        """Per cell at ``(q, v)``: ``energy`` (n,), ``force``; with ``split`` ``convective``, ``mass_a``
+        """Per cell at ``(q, v)``: ``energy`` (n,) or None, ``force``; with ``split`` ``convective``, ``mass_a``
         (``M(q) a``), ``mass_v`` (``M(q) v``), ``gravity`` (of the acceleration ``g``, or None)
         (n, k), ``gravity_potential`` (n,) or None, else ``inertia = M(q) a + h - f_g`` (n, k); with
         ``tangent`` the matrices ``tangent``, ``convective_tangent``, ``mass``, ``gravity_stiffness``

@@ -135,8 +135,8 @@ class DKTInertia:
 
     def motion_terms(self, q, v, a, g=None, tangent=False, split=True):
         """Every cell term of one iteration of a time step at ``(q, v)``, in one pass over the cells
-        (``elements.base.MotionTerms``): a dict of the strain energy ``energy`` (n,), the internal
-        force ``force`` and, with ``split``, the convective force ``convective`` (28), the products
+        (``elements.base.MotionTerms``): a dict of the strain energy ``energy`` (n,; None on the NumPy
+        path, where it is a kernel evaluation of its own), the internal force ``force`` and, with ``split``, the convective force ``convective`` (28), the products
         ``mass_a = M(q) a`` and ``mass_v = M(q) v`` (n, 18) without the mass matrix, with the
         gravity ``g`` (3,) its force ``gravity`` and the potential ``gravity_potential`` (n,); without
         ``split`` in their place ``inertia = M(q) a + h - f_g`` (one product per cell); with
@@ -146,21 +146,21 @@ class DKTInertia:
             from ..compiled import dkt_inertia
 
             return dkt_inertia.motion_terms(self, q, v, a, g, tangent, split)
-        W = self.strain_energy(q)
-        f, K = self._kernel(q, tangent)
+        f, K = self._kernel(q, tangent)  # (the energy left to strain_energy: once a step, not per iteration)
         h = self.convective_force(q, v)
         Mc = self.mass(q)
         Ma = np.einsum("nij,nj->ni", Mc, self.gather(a))
         grav = None if g is None else self.gravity_force(q, g)
-        out = {"energy": W, "force": f, "convective": h, "mass_a": Ma, "mass_v": self.mass_times(q, v),
-               "gravity": None if grav is None else grav[0],
-               "gravity_potential": None if g is None else self.gravity_potentials(q, g), "inertia": None,
-               "tangent": K, "convective_tangent": self.convective_tangent(q, v) if tangent else None,
-               "mass": Mc if tangent else None,
-               "gravity_stiffness": None if grav is None or not tangent else grav[1]}
-        if not split:
-            out["inertia"] = Ma + h - (0.0 if grav is None else grav[0])
-            out.update(dict.fromkeys(("convective", "mass_a", "mass_v", "gravity", "gravity_potential")))
+        fg, Kg = (None, None) if grav is None else grav
+        out = {"energy": None, "force": f, "convective": None, "mass_a": None, "mass_v": None, "gravity": None,
+               "gravity_potential": None, "inertia": None, "tangent": K,
+               "convective_tangent": self.convective_tangent(q, v) if tangent else None,
+               "mass": Mc if tangent else None, "gravity_stiffness": Kg if tangent else None}
+        if split:
+            out.update(convective=h, mass_a=Ma, mass_v=np.einsum("nij,nj->ni", Mc, self.gather(v)), gravity=fg,
+                       gravity_potential=None if g is None else self.gravity_potentials(q, g))
+        else:
+            out["inertia"] = Ma + h - (0.0 if fg is None else fg)
         return out
 
     def mass_times(self, q, y):
