@@ -7,6 +7,7 @@ squares, ``/`` pattern, 512 triangles, the full problem (drilling 1).
     python bench/dkt_dynamics.py run KERNELS STEPS [full|modified]   # one run, prints JSON
     python bench/dkt_dynamics.py all [STEPS]                          # numpy / compiled x full / modified
     python bench/dkt_dynamics.py profile KERNELS STEPS [full|modified] # cProfile of the run (not the warm-up)
+    python bench/dkt_dynamics.py phases STEPS [full|modified]          # CPU ms per step of each phase, compiled
     python bench/dkt_dynamics.py compare OTHER_SRC LABEL [STEPS] [ROUNDS]
         # this version against another one's src (e.g. a worktree of an earlier commit), compiled
         # kernels, modified and full Newton, alternating runs in one sitting; writes
@@ -26,8 +27,11 @@ import sys
 import time
 from pathlib import Path
 
-import _common
-import numpy as np
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # one BLAS and one Numba thread (``phases``, ``profile`` run in this process)
+
+import _common  # noqa: E402
+import numpy as np  # noqa: E402
 
 if os.environ.get("DKT_DYNAMICS_SRC"):  # a ``compare`` run of another version (_common put this one first)
     sys.path.insert(0, os.environ["DKT_DYNAMICS_SRC"])
@@ -122,6 +126,58 @@ def write_block(data: dict) -> None:
     _common.PERF.write_text(head + begin + block(data) + end + rest.split(end, 1)[1])
 
 
+#: the phases of a step timed by ``phases``: (label, module, object, attribute); nested ones indented
+PHASES = (
+    ("motion terms (system)", "flexplate.system", "PlateSystem", "motion_terms"),
+    ("  nodal axes (compiled)", "flexplate.elements.compiled.dkt", None, "node_axes"),
+    ("  stiffness cells (compiled)", "flexplate.elements.compiled.dkt_inertia", None, "cells"),
+    ("  inertia cells (compiled)", "flexplate.elements.compiled.dkt_inertia", None, "inertia"),
+    ("  scatter (compiled)", "flexplate.elements.compiled.scatter", None, "scatter_rows"),
+    ("iteration matrix and its LU", "flexplate.analysis.alpha_step", None, "_factorize_step"),
+    ("LU solves", "flexplate.solvers", None, "_superlu"),
+    ("energy check (try_accept)", "flexplate.analysis.energy_balance", "EnergyMonitor", "try_accept"),
+    ("momenta", "flexplate.system", "PlateSystem", "momenta"),
+    ("re-base", "flexplate.system", "PlateSystem", "rebase"),
+)
+
+
+def phases(steps: int, newton: str) -> list[tuple[str, float, float]]:
+    """``(label, CPU ms per step, calls per step)`` of each of ``PHASES`` in a compiled run, and the
+    whole step (wrappers of process time around the functions; the solves through SuperLU's)."""
+    import importlib
+
+    from flexplate.analysis.dynamic import DynamicSettings, integrate
+
+    extra: dict = {} if newton == "full" else {"newton": newton}
+    integrate(_model(), DynamicSettings(dt=DT, t_end=DT, **extra), gravity=(0, 0, -G))  # compile / load caches
+    acc: dict = {label: [0.0, 0] for label, *_ in PHASES}
+
+    def timed(fn, label):
+        def wrapper(*args, **kw):
+            c0 = time.process_time()
+            try:
+                return fn(*args, **kw)
+            finally:
+                acc[label][0] += time.process_time() - c0
+                acc[label][1] += 1
+        return wrapper
+
+    for label, module, owner, name in PHASES:
+        target = importlib.import_module(module)
+        target = getattr(target, owner) if owner else target
+        fn = getattr(target, name)
+        if name == "_superlu":  # time the solves of each factorization, not the factorization
+            fn = (lambda real: lambda A: timed(real(A), "LU solves"))(fn)
+            setattr(target, name, fn)
+            continue
+        setattr(target, name, timed(fn, label))
+    m = _model()
+    c0 = time.process_time()
+    integrate(m, DynamicSettings(dt=DT, t_end=steps * DT, **extra), gravity=(0, 0, -G))
+    total = time.process_time() - c0
+    return [("step", 1e3 * total / steps, 1.0)] + [(label, 1e3 * t / steps, n / steps) for label, (t, n) in acc.items()]
+
+
 def main(argv: list[str]) -> int:
     if argv[:1] == ["run"]:
         os.environ["FLEXPLATE_KERNELS"] = argv[1]
@@ -140,6 +196,13 @@ def main(argv: list[str]) -> int:
         m, prof = _model(), cProfile.Profile()
         prof.runcall(integrate, m, DynamicSettings(dt=DT, t_end=int(argv[2]) * DT, **extra), gravity=(0, 0, -G))
         pstats.Stats(prof).sort_stats("tottime").print_stats(30)
+        return 0
+    if argv[:1] == ["phases"]:
+        os.environ["FLEXPLATE_KERNELS"] = "compiled"
+        rows = phases(int(argv[1]), argv[2] if len(argv) > 2 else "modified")
+        print("| phase | CPU ms / step | share | calls / step |\n|---|---:|---:|---:|")
+        for label, ms, calls in rows:
+            print(f"| {label} | {ms:.2f} | {100 * ms / rows[0][1]:.0f} % | {calls:.2f} |")
         return 0
     if argv[:1] == ["compare"]:
         data = compare(argv[1], argv[2], int(argv[3]) if len(argv) > 3 else 100, int(argv[4]) if len(argv) > 4 else 2)
