@@ -12,6 +12,7 @@ squares, ``/`` pattern, 512 triangles, the full problem (drilling 1).
         # this version against another one's src (e.g. a worktree of an earlier commit), compiled
         # kernels, modified and full Newton, alternating runs in one sitting; writes
         # bench/dkt_dynamics.json and the docs block (docs/performance.md, dkt-dynamics)
+    python bench/dkt_dynamics.py render                               # that block again from the JSON
 
 ``all`` and ``compare`` run each case in a fresh process with one BLAS and one Numba thread
 (``FLEXPLATE_KERNELS=KERNELS``: ``numpy`` is the reference path, the DKT's previous kernels).
@@ -121,9 +122,9 @@ def block(data: dict) -> str:
 def write_block(data: dict) -> None:
     """``block(data)`` between the ``<!-- dkt-dynamics:begin/end -->`` lines of docs/performance.md."""
     text = _common.PERF.read_text()
-    begin, end = "<!-- dkt-dynamics:begin -->\n", "\n<!-- dkt-dynamics:end -->"
+    begin, end = "<!-- dkt-dynamics:begin -->", "<!-- dkt-dynamics:end -->"
     head, rest = text.split(begin, 1)
-    _common.PERF.write_text(head + begin + block(data) + end + rest.split(end, 1)[1])
+    _common.PERF.write_text(head + begin + "\n" + block(data) + "\n" + end + rest.split(end, 1)[1])
 
 
 #: the phases of a step timed by ``phases``: (label, module, object, attribute); nested ones indented
@@ -203,6 +204,9 @@ def main(argv: list[str]) -> int:
         print("| phase | CPU ms / step | share | calls / step |\n|---|---:|---:|---:|")
         for label, ms, calls in rows:
             print(f"| {label} | {ms:.2f} | {100 * ms / rows[0][1]:.0f} % | {calls:.2f} |")
+        return 0
+    if argv[:1] == ["render"]:  # the docs block again from bench/dkt_dynamics.json
+        write_block(json.loads(JSON.read_text()))
         return 0
     if argv[:1] == ["compare"]:
         data = compare(argv[1], argv[2], int(argv[3]) if len(argv) > 3 else 100, int(argv[4]) if len(argv) > 4 else 2)
