@@ -408,11 +408,10 @@ class Model:
 
     def motion_terms(self, q, v, a, gravity=None, load_factor: float = 1.0, tangent: bool = False,
                      split: bool = True) -> dict:
-        """One time step's iteration at ``(q, v)`` in one pass over the cells (``elements.base.MotionTerms``),
-        all coordinates: with ``split`` ``f = f_int + h(q, v) - lam f_g`` (the gravity ``gravity`` [m/s^2]
-        at the load factor ``lam``), ``Ma = M(q) a``, ``Mv = M(q) v`` (no mass matrix) and the gravity
-        potential [J], else only ``r = M(q) a + f``; the strain energy ``strain`` [J] (or None); with ``tangent``
-        ``K = K_t - lam K_g``, ``Ct = dh/dv`` and ``M``. What is not asked for is None."""
+        """A time step's iteration at ``(q, v)``, one pass over the cells (``elements.base.MotionTerms``): with
+        ``split`` ``f = f_int + h(q, v) - lam f_g`` (gravity [m/s^2] at the load factor ``lam``), ``Ma = M(q) a``,
+        ``Mv = M(q) v`` (no mass matrix), the gravity potential [J], else ``r = M(q) a + f``; ``strain`` [J] or
+        None; with ``tangent`` ``K = K_t - lam K_g``, ``Ct = dh/dv``, ``M``. The rest None; all coordinates."""
         if "_motion_layout" not in self.__dict__:
             from .elements.base import MotionTerms, require
 
@@ -434,7 +433,9 @@ class Model:
             cols = [f, p["mass_a"], p["mass_v"]] if split else [p["force"] + p["inertia"]]
             add_vectors(vec, np.stack(cols, -1), sl)
             if mats is not None:
-                K = p["tangent"] if g is None else p["tangent"] - lam * p["gravity_stiffness"]
+                K = p["tangent"]  # the kernel's own array: K_g subtracted in place (no 18 x 18 x n temporaries)
+                if g is not None:
+                    K -= p["gravity_stiffness"] if lam == 1.0 else lam * p["gravity_stiffness"]
                 for data, A in zip(mats, (K, p["convective_tangent"], p["mass"])):
                     add_matrices(data, A, sl)
         out = {**dict.fromkeys(("f", "Ma", "Mv", "r", "K", "Ct", "M")), "gravity_potential": Vg if split else None}
