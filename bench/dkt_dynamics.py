@@ -133,7 +133,7 @@ PHASES = (
     ("  nodal axes (compiled)", "flexplate.elements.compiled.dkt", None, "node_axes"),
     ("  stiffness cells (compiled)", "flexplate.elements.compiled.dkt_inertia", None, "cells"),
     ("  inertia cells (compiled)", "flexplate.elements.compiled.dkt_inertia", None, "inertia"),
-    ("  scatter (compiled)", "flexplate.elements.compiled.scatter", None, "scatter_rows"),
+    ("  vector scatter (compiled)", "flexplate.elements.compiled.scatter", None, "scatter_rows"),
     ("iteration matrix and its LU", "flexplate.analysis.alpha_step", None, "_factorize_step"),
     ("LU solves", "flexplate.solvers", None, "_superlu"),
     ("energy check (try_accept)", "flexplate.analysis.energy_balance", "EnergyMonitor", "try_accept"),
