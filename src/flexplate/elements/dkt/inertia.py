@@ -118,6 +118,12 @@ class DKTInertia:
 
     def gravity_potential(self, q, g):
         """``-sum_slots (W g_slots) . q_slots``: minus the work of gravity on the field (20)."""
+        return float(np.sum(self.gravity_potentials(q, g)))
+
+    def gravity_potentials(self, q, g):
+        """The gravity potential of every cell (n_cells,) [J]: :meth:`gravity_potential` per cell."""
+        if (jit := _jit(self, q, (False,) * 6 + (True, False), g=g)) is not None:
+            return jit[6]
         t, _, _ = self._tangent_vectors(q, order=1)
         r, _ = self._split(q)
         n = len(r)
@@ -125,7 +131,45 @@ class DKTInertia:
         gs = np.zeros((n, 3, 3, 3))
         gs[:, :, 0] = np.asarray(g, dtype=float)
         Wg = np.einsum("nst,ntc->nsc", self.mass_coefficients, gs.reshape(n, 9, 3))
-        return -float(np.einsum("nsc,nsc->", Wg, slots))
+        return -np.einsum("nsc,nsc->n", Wg, slots)
+
+    def motion_terms(self, q, v, a, g=None, tangent=False, split=True):
+        """Every cell term of one iteration of a time step at ``(q, v)``, in one pass over the cells
+        (``elements.base.MotionTerms``): a dict of the strain energy ``energy`` (n,; None on the NumPy
+        path, where it is a kernel evaluation of its own), the internal force ``force`` and, with ``split``, the convective force ``convective`` (28), the products
+        ``mass_a = M(q) a`` and ``mass_v = M(q) v`` (n, 18) without the mass matrix, with the
+        gravity ``g`` (3,) its force ``gravity`` and the potential ``gravity_potential`` (n,); without
+        ``split`` in their place ``inertia = M(q) a + h - f_g`` (one product per cell); with
+        ``tangent`` the matrices (n, 18, 18) ``tangent``, ``convective_tangent``, ``mass`` and
+        ``gravity_stiffness`` (None without gravity). What is not asked for is None."""
+        if compiled.enabled(self.mesh.n_cells):
+            from ..compiled import dkt_inertia
+
+            return dkt_inertia.motion_terms(self, q, v, a, g, tangent, split)
+        f, K = self._kernel(q, tangent)  # (the energy left to strain_energy: once a step, not per iteration)
+        h = self.convective_force(q, v)
+        Mc = self.mass(q)
+        Ma = np.einsum("nij,nj->ni", Mc, self.gather(a))
+        grav = None if g is None else self.gravity_force(q, g)
+        fg, Kg = (None, None) if grav is None else grav
+        out = {"energy": None, "force": f, "convective": None, "mass_a": None, "mass_v": None, "gravity": None,
+               "gravity_potential": None, "inertia": None, "tangent": K,
+               "convective_tangent": self.convective_tangent(q, v) if tangent else None,
+               "mass": Mc if tangent else None, "gravity_stiffness": Kg if tangent else None}
+        if split:
+            out.update(convective=h, mass_a=Ma, mass_v=np.einsum("nij,nj->ni", Mc, self.gather(v)), gravity=fg,
+                       gravity_potential=None if g is None else self.gravity_potentials(q, g))
+        else:
+            out["inertia"] = Ma + h - (0.0 if fg is None else fg)
+        return out
+
+    def mass_times(self, q, y):
+        """``M(q) y`` per cell (n_cells, 18) of the cells' rates of ``y``, without the mass matrix."""
+        if compiled.enabled(self.mesh.n_cells):
+            from ..compiled import dkt_inertia
+
+            return dkt_inertia.mass_times(self, q, y)
+        return np.einsum("nij,nj->ni", self.mass(q), self.gather(y))
 
     def convective_tangent(self, q, v):
         """dh/dv = 2 C^T W d2q/dx2[v, .] (the gyroscopic matrix), (n_cells, 18, 18)."""
