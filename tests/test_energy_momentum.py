@@ -122,17 +122,32 @@ def test_a_free_plate_keeps_energy_and_momenta_where_generalized_alpha_drifts():
 
 @pytest.mark.slow
 def test_ten_thousand_steps_keep_energy_and_momenta():
-    """10^4 steps at the Newton tolerance 1e-12: energy and linear momentum within 1e-10 of their
-    initial values (measured 3.2e-11, 2.3e-11). The angular momentum drifts by 4.7e-10: a step
-    changes it by ``h sum q x r`` with ``r`` the residual Newton leaves, at most ``tol`` times the
-    step's force scale (|M v| / h, the tumbling's), and these add up as a random walk (measured
-    1.8e-10 with E = 1e4, 6.7e-10 at tol 1e-13, where the residual's round-off floor stops Newton
-    first): bounded here by 1e-9 (docs/dynamics.md#the-energy-momentum-scheme)."""
+    """10^4 steps at the Newton tolerance 1e-12: energy and both momenta within 1e-10 of their
+    initial values (the issue's bound; measured 1.3e-11, 2.3e-14, 7.0e-13). Before Newton iterated
+    on the step's increment (em_step._Iterate) the angular momentum walked off by 4.7e-10: the
+    plate flies 37 m in the 100 s, and velocities formed from stored positions lost their digits."""
     m, v0 = _thrown()
     em = integrate(m, DynamicSettings(dt=0.01, t_end=100.0, scheme="energy-momentum", tol=1e-12), v0=v0)
     assert len(em.t) == 10001
     dE, dP, dL = _drift(em)
-    assert dE <= 1e-10 and dP <= 1e-10 and dL <= 1e-9, (dE, dP, dL)
+    assert dE <= 1e-10 and dP <= 1e-10 and dL <= 1e-10, (dE, dP, dL)
+
+
+def test_the_momenta_do_not_depend_on_where_the_plate_flies():
+    """The thrown plate started 37 m from the origin (along its flight, so that its angular momentum
+    about the origin is the same): its momenta are kept as at the origin. Velocities formed from
+    the stored positions, ``2 (q1 - q) / h - v``, lost ``eps |q| / (h |v|)`` a step there (the
+    angular momentum drifted 1.9e-10 in 300 steps against 2.5e-13 at the origin)."""
+    m, v0 = _thrown()
+    drifts = []
+    for s in (0.0, 37.0):
+        q0 = m.q0.copy().reshape(-1, 9)
+        q0[:, :3] += s * np.array([0.2, -0.1, 0.3]) / np.linalg.norm([0.2, -0.1, 0.3])
+        r = integrate(m, DynamicSettings(dt=0.01, t_end=1.0, scheme="energy-momentum", tol=1e-12),
+                      q0=q0.ravel(), v0=v0)
+        drifts.append(_drift(r))
+    for dE, dP, dL in drifts:
+        assert dE <= 1e-11 and dP <= 1e-12 and dL <= 1e-12, drifts
 
 
 @pytest.mark.slow

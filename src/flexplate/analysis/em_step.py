@@ -58,12 +58,19 @@ def _em_matrix(red, M, S, con, lam, h, C0, s: DynamicSettings):
 
 
 class _Iterate:
-    """The step's equations at one iterate ``q1``: the residual on all and on the free
-    coordinates, its norm relative to the step's scale, the constraints."""
+    """The step's equations at one iterate ``q1 = q + d``: the residual on all and on the free
+    coordinates, its norm relative to the step's scale, the constraints.
 
-    def __init__(self, sysm, red, prescribe, M, q, v, t, h, q1, lam, want_tangent):
+    Newton iterates on the increment ``d``, not on ``q1``: positions are stored, and a velocity
+    ``2 (q1 - q) / h - v`` of a plate 37 m from the origin loses ``eps |q| / (h |v|)`` (1e-12) of
+    its digits a step, which walked the angular momentum off by 2e-10 in 300 steps; from ``d``
+    it keeps them."""
+
+    def __init__(self, sysm, red, prescribe, M, q, v, t, h, d, lam, want_tangent):
         t1, tm = t + h, t + 0.5 * h
-        v1 = 2.0 * (q1 - q) / h - v
+        self.d = d
+        q1 = q + d
+        v1 = 2.0 * d / h - v
         # the prescribed coordinates' positions and rates at t1 (their accelerations are the mean's)
         prescribe(t1, q1, v1, np.empty_like(v1))
         self.q1, self.v1, self.a1 = q1, v1, (v1 - v) / h
@@ -80,6 +87,27 @@ class _Iterate:
             self.nc = 0.0 if self.con is None else float(np.linalg.norm(self.con[0]) / max(1.0, np.abs(q1).max()))
 
 
+def _rigid_polish(sysm, red, prescribe, M, q, v, t, h, it_):
+    """The converged iterate of a free system with the residual's components along the six rigid
+    motions of the mean state removed: a step changes the momenta by ``h R(q_mid) r`` (the discrete
+    gradient is orthogonal to ``R``), so Newton's tolerance on ``r`` alone lets them walk off by
+    1e-12 a step (4.7e-10 of the angular momentum in 10^4 steps, tests/test_energy_momentum.py).
+    One Galerkin correction on that subspace, ``R (R 2M/h^2 R^T)^-1 R r``, a rigid motion of the
+    end state (it leaves the strain energy), takes them to the residual's round-off."""
+    from ..system import rigid_velocity
+
+    qm = 0.5 * (q + it_.q1)
+    zero = np.zeros(3)
+    R = np.array([rigid_velocity(sysm.model, qm, zero, e) for e in np.eye(3)]
+                 + [rigid_velocity(sysm.model, qm, e) for e in np.eye(3)])
+    A = (2.0 / h**2) * (R @ (M @ R.T))
+    try:
+        c = np.linalg.solve(A, -(R @ it_.r_full))
+    except np.linalg.LinAlgError:
+        return it_
+    return _Iterate(sysm, red, prescribe, M, q, v, t, h, it_.d + R.T @ c, None, False)
+
+
 def em_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
     """One step from ``(q, v)`` at ``t`` to ``t + h`` (``a``: the last step's mean acceleration,
     for the first guess): ``(q1, v1, a1, a1, iterations, M, support work, constraints at q1,
@@ -92,7 +120,7 @@ def em_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
     M = sysm.mass(q)
     con0 = sysm.constraints(q, t)
     lam = None if con0 is None else np.zeros(con0[1].shape[0])
-    it_ = _Iterate(sysm, red, prescribe, M, q, v, t, h, q + h * v + 0.5 * h * h * a, lam, True)
+    it_ = _Iterate(sysm, red, prescribe, M, q, v, t, h, h * v + 0.5 * h * h * a, lam, True)
     scale = max(np.linalg.norm(red.vector(M @ it_.a1)), np.linalg.norm(red.vector(it_.f)),
                 np.linalg.norm(red.vector(M @ it_.v1)) / h, 1e-300)
     hist: list[float] = []
@@ -109,7 +137,7 @@ def em_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
         fresh = solve is None or (len(hist) >= 2 and hist[-1] > _KEEP * hist[-2])
         if not done and fresh:
             if it_.S is None:
-                it_ = _Iterate(sysm, red, prescribe, M, q, v, t, h, it_.q1, lam, True)
+                it_ = _Iterate(sysm, red, prescribe, M, q, v, t, h, it_.d, lam, True)
             con_mat = None if it_.con is None else (it_.con[0], it_.con_m[1], it_.con_m[2])
             try:
                 solve = _em_matrix(red, M, it_.S, con_mat, lam, h, sysm.C0, s)
@@ -122,13 +150,15 @@ def em_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
             # the correction is round-off of the positions: this iterate is as good as the next
             done = fresh and hist[-1] <= 1e-4 and np.abs(dq).max() <= _FLOOR * np.abs(it_.q1).max()
         if done:
+            if it_.con is None and red.n_free == red.n:
+                it_ = _rigid_polish(sysm, red, prescribe, M, q, v, t, h, it_)
             return (it_.q1.copy(), it_.v1.copy(), it_.a1.copy(), it_.a1.copy(), it, M,
                     red.support_power(it_.r_full, 0.5 * h * (v + it_.v1)), it_.con, None if lam is None else lam.copy())
         last_fresh = fresh
         lam_new = lam if dl is None else lam + dl
         step = 1.0
         for _ in range(6):
-            nxt = _Iterate(sysm, red, prescribe, M, q, v, t, h, it_.q1 + step * red.expand(dq), lam_new, False)
+            nxt = _Iterate(sysm, red, prescribe, M, q, v, t, h, it_.d + step * red.expand(dq), lam_new, False)
             if np.isfinite(nxt.nr) and nxt.nr / scale + nxt.nc <= 10.0 * hist[-1]:
                 break
             step *= 0.5
