@@ -110,6 +110,16 @@ def _predicted(s: DynamicSettings, coef, a, abar):
     return ((1 - am) * ab1 - af * a + am * abar) / (1 - af)
 
 
+def _multipliers(sysm, q, t, r_full, lam):
+    """The converged step's multipliers: ``lam``, or with joints eliminated
+    (``multibody.elimination.WeldElimination``) those of every row of the system's."""
+    from ..multibody.elimination import WeldElimination
+
+    if isinstance(sysm, WeldElimination):
+        return sysm.multipliers(q, t, r_full, lam)
+    return None if lam is None else lam.copy()
+
+
 def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, jac: _Jacobian | None = None,
           full: bool = False):
     am, af, gamma, beta = coef
@@ -172,7 +182,7 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, j
         if (nr <= s.tol * scale and nc <= s.tol) or _stagnated(hist):
             # con: the constraints at the converged q1 (the velocity projection's)
             return (q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it, M, red.support_power(r_full, v1), con,
-                    None if lam is None else lam.copy())
+                    _multipliers(sysm, q1, t1, r_full, lam))
         if fresh:
             try:
                 jac.solve = _factorize_step(red, M, K, Ct, con, lam, bp, gp, s)
@@ -185,7 +195,7 @@ def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, j
             # the correction is round-off of the positions: this iterate is as good as the next (only
             # with the tangent of this iterate: a kept matrix may map a residual onto stiff directions)
             return (q1.copy(), v1.copy(), a1.copy(), ab1.copy(), it, M, red.support_power(r_full, v1), con,
-                    None if lam is None else lam.copy())
+                    _multipliers(sysm, q1, t1, r_full, lam))
         if not np.all(np.isfinite(da)):
             jac.clear()
             return None

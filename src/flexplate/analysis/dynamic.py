@@ -123,6 +123,14 @@ class DynamicSettings:
         momentum of a free motion to the Newton tolerance at any step size, and the joints' rows
         exactly. For elements of constant mass with a discrete gradient (ancf-tp); without
         numerical dissipation, so the modes a step does not resolve keep their energy (bounded).
+    eliminate_joints : bool
+        Generalized-alpha with a ``Multibody``: the joints between plate nodes and driven bodies
+        (welds, and spherical joints to a body point) are eliminated, their plate coordinates
+        prescribed from the body's motion instead of held by multipliers
+        (``multibody.elimination``): the step's matrix is the plain one, without the saddle point
+        and the velocity projection of those rows; the multipliers of the result are those of every
+        row, recovered from the residual on the eliminated coordinates. False: every row by its
+        multiplier.
     """
 
     dt: float
@@ -142,6 +150,7 @@ class DynamicSettings:
     newton: str = "full"
     contraction: float = 0.5
     scheme: str = "generalized-alpha"
+    eliminate_joints: bool = True
 
     def __post_init__(self):
         for name in ("energy_tol", "energy_step_tol", "velocity_tol"):
@@ -268,8 +277,11 @@ def integrate(
         checkpoint whose tag differs (another model's), with a clear error.
     """
     sysm = _plate_system(model, settings, loads, gravity, load_factor)
+    system = sysm
     if settings.scheme == "energy-momentum":
         require(sysm.model.layout, DiscreteGradient, "the energy-momentum scheme")
+    elif settings.eliminate_joints:
+        sysm, prescribed = _eliminated(sysm, prescribed)
     red = sysm.reduction
     if q0 is None and sysm.reference_state() is not None:
         # from the reference: the element's reference state too (an earlier analysis of the
@@ -284,7 +296,9 @@ def integrate(
     M = sysm.mass(q)
     v, a, r0, mu = _initial_state(sysm, red, settings, q, v, a, M)
     abar = a.copy()
-    res = DynamicResult(system=sysm)
+    if sysm is not system:
+        mu = sysm.multipliers(q, 0.0, r0, mu)
+    res = DynamicResult(system=system)
     mon = EnergyMonitor(sysm, settings, q, v, M, red.support_power(r0, v), res, settings.scheme == "energy-momentum")
     record = _Recorder(res, sysm, mon, settings.save_every)
     record(t, q, v, a, M, 0, mu)
@@ -321,6 +335,21 @@ def _plate_system(model, settings: DynamicSettings, loads, gravity, load_factor)
         raise InputError("a system seen in a turning frame (Multibody(spin=...)) is for statics and modes; the "
                          "time integration runs in the inertial frame: prescribe the spin of a body instead")
     return sysm
+
+
+def _eliminated(sysm, prescribed):
+    """``(system, prescribed)`` to integrate: a ``Multibody``'s joints to driven bodies eliminated
+    (``multibody.elimination.WeldElimination``, its ``prescribed`` places them too), or as given."""
+    from ..multibody import Multibody
+    from ..multibody.elimination import WeldElimination, eliminable_joints
+
+    if not isinstance(sysm, Multibody):
+        return sysm, prescribed
+    joints = eliminable_joints(sysm)
+    if not joints:
+        return sysm, prescribed
+    view = WeldElimination(sysm, joints, prescribed)
+    return (view, view.prescribed) if view.n_eliminated else (sysm, prescribed)
 
 
 def _prescriber(red, prescribed):

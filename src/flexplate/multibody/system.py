@@ -101,6 +101,21 @@ class _Hessian:
         return sp.csr_matrix((self.vals * q[self.cols], (self.owner, self.rows)), shape=(self.m, self.n))
 
 
+def _block_diag(A, B, n_b: int) -> sp.csr_matrix:
+    """``diag(A, B)`` of a square sparse ``A`` and ``B`` (None: a zero block of size ``n_b``), CSR,
+    by joining the index arrays (``sp.block_diag`` goes through COO: 1 ms for a 3000-coordinate
+    plate, a tenth of a time step's iteration)."""
+    A = sp.csr_matrix(A)
+    n = A.shape[0]
+    if B is None:
+        indptr = np.concatenate([A.indptr, np.full(n_b, A.indptr[-1])])
+        return sp.csr_matrix((A.data, A.indices, indptr), shape=(n + n_b, n + n_b))
+    B = sp.csr_matrix(B)
+    indptr = np.concatenate([A.indptr, A.indptr[-1] + B.indptr[1:]])
+    return sp.csr_matrix((np.concatenate([A.data, B.data]), np.concatenate([A.indices, B.indices + n]), indptr),
+                         shape=(n + n_b, n + n_b))
+
+
 class Multibody(PlateSystem):
     """A plate model with rigid bodies and joints.
 
@@ -135,6 +150,7 @@ class Multibody(PlateSystem):
             T = b.second_moments
             blocks.append(sp.diags(np.concatenate([[b.mass] * 3, [T[0]] * 3, [T[1]] * 3, [T[2]] * 3])))
         self._Mb = sp.block_diag(blocks, format="csr") if blocks else None
+        self._M_full = None  # (the plate's mass, the system's) of the last call of ``mass``
         # per body the scalar mass of (x, d1, d2, d3): the velocity field x' + sum s_i d_i'
         self._Mb_scalar = sp.diags(np.concatenate([[b.mass, *b.second_moments] for b in self.bodies])) \
             if self.bodies else None
@@ -199,7 +215,13 @@ class Multibody(PlateSystem):
     def mass(self, q):
         """The mass matrix: the plate's and the bodies' (constant, block-diagonal)."""
         Mp = super().mass(q[: self.n_plate])
-        return Mp if self._Mb is None else sp.block_diag([Mp, self._Mb], format="csr")
+        if self._Mb is None:
+            return Mp
+        if self._M_full is not None and self._M_full[0] is Mp:
+            return self._M_full[1]  # a constant plate mass (ANCF): joined once
+        M = _block_diag(Mp, self._Mb, self._Mb.shape[0])
+        self._M_full = (Mp, M)
+        return M
 
     def forces(self, q, v, t, want_tangent, load_factor=None):
         qp, vp = q[: self.n_plate], v[: self.n_plate]
@@ -215,9 +237,8 @@ class Multibody(PlateSystem):
             fb = fb + Kb @ q[self.n_plate:]
         f = np.concatenate([f, fb])
         if K is not None:
-            K = sp.block_diag([K, Kb if Kb is not None else sp.csr_matrix((nb, nb))], format="csr")
-        pad = lambda A: None if A is None else sp.block_diag([A, sp.csr_matrix((nb, nb))], format="csr")  # noqa
-        return f, K, pad(Ct)
+            K = _block_diag(K, Kb, nb)
+        return f, K, None if Ct is None else _block_diag(Ct, None, nb)
 
     def _body_weights(self, lt: float) -> np.ndarray:
         """The generalized force of the bodies' weight (on their positions) at load factor ``lt``,
