@@ -117,7 +117,7 @@ def _multipliers(sysm, q, t, r_full, lam):
 
     if isinstance(sysm, WeldElimination):
         return sysm.multipliers(q, t, r_full, lam)
-    return None if lam is None else lam.copy()
+    return None if lam is None else np.array(lam, float)
 
 
 def _step(sysm, red, prescribe, q, v, a, abar, t, h, coef, s: DynamicSettings, jac: _Jacobian | None = None,

@@ -37,6 +37,7 @@ from ..system import PlateSystem, _rebase, momenta, rigid_velocity  # noqa: F401
 from .alpha_step import (
     _initial_acceleration,
     _Jacobian,
+    _multipliers,
     _non_finite_report,
     _on_velocity_constraint,
     _project_velocity,
@@ -296,8 +297,7 @@ def integrate(
     M = sysm.mass(q)
     v, a, r0, mu = _initial_state(sysm, red, settings, q, v, a, M)
     abar = a.copy()
-    if sysm is not system:
-        mu = sysm.multipliers(q, 0.0, r0, mu)
+    mu = _multipliers(sysm, q, 0.0, r0, mu)
     res = DynamicResult(system=system)
     mon = EnergyMonitor(sysm, settings, q, v, M, red.support_power(r0, v), res, settings.scheme == "energy-momentum")
     record = _Recorder(res, sysm, mon, settings.save_every)

@@ -59,7 +59,7 @@ class WeldElimination:
         self._system = system
         self.last_failure = None
         self._base = prescribed
-        n, m = system.n, system.n_constraints
+        m = system.n_constraints
         con = system.constraints(system.q0, 0.0)
         G = con[1].tocsr()
         fixed = system.fixed.copy()
