@@ -63,7 +63,7 @@ class WeldElimination:
         con = system.constraints(system.q0, 0.0)
         G = con[1].tocsr()
         fixed = system.fixed.copy()
-        self._linear, self._triads, gone = [], [], []
+        self._linear, self._triads, gone, inv = [], [], [], []
         jrows = system.joint_rows()
         kernel = system.model.kernel
         nd = kernel.n_dofs_per_node
@@ -89,12 +89,19 @@ class WeldElimination:
             Crest[:, lin_cols] = 0.0
             Binv = np.linalg.inv(B)
             self._linear.append((lin_cols, sp.csr_matrix(-Binv @ Crest.toarray()), -Binv @ e[lin]))
+            inv.append((lin, Binv))
             if len(rot):
                 B0 = np.asarray(system.bodies[J.body].orientation, float)
                 self._triads.append((rot, system.body_slice(J.body).start, B0.T @ kernel.frames0[J.node]))
             fixed[cols] = True
             gone.append((rows, cols))
         self._eliminated = gone
+        # the multipliers' maps: the linear rows' B^-T; the triad rows (in the triad block) and their nodes'
+        # rotation coordinates, node by node
+        self._linear_mu = [(cols, lin, Binv.T) for (cols, _, _), (lin, Binv) in zip(self._linear, inv)]
+        trows = [r[r >= system._Q.m] - system._Q.m for r, _ in gone if np.any(r >= system._Q.m)]
+        self._triad_mu = (np.concatenate(trows), np.concatenate([r for r, _, _ in self._triads])) \
+            if self._triads else None
         self.n_eliminated = sum(len(r) for r, _ in gone)
         out = np.concatenate([r for r, _ in gone]) if gone else np.zeros(0, np.int64)
         self._keep = np.setdiff1d(np.arange(m), out)
@@ -173,15 +180,21 @@ class WeldElimination:
     def multipliers(self, q, t, r, lam):
         """The multipliers of every row of ``Multibody.constraints`` at ``q``: the remaining rows'
         ``lam`` (None when none is left), the eliminated rows' from the residual ``r`` of the
-        equations of motion on their coordinates, ``mu = -G_P^-T r_P``."""
+        equations of motion on their coordinates, ``mu = -G_P^-T r_P`` (``G_P`` constant for the
+        linear rows; for the DKT's triad rows their Jacobian on the node's rotation vector at ``q``)."""
         sysm = self._system
         mu = np.zeros(sysm.n_constraints)
         if lam is not None:
             mu[self._keep] = lam
-        if self._eliminated:
-            G = sysm.constraints(q, t)[1].tocsr()
-            for rows, cols in self._eliminated:
-                mu[rows] = np.linalg.solve(G[rows][:, cols].toarray().T, -r[cols])
+        for cols, rows, BinvT in self._linear_mu:
+            mu[rows] = -BinvT @ r[cols]
+        if self._triads:
+            _, Gt, _ = sysm._triad_constraints(q)
+            rows, cols = self._triad_mu
+            blocks = Gt[rows][:, cols].toarray()  # block-diagonal, 3 x 3 per node
+            k = len(self._triads)
+            B = blocks.reshape(k, 3, k, 3)[np.arange(k), :, np.arange(k)]  # (k, 3, 3)
+            mu[sysm._Q.m + rows] = np.linalg.solve(np.swapaxes(B, 1, 2), -r[cols].reshape(k, 3, 1)).ravel()
         return mu
 
 
