@@ -106,7 +106,27 @@ class Reduction:
         A = sp.csr_matrix(A)
         if self.R is not None:
             A = (self.T.T @ A @ self.T).tocsr()
-        return A[self.free][:, self.free]
+        return self._free_block(A)
+
+    def _free_block(self, A: sp.csr_matrix) -> sp.csr_matrix:
+        """``A[free][:, free]``; for the sparsity pattern of the last call (a time step's iteration
+        matrices share one) by a kept map of the entries, the same matrix without the two
+        fancy-indexing passes (0.8 ms of a 3000-coordinate step's 10 ms factorization)."""
+        c = getattr(self, "_block_map", None)
+        if c is not None and c[0] == A.shape and len(A.indices) == len(c[2]) and np.array_equal(c[1], A.indptr) \
+                and np.array_equal(c[2], A.indices):
+            take, indptr, indices = c[3:]
+            return sp.csr_matrix((A.data[take], indices.copy(), indptr.copy()), shape=(self.n_free, self.n_free))
+        sub = A[self.free][:, self.free]
+        if not A.has_canonical_format:
+            return sub
+        tag = sp.csr_matrix((np.arange(1, A.nnz + 1, dtype=float), A.indices, A.indptr), shape=A.shape)
+        t = tag[self.free][:, self.free]
+        if t.nnz != sub.nnz or not (np.array_equal(t.indptr, sub.indptr) and np.array_equal(t.indices, sub.indices)):
+            return sub
+        self._block_map = (A.shape, A.indptr.copy(), A.indices.copy(), t.data.astype(np.int64) - 1,
+                           sub.indptr.copy(), sub.indices.copy())
+        return sub
 
     def columns(self, G) -> sp.csr_matrix:
         """``G B`` of a (sparse) matrix with n columns (constraint Jacobians)."""
