@@ -24,7 +24,9 @@ coordinates (so their Jacobians and Hessians are exact and cheap):
 Prescribed motion of a body is by elimination: ``Multibody(...,
 prescribed_bodies={k})`` marks its coordinates fixed, and the integrator's
 ``prescribed`` callable supplies them (``Multibody.body_motion`` builds them
-from a rigid motion).
+from a rigid motion). In the time integration (generalized-alpha) the joints between plate nodes
+and such a body are eliminated too (``elimination.py``): the plate coordinates they hold follow
+the body's motion, and their multipliers are recovered from the residual.
 """
 
 from .joints import BodyPoint, ConstraintRows, Fixed, Ground, Hinge, Joint, PlateNode, Revolute, Spherical
