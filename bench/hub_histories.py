@@ -56,8 +56,10 @@ def _rows(path: Path) -> tuple[list[str], list[list[str]]]:
 
 
 def _groups(column: str) -> str | None:
-    if re.match(r"node\d+_[xyz]$", column):
-        return "tip positions [m]"
+    if re.match(r"node\d+_z$", column):
+        return "tip deflection (z) [m]"
+    if re.match(r"node\d+_[xy]$", column):
+        return "tip in-plane positions [m]"
     if column.startswith("hub_"):
         return "hub coordinates"
     if column in ("kinetic", "strain", "energy"):

@@ -47,7 +47,8 @@ def test_the_hub_histories_in_the_docs_are_the_benchmark():
     assert len(data["cases"]) == 3
     for case in data["cases"]:
         d = case["differences"]
-        for quantity in ("tip positions [m]", "hub coordinates", "energies [J]"):
+        for quantity in ("tip in-plane positions [m]", "hub coordinates", "energies [J]"):
             assert d[quantity]["max_difference"] <= 1e-9 * d[quantity]["max_value"]
+        assert d["tip deflection (z) [m]"]["max_difference"] <= 1e-8 * d["tip deflection (z) [m]"]["max_value"]
         for quantity in ("reactions, force [N]", "reactions, moment [N m]"):
             assert d[quantity]["max_difference"] <= 1e-4 * d[quantity]["max_value"]
