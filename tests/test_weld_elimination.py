@@ -113,3 +113,22 @@ def test_joints_that_stay_rows_beside_eliminated_welds():
     assert len(view._keep) == 6 + 3  # the bob's axes and its joint
     assert np.abs(out[0] - out[1]).max() < 1e-9 * np.abs(out[1]).max()
     assert np.abs(out[0][-1] - out[0][0]).max() > 1e-3  # the bob moved with the turning strip
+
+
+def test_spherical_joints_to_the_driven_hub_are_eliminated_too():
+    """The strip's root nodes pinned to the driven hub by spherical joints (positions held, the
+    slopes free): eliminated (3 rows a node), the same motion as with their multipliers."""
+    plate = _strip("ancf-tp", 6)
+    hub = RigidBody(1.0, (0.1, 0.1, 0.1), (0.0, 0.0, 0.0), np.eye(3))
+    pins = [Spherical(PlateNode(int(n)), BodyPoint(0, tuple(plate.mesh.points[n]))) for n in plate.mesh.node_set("x0")]
+    out = []
+    for eliminate in (True, False):
+        mb = Multibody(plate, [hub], pins, loads=[NodalForce("x1", (0.0, 0.0, 5.0e-6))], prescribed_bodies={0})
+        spin = PrescribedMotion(axis=(0.0, 0.0, 1.0), rate=3.0, spin_up=3.0)
+        res = integrate(mb, DynamicSettings(dt=0.02, t_end=0.4, rho_inf=0.9, eliminate_joints=eliminate),
+                        prescribed=mb.prescribed({0: spin}))
+        out.append(np.array([plate.kernel.node_translations(q[: plate.kernel.n_dofs]) for q in res.q]))
+    view = WeldElimination(mb, eliminable_joints(mb))
+    assert view.n_eliminated == 3 * len(pins) == mb.n_constraints
+    assert np.abs(out[0][:, :, 2]).max() > 1e-5
+    assert np.abs(out[0] - out[1]).max() < 1e-9 * np.abs(out[1]).max()
