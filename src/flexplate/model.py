@@ -29,6 +29,7 @@ import scipy.sparse as sp
 
 from .assembly import Assembler
 from .elements.base import Element, StressStiffness, element_class
+from .elements.compiled import adders  # the assembler's scatter, compiled with the kernels
 from .errors import ElementMeshError, InputError
 from .material import Section
 from .mesh import Mesh
@@ -404,6 +405,51 @@ class Model:
         out = dict(zip(what, self._finish(self._evaluate(q, what, v=v), what, False)))
         f = out["force"] + out["convective"] if moving else out["force"]
         return f, out.get("tangent"), out.get("convective_tangent")
+
+    def motion_terms(self, q, v, a, gravity=None, load_factor: float = 1.0, tangent: bool = False,
+                     split: bool = True) -> dict:
+        """A time step's iteration at ``(q, v)``, one pass over the cells (``elements.base.MotionTerms``): with
+        ``split`` ``f = f_int + h(q, v) - lam f_g`` (gravity [m/s^2] at the load factor ``lam``), ``Ma = M(q) a``,
+        ``Mv = M(q) v`` (no mass matrix), the gravity potential [J], else ``r = M(q) a + f``; ``strain`` [J] or
+        None; with ``tangent`` ``K = K_t - lam K_g``, ``Ct = dh/dv``, ``M``. The rest None; all coordinates."""
+        if "_motion_layout" not in self.__dict__:
+            from .elements.base import MotionTerms, require
+
+            self.__dict__["_motion_layout"] = require(self.layout, MotionTerms, "the one-pass motion terms")
+        add_vectors, add_matrices = adders(self.assembler, self.mesh.n_cells)
+        g = None if gravity is None else (np.asarray(gravity, float) * (1.0 if split else load_factor))
+        lam = load_factor if split else 1.0  # (the cells' inertia of ``split=False`` has lam g in it)
+        keys = ("f", "Ma", "Mv") if split else ("r",)
+        vec = np.zeros((self.assembler.n_dofs + 1, len(keys)))
+        mats = [self.assembler.new_data() for _ in range(3)] if tangent else None
+        W: float | None = 0.0
+        Vg = 0.0
+        for sl, el, qc, (vc, ac) in self._pieces(np.asarray(q, dtype=float), v, a):
+            p = el.motion_terms(qc, vc, ac, g, tangent, split)
+            W = None if W is None or p["energy"] is None else W + float(np.sum(p["energy"]))
+            if split:
+                f = p["force"] + p["convective"] - (0.0 if g is None else lam * p["gravity"])
+                Vg += 0.0 if g is None else float(np.sum(p["gravity_potential"]))
+            cols = [f, p["mass_a"], p["mass_v"]] if split else [p["force"] + p["inertia"]]
+            add_vectors(vec, np.stack(cols, -1), sl)
+            if mats is not None:
+                K = p["tangent"]  # the kernel's own array: K_g subtracted in place (no 18 x 18 x n temporaries)
+                if g is not None:
+                    K -= p["gravity_stiffness"] if lam == 1.0 else lam * p["gravity_stiffness"]
+                for data, A in zip(mats, (K, p["convective_tangent"], p["mass"])):
+                    add_matrices(data, A, sl)
+        out = {**dict.fromkeys(("f", "Ma", "Mv", "r", "K", "Ct", "M")), "gravity_potential": Vg if split else None}
+        out.update(zip(keys, np.ascontiguousarray(vec[:-1].T)), strain=W)
+        out.update(zip(("K", "Ct", "M"), (self.assembler.csr(d) for d in mats or ())))
+        return out
+
+    def mass_times(self, q, y) -> np.ndarray:
+        """``M(q) y`` on all coordinates without the mass matrix (``MotionTerms.mass_times``)."""
+        add_vectors = adders(self.assembler, self.mesh.n_cells)[0]
+        out = np.zeros((self.assembler.n_dofs + 1, 1))
+        for sl, el, qc, (yc,) in self._pieces(np.asarray(q, dtype=float), y):
+            add_vectors(out, el.mass_times(qc, yc)[..., None], sl)
+        return out[:-1, 0].copy()
 
     @cached_property
     def _congruence(self):

@@ -13,7 +13,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from .elements.base import NodeRotations, RigidKinematics, require
+from .elements.base import MotionTerms, NodeRotations, RigidKinematics, require
 from .loads import evaluate_loads
 from .model import Model
 
@@ -72,13 +72,47 @@ def rigid_velocity(model: Model, q, omega, v_origin=(0.0, 0.0, 0.0), origin=(0.0
     return require(model.kernel, RigidKinematics, "rigid velocities").rigid_rates(q, omega, v_origin, origin)
 
 
-def momenta(model: Model, q, v, M=None):
-    """Linear and angular momentum (about the origin) of the state, global axes."""
-    M = model.mass(q) if M is None else M
-    Mv = M @ v
-    p = np.array([rigid_velocity(model, q, np.zeros(3), e) @ Mv for e in np.eye(3)])
-    L = np.array([rigid_velocity(model, q, e) @ Mv for e in np.eye(3)])
+def momenta(model: Model, q, v, M=None, Mv=None):
+    """Linear and angular momentum (about the origin) of the state, global axes; from the product
+    ``Mv = M(q) v`` when given (else of the mass ``M``, or the model's at ``q``)."""
+    if Mv is None:
+        Mv = (model.mass(q) if M is None else M) @ v
+    rates = require(model.kernel, RigidKinematics, "rigid velocities").rigid_rates  # (the protocol test once)
+    p = np.array([rates(q, np.zeros(3), e) @ Mv for e in np.eye(3)])
+    L = np.array([rates(q, e) @ Mv for e in np.eye(3)])
     return p, L
+
+
+class Motion:
+    """The terms of the equations of motion at one iterate ``(q, v, a)`` (``PlateSystem.motion_terms``):
+    the residual ``r = M(q) a + f`` of the forces ``f`` (internal, convective, damping, minus the
+    loads) and, where asked, ``f`` and ``Ma = M(q) a`` apart, the mass ``M``, the tangent ``K`` and
+    the velocity tangent ``Ct`` (else None); ``Mv = M(q) v``, given or computed on first use
+    (``mass_times``, at the element state of the evaluation)."""
+
+    def __init__(self, r, f=None, Ma=None, Mv=None, M=None, K=None, Ct=None, mass_times=None):
+        self.r, self.f, self.Ma, self.M, self.K, self.Ct = r, f, Ma, M, K, Ct
+        self._Mv, self._mass_times = Mv, mass_times
+
+    @property
+    def Mv(self):
+        """``M(q) v`` [kg m/s per coordinate]: the momenta and the kinetic energy of the iterate."""
+        if self._Mv is None:
+            assert self._mass_times is not None
+            self._Mv, self._mass_times = self._mass_times(), None
+        return self._Mv
+
+    @classmethod
+    def of(cls, M, f, a, v, K=None, Ct=None) -> Motion:
+        """The terms of an assembled mass ``M`` (``a`` None: no residual)."""
+        Ma = None if a is None else M @ a
+        return cls(None if Ma is None else Ma + f, f, Ma, M @ v, M, K, Ct)
+
+
+def mass_velocity(m, v):
+    """``M v`` of a step's mass terms ``m``: a :class:`Motion`'s ``Mv`` (at its own velocity), or a
+    mass matrix times ``v`` (the midpoint schemes' steps carry the matrix)."""
+    return m.Mv if isinstance(m, Motion) else m @ v
 
 
 class PlateSystem:
@@ -110,6 +144,12 @@ class PlateSystem:
         self._moving_terms = [t for t in self.terms if not any(t is u for u in steady)]
         self._f_gravity = (evaluate_loads(model, [Gravity(self.gravity)], model.q0)[0]
                            if self.gravity is not None and self.el.constant_mass else None)
+        # a configuration-dependent mass evaluated in one pass per iteration (Model.motion_terms):
+        # gravity in the pass, the other loads as terms
+        self._one_pass = not self.el.constant_mass and isinstance(self.el, MotionTerms)
+        self._pass_loads = [t for t in self._moving_terms if not isinstance(t, Gravity)]
+        #: (q, element state, strain energy, gravity potential) of the last one-pass evaluation
+        self._energies_at: tuple | None = None
 
     # layout
     @property
@@ -154,6 +194,66 @@ class PlateSystem:
             Ct = self.C0 if Ct is None else Ct + self.C0
         return f, K, Ct
 
+    def motion_terms(self, q, v, a, t, want_tangent, split=True) -> Motion:
+        """The terms of the equations of motion at ``(q, v, a)`` and time ``t``: the residual
+        ``M(q) a + f`` of ``forces(q, v, t, want_tangent)``, with ``split`` its two parts apart, and
+        ``M(q) v``; the mass matrix only with ``want_tangent``. An element of configuration-dependent
+        mass with ``MotionTerms`` evaluates its cells once (``Model.motion_terms``: no mass assembled
+        for the products; without ``split`` the inertia terms of a cell in one product, and ``M v``
+        on first use), and the strain energy and the gravity potential of ``q`` are kept for
+        :meth:`strain_energy` and :meth:`gravity_potential`."""
+        if not self._one_pass:
+            return self._assembled_motion_terms(q, v, a, t, want_tangent)
+        model = self.model
+        lt = self.lam_t(t)
+        out = model.motion_terms(q, v, a, self.gravity, lt, want_tangent, split)
+        r, f, K, Ct = out["r"], out["f"], out["K"], out["Ct"]
+        extra = 0.0
+        if self._pass_loads:
+            fe, Ke = evaluate_loads(model, self._pass_loads, q)
+            extra = -lt * fe
+            if K is not None and Ke is not None:
+                K = K - lt * Ke
+        if self.C0 is not None:
+            extra = extra + self.C0 @ v
+            Ct = self.C0 if Ct is None else Ct + self.C0
+        if split:
+            f = f + extra
+            r = out["Ma"] + f
+        else:
+            r = r + extra
+        qc, vc, state = np.array(q, dtype=float), np.array(v, dtype=float), self.el.state()
+        self._energies_at = (qc, state, out["strain"], out["gravity_potential"])
+        return Motion(r, f, out["Ma"], out["Mv"], out["M"], K, Ct, lambda: self._mass_times(qc, vc, state))
+
+    def _mass_times(self, q, v, state):
+        """``M(q) v`` at the element state ``state`` (restored afterwards)."""
+        now = self.el.state()
+        if state is None or np.array_equal(now, state):
+            return self.model.mass_times(q, v)
+        self.el.set_state(state)
+        try:
+            return self.model.mass_times(q, v)
+        finally:
+            self.el.set_state(now)
+
+    def _assembled_motion_terms(self, q, v, a, t, want_tangent, split=True) -> Motion:
+        """:meth:`motion_terms` from the assembled mass and :meth:`forces` (always split)."""
+        M = self.mass(q)
+        f, K, Ct = self.forces(q, v, t, want_tangent)
+        return Motion.of(M, f, a, v, K, Ct)
+
+    def _kept_energy(self, q, k: int):
+        """The strain energy (k = 2) or the gravity potential (k = 3) of ``q`` from the last one-pass
+        evaluation, when it was at ``q`` and the element's current state; else None."""
+        at = self._energies_at
+        if at is None or not np.array_equal(at[0], q):
+            return None
+        state = self.el.state()
+        same = (at[1] is None and state is None) or (at[1] is not None and state is not None
+                                                    and np.array_equal(at[1], state))
+        return at[k] if same else None
+
     def mean_forces(self, q0, q1, v0, v1, t, want_tangent):
         """The forces of one step of the energy-momentum scheme from ``q0`` to ``q1``: ``(f, S)``,
         ``f`` the discrete gradient of the strain energy plus the damping at the mean velocity
@@ -193,6 +293,8 @@ class PlateSystem:
     # invariants
     def strain_energy(self, q) -> float:
         """The strain energy at ``q`` [J]."""
+        if (kept := self._kept_energy(q, 2)) is not None:
+            return kept
         return self.model.sum_cells(q, lambda el, qc: el.strain_energy(qc))
 
     def gravity_potential(self, q) -> float:
@@ -201,11 +303,14 @@ class PlateSystem:
             return 0.0
         if self._f_gravity is not None:  # a constant mass: V = -f_g . q (Element.gravity_potential)
             return -float(self._f_gravity @ q)
+        if (kept := self._kept_energy(q, 3)) is not None:
+            return kept
         return self.model.sum_cells(q, lambda el, qc: el.gravity_potential(qc, g))
 
-    def momenta(self, q, v, M):
-        """Linear and angular momentum (about the origin) of the state, global axes."""
-        return momenta(self.model, q, v, M)
+    def momenta(self, q, v, M=None, Mv=None):
+        """Linear and angular momentum (about the origin) of the state, global axes (from the product
+        ``Mv = M(q) v`` when given)."""
+        return momenta(self.model, q, v, M, Mv)
 
     # rotations
     def rebase(self, q, v, a, abar):
@@ -226,7 +331,7 @@ class PlateSystem:
 
 def _rebase(el, q, v, a, abar, rot):
     """Absorb the rotations into the frames; carry rates over with ``J_r(psi)``."""
-    from .rotations import moment_to_generalized
+    from .rotations import moment_maps
 
     nd = el.n_dofs_per_node
     Q = q.reshape(-1, nd)
@@ -237,12 +342,13 @@ def _rebase(el, q, v, a, abar, rot):
         w = V[:, list(rot)]
         out.append((V, w))
     vv = out[0][1]
-    # body angular velocity omega_b = J_r(psi) psi_dot; its rate adds dJ_r/dt psi_dot
-    g_v, dg_v = moment_to_generalized(psi, vv, follower=False)
-    corr = np.einsum("nki,ni->nk", dg_v, vv)
+    # body angular velocity omega_b = J_r(psi) psi_dot (rotations.moment_to_generalized's map, once
+    # for the three rates); its rate adds dJ_r/dt psi_dot
+    y, dy = moment_maps(psi, follower=False)
+    corr = np.einsum("nki,ni->nk", np.einsum("nmki,nm->nki", dy, vv), vv)
     new = []
     for k, (V, w) in enumerate(out):
-        g, _ = moment_to_generalized(psi, w, follower=False)
+        g = np.einsum("nmk,nm->nk", y, w)
         V[:, list(rot)] = g + (corr if k > 0 else 0.0)
         new.append(V.ravel())
     q, frames = el.rebase(q)

@@ -30,10 +30,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..elements.base import DiscreteGradient, require
+from ..elements.base import DiscreteGradient, capable
 from ..errors import DynamicsError, InputError
 from ..solvers import factorize
-from ..system import PlateSystem, _rebase, momenta, rigid_velocity  # noqa: F401  (re-exported)
+from ..system import PlateSystem, _rebase, mass_velocity, momenta, rigid_velocity  # noqa: F401  (re-exported)
 from .alpha_step import (
     _initial_acceleration,
     _Jacobian,
@@ -44,8 +44,14 @@ from .alpha_step import (
     _step,
 )
 from .checkpoint import _load_checkpoint, _save_checkpoint
+from .ec_step import check_system, ec_step
 from .em_step import em_step
 from .energy_balance import EnergyMonitor
+
+#: the time integration schemes (``DynamicSettings.scheme``)
+SCHEMES = ("generalized-alpha", "energy-momentum", "energy-conserving")
+#: the midpoint schemes: no velocity projection, the supports' work over the step
+MIDPOINT = ("energy-momentum", "energy-conserving")
 
 
 @dataclass(frozen=True)
@@ -124,6 +130,10 @@ class DynamicSettings:
         momentum of a free motion to the Newton tolerance at any step size, and the joints' rows
         exactly. For elements of constant mass with a discrete gradient (ancf-tp); without
         numerical dissipation, so the modes a step does not resolve keep their energy (bounded).
+        ``"energy-conserving"``: a midpoint rule for every element, the DKT's configuration-dependent
+        mass included (``analysis.ec_step``): it keeps the energy and the linear momentum of a free
+        motion to the Newton tolerance, the angular momentum to O(dt^2); plates without joints or
+        rigid bodies (supports and pins allowed).
     eliminate_joints : bool
         Generalized-alpha with a ``Multibody``: the joints between plate nodes and driven bodies
         (welds, and spherical joints to a body point) are eliminated, their plate coordinates
@@ -171,8 +181,8 @@ class DynamicSettings:
             raise InputError(f"newton = {self.newton!r} is not allowed; allowed: modified, full")
         if not (isinstance(self.contraction, (int, float)) and 0.0 < self.contraction < 1.0):
             raise InputError(f"contraction = {self.contraction!r} is not allowed; allowed: 0 < contraction < 1")
-        if self.scheme not in ("generalized-alpha", "energy-momentum"):
-            raise InputError(f"scheme = {self.scheme!r} is not allowed; allowed: generalized-alpha, energy-momentum")
+        if self.scheme not in SCHEMES:
+            raise InputError(f"scheme = {self.scheme!r} is not allowed; allowed: {', '.join(SCHEMES)}")
         if self.method not in ("generalized-alpha", "newmark"):
             raise InputError(f"method = {self.method!r} is not allowed; allowed: generalized-alpha, newmark")
 
@@ -279,9 +289,14 @@ def integrate(
     """
     sysm = _plate_system(model, settings, loads, gravity, load_factor)
     system = sysm
-    if settings.scheme == "energy-momentum":
-        require(sysm.model.layout, DiscreteGradient, "the energy-momentum scheme")
-    elif settings.eliminate_joints:
+    if settings.scheme == "energy-momentum" and not isinstance(sysm.model.layout, DiscreteGradient):
+        name = sysm.model.element_type.name
+        raise InputError(f"element {name!r} does not provide DiscreteGradient (the energy-momentum scheme); "
+                         f"allowed: the elements that do: {capable(DiscreteGradient)}, or scheme = "
+                         "'energy-conserving' (every element, the DKT's rotation-dependent mass included)")
+    if settings.scheme == "energy-conserving":
+        check_system(sysm)
+    if settings.scheme == "generalized-alpha" and settings.eliminate_joints:
         sysm, prescribed = _eliminated(sysm, prescribed)
     red = sysm.reduction
     if q0 is None and sysm.reference_state() is not None:
@@ -299,9 +314,9 @@ def integrate(
     abar = a.copy()
     mu = _multipliers(sysm, q, 0.0, r0, mu)
     res = DynamicResult(system=system)
-    mon = EnergyMonitor(sysm, settings, q, v, M, red.support_power(r0, v), res, settings.scheme == "energy-momentum")
+    mon = EnergyMonitor(sysm, settings, q, v, M, red.support_power(r0, v), res, settings.scheme in MIDPOINT)
     record = _Recorder(res, sysm, mon, settings.save_every)
-    record(t, q, v, a, M, 0, mu)
+    record(t, q, v, a, sysm.momenta(q, v, M), 0, mu)
     n_steps = int(round(settings.t_end / settings.dt))
     step = 0
     if checkpoint is not None and resume:
@@ -312,10 +327,10 @@ def integrate(
     coef = settings.coefficients()
     jac = _Jacobian()
     while step < n_steps:
-        t, q, v, a, abar, iters, mu = _grid_step(sysm, red, prescribe, mon, settings, coef, jac, res,
-                                                 t, q, v, a, abar, mu)
+        t, q, v, a, abar, iters, mu, pL = _grid_step(sysm, red, prescribe, mon, settings, coef, jac, res,
+                                                     t, q, v, a, abar, mu)
         step += 1
-        record(t, q, v, a, sysm.mass(q), iters, mu)
+        record(t, q, v, a, pL, iters, mu)
         _check_energy(mon, settings, t, res)
         if checkpoint is not None and (step % checkpoint_every == 0 or step == n_steps):
             _save_checkpoint(checkpoint, t, step, q, v, a, abar, sysm, res, mon.state(), checkpoint_tag)
@@ -397,14 +412,15 @@ class _Recorder:
     def __init__(self, res: DynamicResult, sysm, mon, save_every: int):
         self.res, self.sysm, self.mon, self.save_every = res, sysm, mon, save_every
 
-    def __call__(self, t, qq, vv, aa, MM, iters, mu):
+    def __call__(self, t, qq, vv, aa, pL, iters, mu):
+        """The state at ``t`` with its linear and angular momentum ``pL = (p, L)``."""
         res, energies = self.res, self.mon.E
         res.t.append(t)
         res.kinetic.append(energies[0])
         res.strain.append(energies[1])
         res.gravity.append(energies[2])
         res.work.append(self.mon.W)
-        p, L = self.sysm.momenta(qq, vv, MM)
+        p, L = pL
         res.momentum.append(p)
         res.angular_momentum.append(L)
         res.iterations.append(iters)
@@ -420,7 +436,8 @@ class _Recorder:
 
 def _grid_step(sysm, red, prescribe, mon, settings: DynamicSettings, coef, jac, res, t, q, v, a, abar, mu):
     """From t to the next grid time t + dt, cutting the step (and its sub-steps) in halves as
-    needed, at most ``max_cuts`` times: ``(t, q, v, a, abar, iterations, mu)`` at the grid time."""
+    needed, at most ``max_cuts`` times: ``(t, q, v, a, abar, iterations, mu, (p, L))`` at the grid time,
+    the momenta of the last sub-step's converged state (before its re-base: the same motion)."""
     dt = settings.dt
     t_target, h = t + dt, dt
     h_min = dt / 2**settings.max_cuts
@@ -431,6 +448,8 @@ def _grid_step(sysm, red, prescribe, mon, settings: DynamicSettings, coef, jac, 
             # the joints' rows hold on the positions, and the scheme keeps their forces workless:
             # no velocity projection (it would take energy out)
             out = em_step(sysm, red, prescribe, q, v, a, t, h, settings)
+        elif settings.scheme == "energy-conserving":
+            out = ec_step(sysm, red, prescribe, q, v, a, t, h, settings)
         else:
             out = _generalized_alpha_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings, jac)
         why = (sysm.last_failure or "Newton did not converge") if out is None else mon.try_accept(out, t + h, h)
@@ -441,11 +460,12 @@ def _grid_step(sysm, red, prescribe, mon, settings: DynamicSettings, coef, jac, 
                                     f"dt = {dt:g} s: {why}", res)
             h /= 2
             continue
-        qn, vn, an, abn, iters, *_, mu = out
+        qn, vn, an, abn, iters, Mn, *_, mu = out
         t += h
+        pL = sysm.momenta(qn, vn, Mv=mass_velocity(Mn, vn))
         q, v, a, abar = sysm.rebase(qn, vn, an, abn)
         mon.accept()
-    return t_target, q, v, a, abar, iters, mu
+    return t_target, q, v, a, abar, iters, mu, pL
 
 
 def _generalized_alpha_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings: DynamicSettings, jac):
