@@ -132,3 +132,26 @@ def test_spherical_joints_to_the_driven_hub_are_eliminated_too():
     assert view.n_eliminated == 3 * len(pins) == mb.n_constraints
     assert np.abs(out[0][:, :, 2]).max() > 1e-5
     assert np.abs(out[0] - out[1]).max() < 1e-9 * np.abs(out[1]).max()
+
+
+@pytest.mark.parametrize("element", ["dkt-batoz", "dkt-spacar"])
+def test_the_systems_motion_terms_in_one_pass_equal_the_assembled_ones(element):
+    """Multibody.motion_terms with the plate's one pass (the DKT: no mass assembled for M a) and the
+    bodies appended: the residual, its parts, M v and, with the tangent, M, K and the velocity
+    tangent equal the assembled mass's and forces' at a deformed, moving state (and gravity)."""
+    plate = _strip(element, 4)
+    hub = RigidBody(1.0, (0.1, 0.1, 0.1), (0.0, 0.0, 0.0), np.eye(3))
+    mb = Multibody(plate, [hub], [Fixed(int(n), 0) for n in plate.mesh.node_set("x0")],
+                   loads=[NodalForce("x1", (0.0, 0.0, 5.0e-6))], gravity=(0.0, 0.0, -9.81), prescribed_bodies={0})
+    rng = np.random.default_rng(7)
+    q = mb.q0 + 1e-2 * rng.standard_normal(mb.n)
+    v, a = rng.standard_normal(mb.n), rng.standard_normal(mb.n)
+    for tangent in (False, True):
+        one = mb.motion_terms(q, v, a, 0.3, tangent)
+        ref = mb._assembled_motion_terms(q, v, a, 0.3, tangent)
+        for x, y in ((one.r, ref.r), (one.f, ref.f), (one.Ma, ref.Ma), (one.Mv, ref.Mv)):
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-12 * np.abs(y).max())
+        if tangent:
+            for X, Y in ((one.M, ref.M), (one.K, ref.K), (one.Ct, ref.Ct)):
+                assert X.shape == Y.shape == (mb.n, mb.n)
+                assert abs(X - Y).max() <= 1e-12 * abs(Y).max()

@@ -291,8 +291,25 @@ class Multibody(PlateSystem):
         return Vp - sum(b.mass * g @ q[self.body_slice(k)][:3] for k, b in enumerate(self.bodies))
 
     def motion_terms(self, q, v, a, t, want_tangent, split=True):
-        """``PlateSystem.motion_terms`` of the assembled mass of plate and bodies."""
-        return self._assembled_motion_terms(q, v, a, t, want_tangent, split)
+        """``PlateSystem.motion_terms``: the plate's in one pass where its element can (the DKT's
+        rotation-dependent mass is then formed only with ``want_tangent``), the bodies' constant
+        mass and weight appended; from the assembled mass of plate and bodies otherwise (the
+        bodies' centrifugal load of a turning frame)."""
+        from ..system import Motion
+
+        if not self._one_pass or self.spin is not None or not self.bodies:
+            return self._assembled_motion_terms(q, v, a, t, want_tangent, split)
+        n, nb = self.n_plate, 12 * len(self.bodies)
+        mp = super().motion_terms(q[:n], v[:n], a[:n], t, want_tangent, split)
+        fb = self._body_weights(self.lam_t(t))
+        Mab = self._Mb @ a[n:]
+        join = lambda x, y: None if x is None else np.concatenate([x, y])  # noqa: E731
+        M = None if mp.M is None else _block_diag(mp.M, self._Mb, nb)
+        K = None if mp.K is None else _block_diag(mp.K, None, nb)
+        Ct = None if mp.Ct is None else _block_diag(mp.Ct, None, nb)
+        vb = np.array(v[n:], dtype=float)
+        return Motion(np.concatenate([mp.r, Mab + fb]), join(mp.f, fb), join(mp.Ma, Mab), None, M, K, Ct,
+                      lambda: np.concatenate([mp.Mv, self._Mb @ vb]))
 
     def momenta(self, q, v, M=None, Mv=None):
         """Linear and angular momentum (about the origin) of plate and bodies, global axes (from the
