@@ -4,9 +4,9 @@
 
 bench/hub_step.py's run (the steps from t = 0, one BLAS and one Numba thread), once timed, with
 the CPU seconds of each phase of the generalized-alpha steps (``alpha_step._step``, timed by
-wrappers while a step runs, without the profiler) as a share of the steps' total: the mass matrix, the forces (internal, inertia, loads; with the tangent
-where the matrix is refreshed), the iteration matrix and its factorization, the solves, the
-constraint rows that are left, the prescribed coordinates and the eliminated rows' multipliers;
+wrappers while a step runs, without the profiler) as a share of the steps' total: the terms of
+the equations of motion (the residual, with the mass and the tangent where the matrix is
+refreshed), the iteration matrix and its factorization, the solves, the constraint rows left, the prescribed coordinates and the eliminated rows' multipliers;
 then once more under cProfile, for the functions' own times.
 docs/performance.md (the hub-profile block) renders bench/hub_profile.json;
 tests/test_hub_step_docs.py checks the rendering.
@@ -32,9 +32,8 @@ import hub_step  # noqa: E402
 
 #: phase -> (module, class or None, function) timed while a generalized-alpha step runs
 PHASES = {
-    "the mass matrix (Multibody.mass)": ("flexplate.multibody.system", "Multibody", "mass"),
-    "the forces, with the tangent where refreshed (Multibody.forces)": ("flexplate.multibody.system", "Multibody",
-                                                                       "forces"),
+    "the equations of motion: residual, forces, and mass and tangent where refreshed (Multibody.motion_terms)":
+        ("flexplate.multibody.system", "Multibody", "motion_terms"),
     "the iteration matrix and its factorization (alpha_step._factorize_step)": ("flexplate.analysis.alpha_step",
                                                                                None, "_factorize_step"),
     "the solves with the factorized matrix": (None, None, "solve"),
