@@ -37,6 +37,7 @@ from ..system import PlateSystem, _rebase, mass_velocity, momenta, rigid_velocit
 from .alpha_step import (
     _initial_acceleration,
     _Jacobian,
+    _multipliers,
     _non_finite_report,
     _on_velocity_constraint,
     _project_velocity,
@@ -133,6 +134,14 @@ class DynamicSettings:
         mass included (``analysis.ec_step``): it keeps the energy and the linear momentum of a free
         motion to the Newton tolerance, the angular momentum to O(dt^2); plates without joints or
         rigid bodies (supports and pins allowed).
+    eliminate_joints : bool
+        Generalized-alpha with a ``Multibody``: the joints between plate nodes and driven bodies
+        (welds, and spherical joints to a body point) are eliminated, their plate coordinates
+        prescribed from the body's motion instead of held by multipliers
+        (``multibody.elimination``): the step's matrix is the plain one, without the saddle point
+        and the velocity projection of those rows; the multipliers of the result are those of every
+        row, recovered from the residual on the eliminated coordinates. False: every row by its
+        multiplier.
     """
 
     dt: float
@@ -152,6 +161,7 @@ class DynamicSettings:
     newton: str = "full"
     contraction: float = 0.5
     scheme: str = "generalized-alpha"
+    eliminate_joints: bool = True
 
     def __post_init__(self):
         for name in ("energy_tol", "energy_step_tol", "velocity_tol"):
@@ -278,6 +288,7 @@ def integrate(
         checkpoint whose tag differs (another model's), with a clear error.
     """
     sysm = _plate_system(model, settings, loads, gravity, load_factor)
+    system = sysm
     if settings.scheme == "energy-momentum" and not isinstance(sysm.model.layout, DiscreteGradient):
         name = sysm.model.element_type.name
         raise InputError(f"element {name!r} does not provide DiscreteGradient (the energy-momentum scheme); "
@@ -285,6 +296,8 @@ def integrate(
                          "'energy-conserving' (every element, the DKT's rotation-dependent mass included)")
     if settings.scheme == "energy-conserving":
         check_system(sysm)
+    if settings.scheme == "generalized-alpha" and settings.eliminate_joints:
+        sysm, prescribed = _eliminated(sysm, prescribed)
     red = sysm.reduction
     if q0 is None and sysm.reference_state() is not None:
         # from the reference: the element's reference state too (an earlier analysis of the
@@ -299,7 +312,8 @@ def integrate(
     M = sysm.mass(q)
     v, a, r0, mu = _initial_state(sysm, red, settings, q, v, a, M)
     abar = a.copy()
-    res = DynamicResult(system=sysm)
+    mu = _multipliers(sysm, q, 0.0, r0, mu)
+    res = DynamicResult(system=system)
     mon = EnergyMonitor(sysm, settings, q, v, M, red.support_power(r0, v), res, settings.scheme in MIDPOINT)
     record = _Recorder(res, sysm, mon, settings.save_every)
     record(t, q, v, a, sysm.momenta(q, v, M), 0, mu)
@@ -336,6 +350,21 @@ def _plate_system(model, settings: DynamicSettings, loads, gravity, load_factor)
         raise InputError("a system seen in a turning frame (Multibody(spin=...)) is for statics and modes; the "
                          "time integration runs in the inertial frame: prescribe the spin of a body instead")
     return sysm
+
+
+def _eliminated(sysm, prescribed):
+    """``(system, prescribed)`` to integrate: a ``Multibody``'s joints to driven bodies eliminated
+    (``multibody.elimination.WeldElimination``, its ``prescribed`` places them too), or as given."""
+    from ..multibody import Multibody
+    from ..multibody.elimination import WeldElimination, eliminable_joints
+
+    if not isinstance(sysm, Multibody):
+        return sysm, prescribed
+    joints = eliminable_joints(sysm)
+    if not joints:
+        return sysm, prescribed
+    view = WeldElimination(sysm, joints, prescribed)
+    return (view, view.prescribed) if view.n_eliminated else (sysm, prescribed)
 
 
 def _prescriber(red, prescribed):
