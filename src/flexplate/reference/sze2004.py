@@ -72,3 +72,28 @@ def rollup_tip(m, L: float, turns_max: float = 1.0):
     U = np.where(k == 0.0, 0.0, L - np.sin(k * L) / safe)
     W = np.where(k == 0.0, 0.0, (1.0 - np.cos(k * L)) / safe)
     return U, W
+
+
+def rollup_stretched(m, L: float, h: float, turns_max: float = 1.0, nu: float = 0.0):
+    """``(lam, phi)`` of the strip of the Kirchhoff elements' strain measures under ``m`` times the
+    moment that rolls an inextensible strip ``turns_max`` turns: the axial stretch ``lam`` and the
+    turning per unit of reference length ``phi`` [1/m].
+
+    With the Green membrane strain ``(lam^2 - 1) / 2`` and the bending strain ``r_xx . n`` =
+    ``lam phi`` (the curvature of the deformed line times the stretch squared: Eq. (2)'s ``e_z . l``
+    of the DKT, Eq. (39) with the unit normal of ANCF), the energy per unit reference length and
+    width under the end moment ``M`` (per width)
+
+        Pi = E h / 8 (lam^2 - 1)^2 + D / 2 lam^2 phi^2 - M phi,      D = E h^3 / (12 (1 - nu^2))
+
+    is stationary at ``phi = M / (D lam^2)`` and ``lam^2 = 1 - 2 D phi^2 / (E h)``: a pure moment
+    shortens the strip by ``(h phi)^2 / 12`` and turns it further, where an inextensible strip keeps
+    ``lam = 1`` and ``phi = M / D``. The circle's radius is ``lam / phi``: 0.274 % below EI/M for
+    Sze's strip at two turns (h phi = 0.105), a model error of the strain measures, not of a mesh."""
+    m = np.asarray(m, float)
+    phi0 = 2.0 * np.pi * turns_max * m / L  # M / D
+    ratio = h * h / (6.0 * (1.0 - nu * nu))  # 2 D / (E h)
+    lam2 = np.ones_like(phi0)
+    for _ in range(100):  # a contraction of factor ~ (h phi)^2 / 3
+        lam2 = 1.0 - ratio * (phi0 / lam2) ** 2
+    return np.sqrt(lam2), phi0 / lam2
