@@ -73,12 +73,9 @@ def main() -> None:
     data = json.loads(path.read_text())
     print(table(data))
     if args.docs:
-        doc = ROOT / "docs" / "benchmarks.md"
-        text = doc.read_text()
-        a, b = "<!-- rollup-model-error:begin -->\n", "<!-- rollup-model-error:end -->"
-        i, j = text.index(a) + len(a), text.index(b)
-        doc.write_text(text[:i] + table(data) + "\n" + text[j:])
+        import _common
 
+        _common.render_block(ROOT / "docs" / "benchmarks.md", "rollup-model-error", table(data))
 
 if __name__ == "__main__":
     main()
