@@ -28,13 +28,19 @@ import numpy as np
 
 from ..errors import DynamicsError
 from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize
-from .alpha_step import _FLOOR, _non_finite_report, _stagnated
+from .alpha_step import _FLOOR, _non_finite_report
+from .newton import _at_round_off_floor
 
 if TYPE_CHECKING:
     from .dynamic import DynamicSettings
 
 #: the largest residual ratio of two iterations that keeps the factorized matrix
 _KEEP = 0.1
+#: a flat residual counts as the round-off floor only below this multiple of ``tol``: the step's
+#: residual is the energy it creates (``r . (q1 - q0)``), and generalized-alpha's floor of 1e-4
+#: took steps still converging slowly (from 1e-4 to 5e-5 in three iterations) far into the
+#: pendulum's run, whose energy balance they walked off to 0.1 by t = 70 s (bench/em_long.py)
+_FLOOR_TOLS = 100.0
 
 
 def _em_matrix(red, M, S, con, lam, h, C0, s: DynamicSettings):
@@ -131,7 +137,8 @@ def em_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
             sysm.last_failure = _non_finite_report(sysm, it_.q1, t1)
             return None
         hist.append(it_.nr / scale + it_.nc)
-        done = (it_.nr <= s.tol * scale and it_.nc <= s.tol) or (last_fresh and _stagnated(hist))
+        done = (it_.nr <= s.tol * scale and it_.nc <= s.tol) or (
+            last_fresh and _at_round_off_floor(hist, min(1e-4, _FLOOR_TOLS * s.tol)))
         # factorized at the step's first iterate, again whenever an iteration contracts the
         # residual by less than a tenth (a kept matrix is cheap per iteration, a fresh one quadratic)
         fresh = solve is None or (len(hist) >= 2 and hist[-1] > _KEEP * hist[-2])
