@@ -1,6 +1,6 @@
 """Issue 21: the pendulum and free hub examples run 100 periods by the energy-momentum scheme.
 
-    python bench/em_long.py [--json bench/em_long.json] [--docs]
+    python bench/em_long.py [--json bench/em_long.json] [--case NAME ...] [--docs]
 
 examples/pendulum.toml (a plate pinned at a corner, falling from horizontal: the period of its
 swing) and examples/multibody/free_hub.toml (a strip welded to a hub turning freely on its axle:
@@ -9,8 +9,9 @@ to ``PERIODS`` periods, estimated from a first run of ``t_end``, then counted in
 (pendulum: sign changes of the swing's x velocity at the far corner, two per period; hub: turns of
 the tip about the axle). Recorded: the periods run, the largest energy the integration created
 ``max |E - E0 - W| / scale`` (the run's own balance, docs/dynamics.md#long-runs), the largest
-drift of the conserved angular momentum (the hub: ``Lz``), CPU seconds. docs/dynamics.md renders
-the table where it has an em-long block (not yet: the pendulum's run stops at t = 70 s, CHANGELOG).
+drift of the conserved angular momentum (about the vertical axis through the pin or the hub's
+joint), CPU seconds. ``--case`` runs only the named cases and keeps the others' records in the
+JSON. docs/dynamics.md#long-runs-by-the-energy-momentum-scheme renders the table.
 """
 
 from __future__ import annotations
@@ -32,8 +33,10 @@ sys.path.insert(0, str(ROOT / "src"))
 from flexplate import modelfile  # noqa: E402
 
 PERIODS = 100
-#: (example, name of its analysis, estimated period [s])
-CASES = (("examples/pendulum.toml", "pendulum", 2.3), ("examples/multibody/free_hub.toml", "free_hub", np.pi))
+#: (example, name of its analysis, estimated period [s], a point [m] of the vertical axis about which
+#: no moment acts: the pendulum's pin, the hub's revolute joint through its centre)
+CASES = (("examples/pendulum.toml", "pendulum", 2.3, (0.0, 0.0)),
+         ("examples/multibody/free_hub.toml", "free_hub", np.pi, (-0.1, 0.05)))
 
 
 def _run(path: str, name: str, t_end: float) -> tuple[dict, dict, float]:
@@ -65,10 +68,17 @@ def periods(name: str, cols: dict) -> float:
     return float(abs(np.unwrap(np.arctan2(y, x))[-1] - np.arctan2(y[0], x[0])) / (2 * np.pi))
 
 
-def run(path: str, name: str, period: float) -> dict:
+def axial_momentum(cols: dict, point) -> np.ndarray:
+    """The angular momentum about the vertical axis through ``point`` [N m s]: the record's ``Lz``
+    is about the origin, ``L_a = L_o - a x p``. The hub's joint takes a varying reaction, so its
+    ``Lz`` about the origin swings with ``p`` (1.3e-3 of itself, whatever the step)."""
+    return cols["Lz"] - (point[0] * cols["py"] - point[1] * cols["px"])
+
+
+def run(path: str, name: str, period: float, point=(0.0, 0.0)) -> dict:
     doc, cols, cpu = _run(path, name, round(PERIODS * period, 2))
     e = doc["energy"]
-    L = cols["Lz"]
+    L = axial_momentum(cols, point)
     return {"example": path, "t_end": round(PERIODS * period, 2), "periods": periods(name, cols), "steps": len(cols["t"]) - 1,
             "created_max": e["created_max"], "energy_scale": e["scale"],
             "Lz_drift": float(np.abs(L - L[0]).max() / max(np.abs(L).max(), 1e-300)), "cpu_seconds": round(cpu, 1)}
@@ -86,11 +96,13 @@ def table(data: dict) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--json", default=str(ROOT / "bench" / "em_long.json"))
+    ap.add_argument("--case", action="append", choices=[c[1] for c in CASES], help="run only these")
     ap.add_argument("--docs", action="store_true")
     args = ap.parse_args(argv)
     if not args.docs:
-        data = {"runs": [run(p, n, T) for p, n, T in CASES]}
-        Path(args.json).write_text(json.dumps(data, indent=1) + "\n")
+        old = {r["example"]: r for r in json.loads(Path(args.json).read_text())["runs"]} if args.case else {}
+        runs = [run(*c) if not args.case or c[1] in args.case else old[c[0]] for c in CASES]
+        Path(args.json).write_text(json.dumps({"runs": runs}, indent=1) + "\n")
     data = json.loads(Path(args.json).read_text())
     import _common
 

@@ -3,6 +3,7 @@ plate's discrete gradient (``elements.ancf.gram``) against the element's own ene
 tangent, its invariants, and the scheme on free motions, joints, a driven hub and model files.
 """
 
+import csv
 import json
 import re
 from pathlib import Path
@@ -222,6 +223,13 @@ def test_free_hub_with_joints_keeps_its_energy_over_four_times_its_t_end(tmp_pat
     assert doc["settings"]["scheme"] == "energy-momentum"
     assert doc["energy"]["max_drift"] <= 1e-7 * doc["energy"]["initial"]  # at the default tol 1e-9
     assert doc["energy"]["initial"] > 0.1
+    # no moment acts about the joint's axis (vertical, through the hub's centre a): its angular
+    # momentum L_o - a x p is conserved; L_o about the origin swings with the reaction's momentum p
+    rows = list(csv.DictReader(open(tmp_path / "out" / "free_hub.csv")))
+    Lo, px, py = (np.array([float(r[k]) for r in rows]) for k in ("Lz", "px", "py"))
+    La = Lo - (-0.1 * py - 0.05 * px)
+    assert np.abs(La - La[0]).max() <= 2e-8 * abs(La[0])
+    assert np.abs(Lo - Lo[0]).max() >= 1e-4 * abs(Lo[0])
 
 
 @pytest.mark.slow
