@@ -25,9 +25,8 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 import _common
+import numpy as np
 
 L, H, E, NU, RHO, G, DT = 1.0, 0.01, 2.1e11, 0.3, 7800.0, 9.81, 5e-4
 CASES = ((8, 500), (16, 200))

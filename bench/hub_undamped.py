@@ -25,8 +25,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
-import flexplate.analysis.dynamic as dyn  # noqa: E402
 import numpy as np  # noqa: E402
+
+import flexplate.analysis.dynamic as dyn  # noqa: E402
 from flexplate import modelfile  # noqa: E402
 
 #: (scheme, rho_inf) of the runs; rho_inf None for the energy-momentum scheme

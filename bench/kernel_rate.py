@@ -14,9 +14,8 @@ import json
 import sys
 import time
 
-import numpy as np
-
 import _common  # noqa: F401
+import numpy as np
 
 
 def rate(element, n, repeat=2, module_patch=None, force_only=False, options=None):

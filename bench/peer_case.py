@@ -11,7 +11,6 @@ import sys
 import time
 
 import numpy as np
-
 from _common import peak_rss_mb
 
 E, NU, RHO, H = 1.0, 0.3, 1.0, 0.01

@@ -17,7 +17,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from _common import IMG, ROOT, machine, run_json, table, write_section
 
 HERE = Path(__file__).resolve().parent

@@ -5,6 +5,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
+from _fd import assert_energy_derivatives
 
 from flexplate.analysis.modal import ModalSettings, modal
 from flexplate.elements.ancf.full import ANCFFullPlate, ANCFFullPlateNL
@@ -16,7 +17,6 @@ from flexplate.material import Material, Section
 from flexplate.mesh import from_arrays, rectangle_quads
 from flexplate.model import Model
 from flexplate.rotations import expmap
-from _fd import assert_energy_derivatives
 
 ELEMENTS = (ANCFThinPlate, ANCFFullPlate, ANCFFullPlateNL)
 

@@ -9,6 +9,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from _fd import assert_energy_derivatives
 
 from flexplate.analysis.modal import ModalSettings, modal
 from flexplate.analysis.static import linear_static
@@ -24,7 +25,6 @@ from flexplate.model import Model
 from flexplate.reference import navier
 from flexplate.reference.ritz import ritz_transverse
 from flexplate.rotations import expmap
-from _fd import assert_energy_derivatives
 
 SEC = Section(Material(1.0, 0.3, 1.0), 0.01)
 PARALLELOGRAM = ((0.0, 0.0), (1.3, 0.0), (1.6, 0.9), (0.3, 0.9))

@@ -50,9 +50,9 @@ def calls(monkeypatch):
                 continue
             fn = vars(cls)[meth]
 
-            def wrapped(*args, _fn=fn, _meth=meth, **kw):  # noqa: B023 (bound by the defaults)
+            def wrapped(*args, _fn=fn, _meth=meth, **kw):
                 f = sys._getframe(1)
-                while f is not None and (f.f_code.co_filename.startswith(ELEMENTS_DIR) or f.f_code is _code):
+                while f is not None and (f.f_code.co_filename.startswith(ELEMENTS_DIR) or f.f_code is _code):  # noqa: B023 (one code object)
                     f = f.f_back
                 if f is not None and f.f_code.co_name == "<lambda>":  # a term handed to Model.assemble_cells
                     f = f.f_back

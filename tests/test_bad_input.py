@@ -7,8 +7,6 @@ FlexplateError, and never leave a partial result behind.
 
 
 import numpy as np
-
-from flexplate.outdir import MANIFEST
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -19,6 +17,7 @@ from flexplate.elements.base import element_class
 from flexplate.errors import FlexplateError, MeshError
 from flexplate.material import Material, Section
 from flexplate.mesh import Mesh, from_arrays, rectangle_quads
+from flexplate.outdir import MANIFEST
 from flexplate.rotations import expmap
 
 meshio = pytest.importorskip("meshio")

@@ -200,6 +200,38 @@ def test_reproduce_neither_loads_nor_compiles_the_kernels(tmp_path):
 
 
 @pytest.mark.parametrize("kind", ["triangles", "quads"])
+def test_the_compiled_class_scatter_equals_the_numpy_one(kind, monkeypatch):
+    """``Assembler.add_class_matrices`` (a reference state's translation classes) by the compiled
+    loop and by ``np.add.at`` over the gathered cell matrices: the same data to the last bit, by
+    chunks and whole, with a keep mask that drops single coordinates and whole nodes."""
+    from flexplate import assembly
+    from flexplate.mesh import rectangle_triangles
+
+    mesh = rectangle_triangles(7, 5, 1.0, 1.0) if kind == "triangles" else rectangle_quads(7, 5, 1.0, 1.0)
+    nd = 6 if kind == "triangles" else 9
+    rng = np.random.default_rng(5)
+    keep = rng.random(len(mesh.nodes) * nd) > 0.2
+    keep[:nd] = False
+    k = mesh.cells.shape[1] * nd
+    classes = rng.integers(0, 3, len(mesh.cells))
+    Kc = rng.standard_normal((3, k, k))
+    monkeypatch.setattr(assembly, "COMPILED_PATTERN_NNZ", 0)
+    A = assembly.Assembler.from_cells(mesh.cells, len(mesh.nodes), nd, keep)
+    out = {}
+    for choice in ("numpy", "compiled"):
+        monkeypatch.setenv("FLEXPLATE_KERNELS", choice)
+        whole, chunks = A.new_data(), A.new_data()
+        A.add_class_matrices(whole, Kc, classes)
+        for c0 in range(0, len(mesh.cells), 7):
+            A.add_class_matrices(chunks, Kc, classes, slice(c0, min(c0 + 7, len(mesh.cells))))
+        assert np.array_equal(whole[:-1], chunks[:-1])
+        out[choice] = whole[:-1]
+    assert np.array_equal(out["numpy"], out["compiled"])
+    ref = A.matrix(Kc[classes])
+    assert np.array_equal(ref.data, out["compiled"]) and np.abs(ref.data).max() > 1.0
+
+
+@pytest.mark.parametrize("kind", ["triangles", "quads"])
 def test_the_compiled_csr_pattern_equals_the_numpy_one(kind, monkeypatch):
     """The assembler's column indices by the compiled loop and by the NumPy gathers, with a keep
     mask that drops single coordinates and whole nodes; and the assembled matrix against a COO

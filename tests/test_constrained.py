@@ -18,9 +18,10 @@ G = 9.81
 SEC = Section(Material(1.0e5, 0.3, 1.0), 0.01)
 
 
-def _pendulum(R=np.eye(3)):
+def _pendulum(R=None):
     """A rigid body on a spherical joint, its centre of mass d below the pivot when R = I
     (the plate is a fully clamped carrier that takes no part)."""
+    R = np.eye(3) if R is None else R
     carrier = Model(rectangle_quads(1, 1, 0.1, 0.1), "ancf-tp", SEC, "CCCC", "full")
     m, d, J = 2.0, 0.5, (0.1, 0.12, 0.05)
     pivot = np.array([0.0, 0.0, 0.0])

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from flexplate.analysis.dynamic import DynamicSettings, DynamicsError, integrate, rigid_velocity
+from flexplate.analysis.dynamic import DynamicsError, DynamicSettings, integrate, rigid_velocity
 from flexplate.analysis.modal import ModalSettings, modal
 from flexplate.analysis.nonlinear import NewtonSettings, solve_static
 from flexplate.errors import InputError

@@ -15,7 +15,7 @@ import json
 import numpy as np
 import pytest
 
-from flexplate.analysis.dynamic import DynamicSettings, DynamicsError, integrate
+from flexplate.analysis.dynamic import DynamicsError, DynamicSettings, integrate
 from flexplate.analysis.nonlinear import ConvergenceError, NewtonSettings, solve_static
 from flexplate.cli import main
 from flexplate.loads import EdgeLoad

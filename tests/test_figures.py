@@ -15,7 +15,6 @@ from flexplate.mesh import rectangle_triangles  # noqa: E402
 from flexplate.model import Model  # noqa: E402
 from flexplate.paper import table_column  # noqa: E402
 from flexplate.paper.convergence import convergence_data, convergence_figure, relative_errors  # noqa: E402
-from flexplate.paper.normalization import Omega  # noqa: E402
 from flexplate.paper.figures import (  # noqa: E402
     PAPER_IGUCHI_20x20,
     boundary_crossings,
@@ -27,6 +26,7 @@ from flexplate.paper.figures import (  # noqa: E402
     transverse_modes,
     write_figures,
 )
+from flexplate.paper.normalization import Omega  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -169,7 +169,7 @@ def test_nodal_lines_are_smooth(modes20):
     """No kinks: consecutive segments turn by less than 15 degrees (modes whose lines do not cross)."""
     mesh = modes20.model.mesh
     for k in (2, 5, 18, 19):  # closed curves and wavy edge-to-edge lines, no crossing
-        for pts, closed in nodal_lines(mesh, modes20.fields[k], subdiv=3):
+        for pts, _closed in nodal_lines(mesh, modes20.fields[k], subdiv=3):
             d = np.diff(pts, axis=0)
             d = d[np.linalg.norm(d, axis=1) > 1e-9]
             t = d / np.linalg.norm(d, axis=1)[:, None]

@@ -7,7 +7,7 @@ elastic law, the same in SSSS and CCCC; and with the paper's steps it reproduces
 printed ANCFfp eigenvalues of Tables 5-8 (docs/reproduction.md#hotint-fd).
 """
 
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pytest
@@ -43,7 +43,7 @@ def test_difference_quotient_tends_to_the_analytic_tangent_at_first_order():
     assert err[0] / err[1] == pytest.approx(10, rel=0.01) and err[1] / err[2] == pytest.approx(10, rel=0.02)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _supported(bc):
     mesh = paper_mesh(FP, 16)
     fixed = tangential_director_fixed(mesh) if bc == "SSSS" else ()
@@ -168,7 +168,7 @@ def _printed_cantilever(n, nu):
     return np.array([t1["w"][m][col], t1["phi"][m][col], t2["w"][m][col], t2["phi"][m][col]])
 
 
-@lru_cache(maxsize=None)
+@cache
 def _cantilever(n, nu, **kw):
     from flexplate.paper.cases import cantilever
 

@@ -56,7 +56,7 @@ def test_element_features_are_declared_not_probed():
 
     from flexplate.elements.base import NodeRotations, element_class
 
-    probe = re.compile(r"(?:getattr|hasattr)\([^)]*[\"'](%s)[\"']" % "|".join(FEATURES))
+    probe = re.compile(r"(?:getattr|hasattr)\([^)]*[\"'](" + "|".join(FEATURES) + r")[\"']")
     outside = [p for p in (ROOT / "src" / "flexplate").rglob("*.py") if "elements" not in p.parts]
     hits = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in outside for m in probe.finditer(p.read_text())]
     assert len(outside) > 40 and hits == []

@@ -126,7 +126,7 @@ def test_quad_mesh_file_runs_ancf_and_rejects_non_parallelograms(tmp_path):
     pts = np.column_stack([nodes, np.zeros(len(nodes))])
     meshio.write(str(tmp_path / "skew.vtu"), meshio.Mesh(pts, [("quad", np.asarray(q.cells))]))
     with pytest.raises(MeshError, match="not a parallelogram"):
-        Model(read_mesh(tmp_path / "skew.vtu"), "ancf-tp", SECTION).kernel
+        _ = Model(read_mesh(tmp_path / "skew.vtu"), "ancf-tp", SECTION).kernel
 
 
 def test_missing_file_and_unknown_extension(tmp_path):

@@ -5,8 +5,6 @@ import json
 from pathlib import Path
 
 import numpy as np
-
-from flexplate.outdir import MANIFEST
 import pytest
 
 from flexplate.analysis.modal import ModalSettings, modal
@@ -15,6 +13,7 @@ from flexplate.errors import InputError
 from flexplate.material import Material, Section
 from flexplate.mesh import rectangle_triangles
 from flexplate.model import Model
+from flexplate.outdir import MANIFEST
 from flexplate.progress import Progress
 
 ROOT = Path(__file__).resolve().parent.parent

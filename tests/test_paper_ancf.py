@@ -7,7 +7,7 @@ gives the evidence for every entry that is not.
 """
 
 import math
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pytest
@@ -31,7 +31,7 @@ def reproduced(vals, printed, decimals):
     return {m + 1 for m, (v, p) in enumerate(zip(vals, printed)) if p is not None and close(v, p, decimals)}
 
 
-@lru_cache(maxsize=None)
+@cache
 def column(element, n, bc, sub, options=(), classified=True):
     vals, model = modal_column(element, n, bc, sub, element_options=dict(options), classified=classified)
     return tuple(vals), model.n_subproblem_dofs

@@ -203,7 +203,7 @@ def test_bending_patch_with_the_nonlinear_kernel(models, mesh_name):
         u = exact_field(mesh, "bending")
         q0 = el.initial_coordinates()
 
-        def central(t):
+        def central(t, model=model, el=el, q0=q0, u=u):
             fp = model.assembler.vector(el.internal_force(q0 + t * u))
             fm = model.assembler.vector(el.internal_force(q0 - t * u))
             return (fp - fm) / (2 * t)

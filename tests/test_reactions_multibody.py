@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_modelfile_multibody import ANCF_ALL, D_BOB, G, HUB, M_BOB, NAMES, STRIP, _pendulum_text
+from test_modelfile_multibody import ANCF_ALL, D_BOB, HUB, M_BOB, NAMES, STRIP, G, _pendulum_text
 
 from flexplate.cli import main
 

@@ -25,9 +25,9 @@ from flexplate.paper.agreement import (  # noqa: E402
     deviation_reason,
     extra_columns,
 )
+from flexplate.paper.figures import panel_boxes  # noqa: E402
 from flexplate.paper.report import run_reproduce  # noqa: E402
 from flexplate.paper.reproduce import EXTRA_COLUMNS, Progress, _jobs, n_steps  # noqa: E402
-from flexplate.paper.figures import panel_boxes  # noqa: E402
 
 TABLES = (1, 2, 9)
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "reproduction.md"

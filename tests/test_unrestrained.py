@@ -16,7 +16,7 @@ from flexplate.loads import NodalForce, evaluate_loads
 from flexplate.material import Material, Section
 from flexplate.mesh import from_arrays, rectangle_quads, rectangle_triangles
 from flexplate.model import Model
-from flexplate.multibody import Fixed, Multibody, RigidBody, Spherical, BodyPoint, PlateNode
+from flexplate.multibody import BodyPoint, Fixed, Multibody, PlateNode, RigidBody, Spherical
 
 SEC = Section(Material(1.0e5, 0.3, 1.0), 0.01)
 

@@ -186,6 +186,23 @@ class Assembler:
         """Add the element matrices of the cells ``cells`` (a slice) into ``data``, in cell order."""
         np.add.at(data, self.slots(cells).ravel(), np.asarray(element_matrices, dtype=float).ravel())
 
+    def add_class_matrices(self, data: np.ndarray, class_matrices: np.ndarray, classes: np.ndarray,
+                           cells=slice(None)) -> None:
+        """:meth:`add_matrices` of cells that share their element matrices: cell ``c`` adds
+        ``class_matrices[classes[c]]`` (the translation classes of a reference state). Large patterns
+        (``COMPILED_PATTERN_NNZ``) scatter by the compiled loop without forming the cells' slots
+        or matrices; the same additions in the same order."""
+        from .elements import compiled
+
+        if self.nnz >= COMPILED_PATTERN_NNZ and compiled.enabled():
+            from .elements.compiled.scatter import scatter_classes
+
+            lo, hi, _ = cells.indices(self.n_cells)
+            scatter_classes(data, self.cells, self._local, self._start, self._rowlen, self._off, self._pair, lo, hi,
+                            np.ascontiguousarray(class_matrices, dtype=float), np.asarray(classes))
+            return
+        self.add_matrices(data, class_matrices[classes[cells]], cells)
+
     def add_vectors(self, out: np.ndarray, element_vectors: np.ndarray, cells=slice(None)) -> None:
         """Add the element vectors ``(m, k)`` of the cells ``cells`` into ``out`` (n_dofs + 1,), in cell
         order; or several at once, ``(m, k, j)`` into ``out`` (n_dofs + 1, j)."""

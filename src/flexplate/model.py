@@ -493,7 +493,10 @@ class Model:
         for c0 in range(lo, hi, self.chunk_size):
             sl = slice(c0, min(c0 + self.chunk_size, hi))
             for a, w in zip(acc, what):
-                (asm.add_vectors if w in VECTORS else asm.add_matrices)(a, parts[w][inverse[sl]], sl)
+                if w in VECTORS:
+                    asm.add_vectors(a, parts[w][inverse[sl]], sl)
+                else:
+                    asm.add_class_matrices(a, parts[w], inverse, sl)
         return acc
 
     @staticmethod

@@ -27,6 +27,30 @@ def scatter(out, slots, values):
         out[slots[i]] += values[i]
 
 
+@njit(cache=True, fastmath=False, error_model="numpy")
+def scatter_classes(data, cells, local, start, rowlen, off, pair, lo, hi, values, classes):
+    """``Assembler.add_class_matrices`` of the cells ``lo:hi`` without their slot map: the CSR slot of
+    each entry from the pattern's per-node arrays, in the order of ``np.add.at`` over the slots
+    (cell, row node, row coordinate, column node, column coordinate); dropped entries skipped."""
+    nn, nd = cells.shape[1], local.shape[1]
+    for c in range(lo, hi):
+        v = values[classes[c]]
+        for a in range(nn):
+            na = cells[c, a]
+            for i in range(nd):
+                la = local[na, i]
+                if la < 0:
+                    continue
+                row = start[na] + la * rowlen[na]
+                for b in range(nn):
+                    nb = cells[c, b]
+                    base = row + off[pair[c, a, b]]
+                    for j in range(nd):
+                        lb = local[nb, j]
+                        if lb >= 0:
+                            data[base + lb] += v[a * nd + i, b * nd + j]
+
+
 def add_vectors(asm, out, element_vectors, cells=slice(None)):
     """``Assembler.add_vectors`` of ``(m, k, j)`` cell vectors into ``out`` (n_dofs + 1, j), compiled."""
     idx = asm.dof_slots(cells).ravel()
