@@ -206,6 +206,12 @@ class Model:
     def assembler(self) -> Assembler:
         return Assembler.from_cells(self.mesh.cells, self.mesh.n_nodes, len(self.element_type.dof_names))
 
+    def _in_plate_axes(self, asm) -> bool:
+        """``asm`` assembles on the free coordinates of a plate out of the global x-y plane (its
+        element arrays go to plate axes first). Without building the full-coordinate assembler
+        when it is not in use (its pattern costs as much as the reduced one's)."""
+        return self.rotated and asm is not self.__dict__.get("assembler")
+
     @cached_property
     def reduced_assembler(self) -> Assembler:
         """Assembles directly on the free coordinates (no full matrix formed)."""
@@ -486,7 +492,7 @@ class Model:
 
         with compiled.few_cells():
             parts = self._assemble_parts(el, el.initial_coordinates(), what)
-        if asm is not self.assembler and self.rotated:
+        if self._in_plate_axes(asm):
             parts = self._to_plate_axes(parts)
         acc = self._assemble_all(asm, None, None, what, None, None)
         lo, hi, _ = (slice(None) if cells is None else cells).indices(mesh.n_cells)
@@ -528,7 +534,7 @@ class Model:
         if el is None:
             return acc
         parts = Model._assemble_parts(el, q, what, du, v)
-        if asm is not self.assembler and self.rotated:
+        if self._in_plate_axes(asm):
             parts = self._to_plate_axes(parts)
         for a, w in zip(acc, what):
             (asm.add_vectors if w in VECTORS else asm.add_matrices)(a, parts[w], sl)
