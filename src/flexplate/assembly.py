@@ -203,6 +203,11 @@ class Assembler:
             return
         self.add_matrices(data, class_matrices[classes[cells]], cells)
 
+    def add_class_vectors(self, out: np.ndarray, class_vectors: np.ndarray, classes: np.ndarray,
+                          cells=slice(None)) -> None:
+        """:meth:`add_vectors` of cell ``c``'s vector ``class_vectors[classes[c]]``."""
+        self.add_vectors(out, class_vectors[classes[cells]], cells)
+
     def add_vectors(self, out: np.ndarray, element_vectors: np.ndarray, cells=slice(None)) -> None:
         """Add the element vectors ``(m, k)`` of the cells ``cells`` into ``out`` (n_dofs + 1,), in cell
         order; or several at once, ``(m, k, j)`` into ``out`` (n_dofs + 1, j)."""

@@ -207,9 +207,8 @@ class Model:
         return Assembler.from_cells(self.mesh.cells, self.mesh.n_nodes, len(self.element_type.dof_names))
 
     def _in_plate_axes(self, asm) -> bool:
-        """``asm`` assembles on the free coordinates of a plate out of the global x-y plane (its
-        element arrays go to plate axes first). Without building the full-coordinate assembler
-        when it is not in use (its pattern costs as much as the reduced one's)."""
+        """``asm`` works on the free coordinates of a plate out of the x-y plane (without building
+        the full-coordinate assembler when it is not in use: its pattern costs as much again)."""
         return self.rotated and asm is not self.__dict__.get("assembler")
 
     @cached_property
@@ -285,8 +284,7 @@ class Model:
     # -- chunked evaluation ------------------------------------------------
     @property
     def chunk_size(self) -> int:
-        """Cells per kernel call: ``chunk_cells``, or about 2^22 element-matrix
-        entries (32 MB of doubles) per chunk."""
+        """Cells per kernel call: ``chunk_cells``, or about 2^22 element-matrix entries (32 MB) a chunk."""
         if self.chunk_cells is not None:
             return int(self.chunk_cells)
         k = self.mesh.cells.shape[1] * len(self.element_type.dof_names)
@@ -298,9 +296,8 @@ class Model:
         return self.mesh.n_cells > self.chunk_size
 
     def _chunks(self, cells: slice = slice(None)):
-        """``(cell slice, nodes, kernel)`` per chunk of the cells ``cells``: the element
-        built on a sub-mesh of the chunk's cells and nodes, so its per-cell reference
-        data and work arrays are those of one chunk (built once, then cached)."""
+        """``(cell slice, nodes, kernel)`` per chunk of the cells ``cells``: the element built on a sub-mesh
+        of the chunk's cells and nodes, so its per-cell data are one chunk's (built once, then cached)."""
         lo, hi, _ = cells.indices(self.mesh.n_cells)
         cache = self.__dict__.setdefault("_chunk_cache", {})
         if (lo, hi) in cache:
@@ -499,23 +496,18 @@ class Model:
         for c0 in range(lo, hi, self.chunk_size):
             sl = slice(c0, min(c0 + self.chunk_size, hi))
             for a, w in zip(acc, what):
-                if w in VECTORS:
-                    asm.add_vectors(a, parts[w][inverse[sl]], sl)
-                else:
-                    asm.add_class_matrices(a, parts[w], inverse, sl)
+                (asm.add_class_vectors if w in VECTORS else asm.add_class_matrices)(a, parts[w], inverse, sl)
         return acc
 
     @staticmethod
     def _assemble_parts(el, q, what, du=None, v=None):
+        parts = {}
         if "force" in what and "tangent" in what:
-            f, K = el.force_and_tangent(q)
-            parts = {"force": f, "tangent": K}
-        else:
-            parts = {}
-            if "force" in what:
-                parts["force"] = el.internal_force(q)
-            if "tangent" in what:
-                parts["tangent"] = el.tangent(q)
+            parts["force"], parts["tangent"] = el.force_and_tangent(q)
+        elif "force" in what:
+            parts["force"] = el.internal_force(q)
+        elif "tangent" in what:
+            parts["tangent"] = el.tangent(q)
         if "mass" in what:
             parts["mass"] = el.mass(q)
         if "stress" in what:
