@@ -70,6 +70,18 @@ def render_block(doc: Path, key: str, body: str) -> None:
     doc.write_text(head + begin + body + end + rest.split(end, 1)[1])
 
 
+def publish(json_path, data, doc: str, key: str, body, show=None) -> int:
+    """The end of a benchmark's ``main``: write a fresh measurement ``data`` (None: render the stored
+    one, ``--docs``) to ``json_path``, render the block ``key`` of ``docs/<doc>`` from the stored JSON
+    by ``body(data)`` and print ``show(data)`` (default the body). Returns the exit status 0."""
+    if data is not None:
+        Path(json_path).write_text(json.dumps(data, indent=1) + "\n")
+    data = json.loads(Path(json_path).read_text())
+    render_block(ROOT / "docs" / doc, key, body(data))
+    print((show or body)(data))
+    return 0
+
+
 def run_json(args: list[str], timeout: float = 3600, python: str | None = None) -> dict:
     """Run a benchmark case in a fresh process (its own peak memory); it prints one JSON line last."""
     p = subprocess.run([python or sys.executable, *args], capture_output=True, text=True, timeout=timeout)

@@ -102,14 +102,10 @@ def main(argv=None) -> int:
     if not args.docs:
         old = {r["example"]: r for r in json.loads(Path(args.json).read_text())["runs"]} if args.case else {}
         runs = [run(*c) if not args.case or c[1] in args.case else old[c[0]] for c in CASES]
-        Path(args.json).write_text(json.dumps({"runs": runs}, indent=1) + "\n")
-    data = json.loads(Path(args.json).read_text())
+        data = {"runs": runs}
     import _common
 
-    if "<!-- em-long:begin -->" in (ROOT / "docs" / "dynamics.md").read_text():
-        _common.render_block(ROOT / "docs" / "dynamics.md", "em-long", table(data))
-    print(table(data))
-    return 0
+    return _common.publish(args.json, None if args.docs else data, "dynamics.md", "em-long", table)
 
 
 if __name__ == "__main__":

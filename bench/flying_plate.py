@@ -11,7 +11,6 @@ compares with it).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -74,14 +73,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if not args.docs:
         data = measure()
-        Path(args.json).write_text(json.dumps(data) + "\n")
         plot(data, ROOT / "docs" / "img" / "flying_plate.png")
-    data = json.loads(Path(args.json).read_text())
     import _common
 
-    _common.render_block(ROOT / "docs" / "dynamics.md", "energy-momentum", table(data))
-    print(table(data))
-    return 0
+    return _common.publish(args.json, None if args.docs else data, "dynamics.md", "energy-momentum", table)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import os
 import re
 import subprocess
@@ -131,11 +130,7 @@ def main(argv=None) -> int:
                               "differences": compare(Path(tmp) / f"old{k}", Path(tmp) / f"new{k}")})
         data = {"machine": _common.machine(), "baseline": label, "cases": cases,
                 "command": f"git worktree add /tmp/hubold {label}; python bench/hub_histories.py --baseline /tmp/hubold"}
-        Path(args.json).write_text(json.dumps(data, indent=1) + "\n")
-    data = json.loads(Path(args.json).read_text())
-    _common.render_block(ROOT / "docs" / "performance.md", "hub-histories", block(data))
-    print(table(data))
-    return 0
+    return _common.publish(args.json, None if args.docs else data, "performance.md", "hub-histories", block, table)
 
 
 if __name__ == "__main__":

@@ -156,11 +156,7 @@ def main(argv=None) -> int:
         else:
             runs = [run(el, nw, args.steps) for el in args.elements for nw in ("full", "modified")]
             data = {"machine": _common.machine(), "command": "python bench/hub_step.py", "runs": runs}
-        Path(args.json).write_text(json.dumps(data, indent=1) + "\n")
-    data = json.loads(Path(args.json).read_text())
-    _common.render_block(ROOT / "docs" / "performance.md", "hub-step", block(data))
-    print(table(data))
-    return 0
+    return _common.publish(args.json, None if args.docs else data, "performance.md", "hub-step", block, table)
 
 
 if __name__ == "__main__":

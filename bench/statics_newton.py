@@ -16,7 +16,6 @@ JSON; tests/test_docs_figures.py checks the rendering.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -143,11 +142,7 @@ def main(argv=None) -> int:
         prof = [profile(label, name, kw, newton) for label, name, kw in CASES[:2] for newton in ("full", "modified")]
         data = {"machine": _common.machine(), "command": "python bench/statics_newton.py", "runs": runs,
                 "profile": prof}
-        Path(args.json).write_text(json.dumps(data, indent=1) + "\n")
-    data = json.loads(Path(args.json).read_text())
-    _common.render_block(ROOT / "docs" / "benchmarks.md", "statics-newton", block(data))
-    print(table(data))
-    return 0
+    return _common.publish(args.json, None if args.docs else data, "benchmarks.md", "statics-newton", block, table)
 
 
 if __name__ == "__main__":

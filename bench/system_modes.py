@@ -15,7 +15,6 @@ tests/test_docs_figures.py checks the rendering and re-computes the largest case
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -102,11 +101,7 @@ def main(argv=None) -> int:
                              "omega": om.tolist(), "max_rel_diff": float(np.max(np.abs(om / ref - 1)))})
                 print(runs[-1], flush=True)
         data = {"machine": _common.machine(), "command": "python bench/system_modes.py", "runs": runs}
-        Path(args.json).write_text(json.dumps(data, indent=1) + "\n")
-    data = json.loads(Path(args.json).read_text())
-    _common.render_block(ROOT / "docs" / "performance.md", "system-modes", block(data))
-    print(table(data))
-    return 0
+    return _common.publish(args.json, None if args.docs else data, "performance.md", "system-modes", block, table)
 
 
 if __name__ == "__main__":
