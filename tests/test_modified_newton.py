@@ -21,17 +21,31 @@ STEEL = Section(Material(2.1e11, 0.3, 7800.0), 0.01)
 
 @pytest.fixture
 def tangents(monkeypatch):
-    """Counts the element tangent evaluations (``Element.force_and_tangent``)."""
-    seen = {"n": 0}
-    for cls in {c for c in _subclasses(Element)}:
+    """Counts the element tangent evaluations: ``Element.force_and_tangent`` and the one-pass
+    ``motion_terms(..., tangent=True)`` (the DKT's time step; its NumPy path evaluates the tangent
+    without ``force_and_tangent``), an evaluation inside another not counted again."""
+    seen = {"n": 0, "depth": 0}
+
+    def counting(orig, wants_tangent):
+        def counted(self, *args, **kw):
+            outer = seen["depth"] == 0 and wants_tangent(*args, **kw)
+            seen["n"] += int(outer)
+            seen["depth"] += 1
+            try:
+                return orig(self, *args, **kw)
+            finally:
+                seen["depth"] -= 1
+
+        return counted
+
+    for cls in {b for c in _subclasses(Element) for b in c.__mro__}:  # the mixins that define them too
         if "force_and_tangent" in cls.__dict__:
-            orig = cls.__dict__["force_and_tangent"]
+            monkeypatch.setattr(cls, "force_and_tangent", counting(cls.__dict__["force_and_tangent"], lambda *a, **k: True))
+        if "motion_terms" in cls.__dict__:
+            def wants(q, v, a, g=None, tangent=False, split=True):
+                return bool(tangent)
 
-            def counted(self, q, _orig=orig):
-                seen["n"] += 1
-                return _orig(self, q)
-
-            monkeypatch.setattr(cls, "force_and_tangent", counted)
+            monkeypatch.setattr(cls, "motion_terms", counting(cls.__dict__["motion_terms"], wants))
     return seen
 
 
