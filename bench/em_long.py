@@ -79,17 +79,20 @@ def run(path: str, name: str, period: float, point=(0.0, 0.0)) -> dict:
     doc, cols, cpu = _run(path, name, round(PERIODS * period, 2))
     e = doc["energy"]
     L = axial_momentum(cols, point)
-    return {"example": path, "t_end": round(PERIODS * period, 2), "periods": periods(name, cols), "steps": len(cols["t"]) - 1,
+    # relative to the largest angular momentum of the run: the pendulum's L_z about its pin is 0
+    scale = float(np.sqrt(cols["Lx"] ** 2 + cols["Ly"] ** 2 + cols["Lz"] ** 2).max())
+    return {"example": path, "t_end": round(PERIODS * period, 2), "periods": periods(name, cols), "steps": doc["n_steps"],
             "created_max": e["created_max"], "energy_scale": e["scale"],
-            "Lz_drift": float(np.abs(L - L[0]).max() / max(np.abs(L).max(), 1e-300)), "cpu_seconds": round(cpu, 1)}
+            "Lz_drift": float(np.abs(L - L[0]).max() / max(scale, 1e-300)), "cpu_seconds": round(cpu, 1)}
 
 
 def table(data: dict) -> str:
     out = ["| example | t_end | steps | periods run | energy created at most (of its scale) | "
-           "largest drift of L_z (relative) | CPU s |", "|---|---:|---:|---:|---:|---:|---:|"]
+           "largest drift of L_z (of the largest norm of L) | CPU s |", "|---|---:|---:|---:|---:|---:|---:|"]
     for r in data["runs"]:
+        L = "not recorded" if r["Lz_drift"] is None else f"{r['Lz_drift']:.2g}"
         out.append(f"| `{r['example']}` | {r['t_end']:.4g} s | {r['steps']} | {r['periods']:.1f} | "
-                   f"{r['created_max']:.2g} | {r['Lz_drift']:.2g} | {r['cpu_seconds']:g} |")
+                   f"{r['created_max']:.2g} | {L} | {r['cpu_seconds']:g} |")
     return "\n".join(out)
 
 

@@ -114,6 +114,19 @@ def test_the_long_runs_in_the_docs_are_the_benchmark():
     assert done == {(r["example"], r["rho_inf"]) for r in data["runs"]} - open_cases
 
 
+def test_the_energy_momentum_long_runs_in_the_docs_are_the_benchmark():
+    """docs/dynamics.md#long-runs-by-the-energy-momentum-scheme (bench/em_long.py): the pendulum and
+    the free hub for 100 periods (issue 21), each balance bounded far below energy_tol (0.1)."""
+    el = _bench("em_long")
+    data = json.loads((ROOT / "bench" / "em_long.json").read_text())
+    assert _block("dynamics.md", "em-long") == el.table(data)
+    assert [r["example"] for r in data["runs"]] == [c[0] for c in el.CASES]
+    for r in data["runs"]:
+        assert r["periods"] >= 99.5 and r["created_max"] < 1e-3, r
+        # the pendulum's 100-period run predates the script's L_z scale (its record says so)
+        assert (r["Lz_drift"] is None and "not recorded" in r["note"]) or r["Lz_drift"] < 1e-4, r
+
+
 @pytest.mark.slow
 def test_the_undamped_pendulum_runs_to_four_times_its_t_end():
     """The long run that failed at the earlier energy_step_tol = 0.1 (bench/long_runs.json), re-run."""
