@@ -19,7 +19,7 @@ from flexplate.cli import main
 from flexplate.errors import InputError
 from flexplate.examples.flying import _thrown
 from flexplate.material import Material, Section
-from flexplate.mesh import rectangle_quads, rectangle_triangles
+from flexplate.mesh import rectangle_triangles
 from flexplate.model import Model
 from flexplate.system import PlateSystem
 
@@ -87,7 +87,7 @@ def test_any_iterate_changes_energy_and_momentum_by_its_residual(gravity):
     sysm, q0, v0, q1 = _random_step(3, gravity=gravity)
     h = 0.01
     start = ec_step.StepEnds(sysm, q0, v0)
-    it = ec_step._Iterate(sysm, sysm.reduction, lambda *a: None, start, 0.0, h, q1, False)
+    it = ec_step._Iterate(sysm, sysm.reduction, lambda *a: None, start, 0.0, h, q1, None, False)
     v1 = it.v1
     dE = _energy(sysm, q1, v1) - _energy(sysm, q0, v0)
     assert abs(dE) > 1e-3  # an iterate far from the root: the identity is not trivially zero
@@ -180,14 +180,6 @@ def test_the_settings_and_the_refusals_are_one_line():
                                          r"energy-momentum scheme\); allowed: .*ancf-tp.*, or scheme = "
                                          r"'energy-conserving' \(every element[^\n]*$"):
         integrate(m, DynamicSettings(dt=0.01, t_end=0.02, scheme="energy-momentum"))
-    from flexplate.multibody import Multibody, PlateNode, Spherical
-    from flexplate.multibody.joints import Ground
-
-    mq = Model(rectangle_quads(2), "ancf-tp", Section(Material(1.0e5, 0.3, 1.0), 0.02), "FFFF", "full")
-    mb = Multibody(mq, joints=[Spherical(PlateNode(0), Ground((0.0, 0.0, 0.0)))])
-    with pytest.raises(InputError, match=r"^scheme = 'energy-conserving' runs a plate without joints or rigid "
-                                         r"bodies[^\n]*$"):
-        integrate(mb, DynamicSettings(dt=0.01, t_end=0.02, scheme="energy-conserving"))
 
 
 def _model_file(tmp_path, name, edits, t_end=None):
@@ -223,10 +215,6 @@ def test_the_model_file_key(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "'energy-momentum' is not allowed for element 'dkt-batoz'" in err
     assert "'energy-conserving'" in err
-    joints = _model_file(tmp_path, "multibody/free_hub.toml", {r"^rho_inf\s*=.*$": 'scheme = "energy-conserving"'})
-    assert main(["run", str(joints), "--out", str(tmp_path / "o3")]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "'energy-conserving' is not allowed with rigid bodies and joints" in err
 
 
 def test_the_flying_dkt_block_in_the_docs_is_the_benchmark():

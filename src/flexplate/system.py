@@ -312,6 +312,15 @@ class PlateSystem:
         ``Mv = M(q) v`` when given)."""
         return momenta(self.model, q, v, M, Mv)
 
+    def translations(self, q) -> np.ndarray:
+        """(n, 3): the coordinates' rates in the rigid translations along x, y and z at ``q``."""
+        return np.array([rigid_velocity(self.model, q, np.zeros(3), e) for e in np.eye(3)]).T
+
+    def body_weights(self, lt: float) -> np.ndarray:
+        """The generalized force of the rigid bodies' weight at load factor ``lt`` (their
+        coordinates follow the plate's): a plate alone has none."""
+        return np.zeros(0)
+
     # rotations
     def rebase(self, q, v, a, abar):
         """The state re-based to the element's current frames (rotation coordinates zeroed, their rates carried over); unchanged for elements without rotations."""

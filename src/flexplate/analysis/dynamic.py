@@ -132,8 +132,9 @@ class DynamicSettings:
         numerical dissipation, so the modes a step does not resolve keep their energy (bounded).
         ``"energy-conserving"``: a midpoint rule for every element, the DKT's configuration-dependent
         mass included (``analysis.ec_step``): it keeps the energy and the linear momentum of a free
-        motion to the Newton tolerance, the angular momentum to O(dt^2); plates without joints or
-        rigid bodies (supports and pins allowed).
+        motion to the Newton tolerance, the angular momentum to O(dt^2); with rigid bodies and
+        joints too, whose reactions do no work over a step (a discrete gradient of the
+        constraints).
     eliminate_joints : bool
         Generalized-alpha with a ``Multibody``: the joints between plate nodes and driven bodies
         (welds, and spherical joints to a body point) are eliminated, their plate coordinates
@@ -449,7 +450,7 @@ def _grid_step(sysm, red, prescribe, mon, settings: DynamicSettings, coef, jac, 
             # no velocity projection (it would take energy out)
             out = em_step(sysm, red, prescribe, q, v, a, t, h, settings)
         elif settings.scheme == "energy-conserving":
-            out = ec_step(sysm, red, prescribe, q, v, a, t, h, settings)
+            out = ec_step(sysm, red, prescribe, q, v, a, t, h, settings, mu)
         else:
             out = _generalized_alpha_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings, jac)
         why = (sysm.last_failure or "Newton did not converge") if out is None else mon.try_accept(out, t + h, h)

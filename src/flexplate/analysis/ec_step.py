@@ -35,9 +35,19 @@ are unstrained.
 Newton's matrix ``2 M1 / h^2 + K_t(q1) / 2 + C_t(q1, v1) / h - lam K_ext / 2 + C0 / h + c Mbar +
 w grad c^T`` (``C_t`` the convective tangent, ``c w`` the correction; the rank-one term by
 Sherman and Morrison; the mass's derivative left out) is factorized at the step's first iterate
-and kept while the residual contracts; the residual is the exact equation. Joints and
-rigid bodies are refused (the DKT's triad rows are not quadratic in the step's coordinates:
-their forces would work).
+and kept while the residual contracts; the residual is the exact equation.
+
+Rigid bodies and joints. A body's coordinates (its centre and axes, ``Multibody``) have a
+constant mass and no convective force: its rows are those of the midpoint rule. The joints add
+``Gt^T mu`` to the residual and ``Phi(q1) = 0`` to the step, with ``Gt`` a discrete gradient of
+the constraints, ``Gt dq = Phi(q1) - Phi(q0)``: for the rows quadratic in the coordinates (the
+bodies' axes, the point joints) ``G(q_mid)``; for the rows of a DKT node's triad (fixed joints,
+hinges: nonlinear in its rotation vector) ``G(q_mid)`` corrected along ``dq`` on the row's own
+coordinates (Gonzalez's construction, row by row). So the reactions do no work over a step
+(``mu . Gt dq = 0``), whatever their size, and the energy is kept to the Newton tolerance with
+joints too. The triad rows' coordinates are rotations and axes, not positions: the correction
+leaves the linear momentum of a free system. Newton's matrix adds ``H(mu) / 2`` (the quadratic
+rows' Hessian at ``q_mid``) and the saddle point ``[[A, Gt^T], [Gt, 0]]``.
 """
 
 from __future__ import annotations
@@ -45,11 +55,12 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..elements.base import RigidKinematics, require
-from ..errors import InputError
+from ..errors import DynamicsError
 from ..loads import Gravity, evaluate_loads
-from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize, factorize_lu
+from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize, factorize_kkt, factorize_lu
 from .alpha_step import _FLOOR, _non_finite_report, _stagnated
 
 #: the largest residual ratio of two iterations that keeps the factorized matrix (an iteration
@@ -68,31 +79,52 @@ if TYPE_CHECKING:
 
 
 def check_system(sysm) -> None:
-    """Refuse in one line what the scheme does not run: joints and rigid bodies."""
-    if sysm.n != sysm.model.kernel.n_dofs or sysm.constraints(sysm.q0, 0.0) is not None:
-        raise InputError("scheme = 'energy-conserving' runs a plate without joints or rigid bodies (its supports "
-                         "and pins allowed); allowed for joints: scheme = 'energy-momentum' (ancf-tp) or "
-                         "'generalized-alpha'")
+    """Refuse in one line what the scheme does not run: an element without rigid motions."""
     require(sysm.el, RigidKinematics, "the energy-conserving scheme")
 
 
-def translations(model, q) -> np.ndarray:
+def translations(sysm, q) -> np.ndarray:
     """An orthonormal basis (n, 3) of the rigid translations of ``q`` (Euclidean)."""
-    el = require(model.kernel, RigidKinematics, "the energy-conserving scheme")
-    U = np.array([el.rigid_rates(q, np.zeros(3), e) for e in np.eye(3)]).T
-    return np.linalg.qr(U)[0]
+    return np.linalg.qr(sysm.translations(q))[0]
+
+
+def _on_system(sysm, x):
+    """A plate's vector or matrix (None: None) on the system's coordinates, the bodies' rows zero."""
+    nb = sysm.n - sysm.model.kernel.n_dofs
+    if x is None or nb == 0:
+        return x
+    if np.ndim(x) == 1:
+        return np.concatenate([x, np.zeros(nb)])
+    from ..multibody.system import block_diag
+
+    return block_diag(x, None, nb)
+
+
+def _motion_forces(sysm, q, v, want_tangent):
+    """The plate's ``f_int + h`` and its tangents on the system's coordinates: a body's rows have
+    neither (constant mass; its weight is in the potential)."""
+    n = sysm.model.kernel.n_dofs
+    return tuple(_on_system(sysm, x) for x in sysm.model.motion_forces(q[:n], v[:n], want_tangent))
+
+
+def _damping(sysm):
+    """The Rayleigh damping matrix on the system's coordinates, or None."""
+    return _on_system(sysm, sysm.C0)
 
 
 class StepEnds:
     """What the step needs of its start ``q0, v0`` (fixed during the step): the mass, the
-    energies, the forces ``f_int + h - lam_g f_g`` (gravity at unit factor: ``gravity``)."""
+    energies, the forces ``f_int + h - lam_g f_g`` (gravity at unit factor: ``gravity``), the
+    constraints' values."""
 
-    def __init__(self, sysm, q0, v0):
+    def __init__(self, sysm, q0, v0, t=0.0):
         self.q, self.v = q0, v0
         self.M = sysm.mass(q0)
         self.V = (sysm.strain_energy(q0), sysm.gravity_potential(q0))
-        self.f = sysm.model.motion_forces(q0, v0, False)[0]
+        self.f = _motion_forces(sysm, q0, v0, False)[0]
         self.fg = _gravity(sysm, q0)[0]
+        con = sysm.constraints(q0, t)
+        self.Phi = None if con is None else con[0]
 
 
 def _direction(Mbar, dq, U):
@@ -108,15 +140,50 @@ def _direction(Mbar, dq, U):
 
 
 def _gravity(sysm, q):
-    """The generalized force of gravity at ``q`` and its derivative (None: constant)."""
+    """The generalized force of gravity at ``q`` on plate and bodies, and its derivative (None:
+    constant)."""
     if sysm.gravity is None:
         return np.zeros_like(q), None
-    return evaluate_loads(sysm.model, [Gravity(sysm.gravity)], q)
+    n = sysm.model.kernel.n_dofs
+    f, K = evaluate_loads(sysm.model, [Gravity(sysm.gravity)], q[:n])
+    return np.concatenate([f, -sysm.body_weights(1.0)]), _on_system(sysm, K)
 
 
-def _convective(model, q, v):
+def _loads(sysm, q):
+    """The plate's other loads at ``q`` (unit factor) on the system's coordinates, and their derivative."""
+    if not sysm.loads:
+        return np.zeros_like(q), None
+    n = sysm.model.kernel.n_dofs
+    f, K = evaluate_loads(sysm.model, sysm.loads, q[:n])
+    return _on_system(sysm, f), _on_system(sysm, K)
+
+
+def _convective(sysm, q, v):
     """The convective force ``h(q, v)`` alone (``motion_forces`` less the internal force)."""
-    return model.motion_forces(q, v, False)[0] - model.internal_force(q)
+    n = sysm.model.kernel.n_dofs
+    return _on_system(sysm, sysm.model.motion_forces(q[:n], v[:n], False)[0] - sysm.model.internal_force(q[:n]))
+
+
+def discrete_constraint_gradient(sysm, start: StepEnds, q1, con1, t: float, h: float):
+    """``(Gt, H)``: a discrete gradient of the constraints on the step from ``start`` to ``q1``
+    (``Gt (q1 - q0) = Phi(q1) - Phi(q0)``, ``con1 = constraints(q1)``) and the Hessian (a function
+    of the multipliers) of its quadratic rows at ``q_mid`` (the module's joints paragraph)."""
+    q0 = start.q
+    dq = q1 - q0
+    _, G, H, *_ = sysm.constraints(0.5 * (q0 + q1), t + 0.5 * h)
+    m_q = sysm.quadratic_rows()
+    if G.shape[0] == m_q:
+        return G, H
+    G = G.tocsr()
+    Gt = G[m_q:]
+    num = con1[0][m_q:] - start.Phi[m_q:] - Gt @ dq
+    # the row's own coordinates in the step: Gt's pattern, valued dq
+    P = sp.csr_matrix((dq[Gt.indices], Gt.indices, Gt.indptr), shape=Gt.shape)
+    den = np.asarray(P.multiply(P).sum(axis=1)).ravel()
+    # a row whose coordinates do not move leaves num = O(|dq|^3): below round-off of q, left out
+    keep = den > (1e-9 * max(1.0, float(np.abs(q1).max()))) ** 2
+    coef = np.where(keep, num / np.where(keep, den, 1.0), 0.0)
+    return sp.vstack([G[:m_q], Gt + sp.diags(coef) @ P]).tocsr(), H
 
 
 def discrete_convective(sysm, start: StepEnds, q1, h: float):
@@ -124,13 +191,13 @@ def discrete_convective(sysm, start: StepEnds, q1, h: float):
     - v0``): the discrete convective term, its trapezoidal part and ``D`` (the module's formulas),
     with ``dq . g = D``. For the tests and the docs: the step adds it to the potential's
     correction (the same direction)."""
-    model, q0, v0 = sysm.model, start.q, start.v
+    q0, v0 = start.q, start.v
     v1 = 2.0 * (q1 - q0) / h - v0
     qm, vbar, dq = 0.5 * (q0 + q1), 0.5 * (v0 + v1), q1 - q0
     M1 = sysm.mass(q1)
     dM = M1 - start.M
-    h_conv = 0.5 * (_convective(model, q0, v0) + _convective(model, q1, v1))
-    U = translations(model, qm)
+    h_conv = 0.5 * (_convective(sysm, q0, v0) + _convective(sysm, q1, v1))
+    U = translations(sysm, qm)
     g0 = h_conv + U @ (U.T @ (dM @ vbar / h - h_conv))
     D = 0.25 * (v1 @ (dM @ v1) + v0 @ (dM @ v0))
     Mbar = 0.5 * (start.M + M1)
@@ -141,33 +208,48 @@ def discrete_convective(sysm, start: StepEnds, q1, h: float):
 
 
 class _Iterate:
-    """The step's equations at one iterate ``q1``: the residual on all and on the free
-    coordinates, its norm; with ``want_tangent`` the parts of Newton's matrix."""
+    """The step's equations at one iterate ``(q1, mu)``: the residual on all and on the free
+    coordinates, its norm, the constraints' norm ``nc``; with ``want_tangent`` the parts of
+    Newton's matrix."""
 
-    def __init__(self, sysm, red, prescribe, start: StepEnds, t, h, q1, want_tangent, corrected=True):
+    r_full: np.ndarray
+
+    def __init__(self, sysm, red, prescribe, start: StepEnds, t, h, q1, mu, want_tangent, corrected=True):
         t1, tm = t + h, t + 0.5 * h
-        self.t1, self.corrected = t1, corrected
+        self.t1, self.corrected, self.mu = t1, corrected, mu
         q0, v0 = start.q, start.v
         v1 = 2.0 * (q1 - q0) / h - v0
         prescribe(t1, q1, v1, np.empty_like(v1))
         self.q1, self.v1, self.a1 = q1, v1, (v1 - v0) / h
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             self._evaluate(sysm, start, tm, h, want_tangent)
+            self.con = None
+            self.nc = 0.0
+            if mu is not None:
+                con1 = sysm.constraints(q1, t1)
+                Gt, H = discrete_constraint_gradient(sysm, start, q1, con1, t, h)
+                self.r_full = self.r_full + Gt.T @ mu
+                self.con = (con1[0], Gt, H, con1[1])
+                self.nc = float(np.linalg.norm(con1[0]) / max(1.0, np.abs(q1).max()))
             self.r = red.vector(self.r_full)
             self.nr = float(np.linalg.norm(self.r))
 
+    def error(self, scale: float) -> float:
+        """The iterate's residual relative to ``scale``, and its constraints'."""
+        return self.nr / scale + self.nc
+
     def _evaluate(self, sysm, start, tm, h, want_tangent):
-        model, q0, v0, q1, v1 = sysm.model, start.q, start.v, self.q1, self.v1
+        q0, v0, q1, v1 = start.q, start.v, self.q1, self.v1
         qm, vbar, dq = 0.5 * (q0 + q1), 0.5 * (v0 + v1), q1 - q0
         self.dq = dq
         self.M1 = sysm.mass(q1)
         Mbar, dM = 0.5 * (start.M + self.M1), self.M1 - start.M
         lt = sysm.lam_t(tm)
         # f_int + h at the step's end (the tangent and the convective tangent for Newton's matrix)
-        f1, K, Ct = model.motion_forces(q1, v1, want_tangent)
+        f1, K, Ct = _motion_forces(sysm, q1, v1, want_tangent)
         fg1, Kg = _gravity(sysm, q1)
         f = 0.5 * (start.f + f1)
-        U = translations(model, qm)
+        U = translations(sysm, qm)
         # the translations' rows of f: those of h, replaced by dM vbar / h (f_int has none)
         f = f + U @ (U.T @ (dM @ vbar / h - f))
         F = f - (0.5 * lt) * (start.fg + fg1)
@@ -180,10 +262,11 @@ class _Iterate:
         if self.corrected and den > _PURE * float(dq @ (Mbar @ dq)):  # else a pure translation
             c = (D + dV - float(F @ dq)) / den
             F = F + c * w
-        fe, Ke = evaluate_loads(model, sysm.loads, qm) if sysm.loads else (np.zeros_like(qm), None)
+        fe, Ke = _loads(sysm, qm)
         r_full = Mbar @ self.a1 + F - lt * fe
-        if sysm.C0 is not None:
-            r_full = r_full + sysm.C0 @ vbar
+        C0 = _damping(sysm)
+        if C0 is not None:
+            r_full = r_full + C0 @ vbar
         self.r_full, self.f = r_full, F - lt * fe
         self.Mbar = Mbar
         self.parts = None
@@ -206,57 +289,87 @@ class _Iterate:
         return w, (grad - 2.0 * c * w) / den, c
 
 
-def _ec_matrix(red, it_, h, C0, s: DynamicSettings):
-    """The factorized Newton matrix on the free coordinates: ``solve(r) -> [dq, ...]`` (with and
-    without the correction's rank-one term)."""
+def _ec_matrix(sysm, red, it_, h, s: DynamicSettings):
+    """The factorized Newton matrix on the free coordinates: ``solve(r, Phi) -> [(dq, dmu),
+    ...]`` (with and without the correction's rank-one term; ``dmu`` None without joints)."""
     S, Ct, rank_one = it_.parts
     A = (2.0 / h**2) * it_.M1 + S
     if rank_one is not None:  # the correction's c dw/dq1 = c P Mbar P: to first order c Mbar
         A = A + rank_one[2] * it_.Mbar
+    C0 = _damping(sysm)
     if C0 is not None:
         A = A + C0 / h
-    if Ct is None:
-        lu = factorize(red.matrix(A), s.solver, NEWTON_SYMMETRIZE_RTOL)
-    else:  # the gyroscopic part is not symmetric
-        lu = factorize_lu(red.matrix(A + Ct / h))
+    if Ct is not None:  # the gyroscopic part is not symmetric
+        A = A + Ct / h
+    if it_.con is not None:
+        A = A + 0.5 * it_.con[2](it_.mu)
+        try:
+            kkt = factorize_kkt(red.matrix(A).tocsc(), red.columns(it_.con[1]), red.columns(it_.con[3]))
+        except RuntimeError:
+            raise DynamicsError("the constraint equations are singular: redundant or conflicting joints") from None
+        m = it_.con[1].shape[0]
+
+        def lu(r, Phi=None):
+            x, y = kkt(r, np.zeros(m) if Phi is None else Phi)
+            return np.concatenate([x, y])
+    else:
+        m = 0
+        plain = factorize(red.matrix(A), s.solver, NEWTON_SYMMETRIZE_RTOL) if Ct is None \
+            else factorize_lu(red.matrix(A))
+
+        def lu(r, Phi=None):
+            return plain(r)
+
+    nf = red.n_free
+
+    def split(x):
+        return -x[:nf], (None if m == 0 else -x[nf:])
+
     if rank_one is None:
-        return lambda r: [-lu(r)]
-    # (A + u z^T)^-1 by Sherman and Morrison
+        return lambda r, Phi: [split(lu(r, Phi))]
+    # (A + u z^T)^-1 by Sherman and Morrison, on the saddle point's first block
     u, z = red.vector(rank_one[0]), red.vector(rank_one[1])
     Au = lu(u)
-    den = 1.0 + float(z @ Au)
+    den = 1.0 + float(z @ Au[:nf])
     if not abs(den) > 1e-12:
-        return lambda r: [-lu(r)]
+        return lambda r, Phi: [split(lu(r, Phi))]
 
-    def solve(r):
-        x = lu(r)
-        return [-(x - Au * (float(z @ x) / den)), -x]
+    def solve(r, Phi):
+        x = lu(r, Phi)
+        return [split(x - Au * (float(z @ x[:nf]) / den)), split(x)]
 
     return solve
 
 
-def _advance(new, it_, dqs, scale, last):
-    """The next iterate: the first correction of ``dqs`` (with the rank-one term, then without)
-    that lowers the residual; else the last, halved (up to six times) until the residual grows
-    at most tenfold. Far from the root the correction's linearization can throw Newton away (the
-    flying DKT plate: 1.8 -> 46 in one iteration), near it the rank-one term is what contracts."""
-    for d in dqs:
-        nxt = new(it_.q1 + d)
-        if np.isfinite(nxt.nr) and nxt.nr / scale < last:
+def _advance(new, it_, steps, scale, last):
+    """The next iterate: the first correction of ``steps`` (with the rank-one term, then
+    without) that lowers the error; else the last, halved (up to six times) until the error
+    grows at most tenfold. Far from the root the correction's linearization can throw Newton
+    away (the flying DKT plate: 1.8 -> 46 in one iteration), near it the rank-one term is what
+    contracts. ``new(q1, mu)`` builds an iterate."""
+    def at(d, dmu, f=1.0):
+        return new(it_.q1 + f * d, None if dmu is None else it_.mu + dmu)
+
+    for d, dmu in steps:
+        nxt = at(d, dmu)
+        if np.isfinite(nxt.error(scale)) and nxt.error(scale) < last:
             return nxt
     step = 1.0
     for _ in range(6):
-        if np.isfinite(nxt.nr) and nxt.nr / scale <= 10.0 * last:
+        if np.isfinite(nxt.error(scale)) and nxt.error(scale) <= 10.0 * last:
             break
         step *= 0.5
-        nxt = new(it_.q1 + step * dqs[-1])
+        nxt = at(steps[-1][0], steps[-1][1], step)
     return nxt
 
 
-def ec_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
+def ec_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings, mu0=None):
     """One step from ``(q, v)`` at ``t`` to ``t + h`` (``a``: the last step's mean acceleration,
-    for the first guess): ``(q1, v1, a1, a1, iterations, M(q1), support work, None, None)`` as
-    ``em_step`` returns, or None when Newton does not converge (the step is cut).
+    and ``mu0``, the last step's multipliers, for the first guess): ``(q1, v1, a1, a1, iterations,
+    M(q1), support work, constraints at q1, multipliers)`` as ``em_step`` returns, or None when
+    Newton does not converge (the step is cut). From ``mu = 0`` a step must find the joints'
+    whole reactions (a hub's weight): its first residual was 0.7 of the scale, and on the hub of
+    bench/ec_joints.py at dt = 0.01 s 70 of 353 attempts failed, against 45 of 290 from ``mu0``.
 
     Newton runs twice: first without the energy correction (the trapezoidal forces: a smooth
     equation) to ``_STAGE_TOL``, then from there with it, whose ``c`` (a quotient of energy
@@ -265,53 +378,58 @@ def ec_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
     at dt = 0.01 s; with the mass metric (:func:`_direction`) one stage runs it too, without a
     cut and 13 % faster, and the safeguard costs that.
     """
-    start = StepEnds(sysm, q, v)
+    start = StepEnds(sysm, q, v, t)
+    mu = None
+    if start.Phi is not None:
+        ok = mu0 is not None and np.shape(mu0) == start.Phi.shape and np.all(np.isfinite(mu0))
+        mu = np.array(mu0, float) if ok else np.zeros(start.Phi.size)
     q1 = q + h * v + 0.5 * h * h * a
-    it_ = _Iterate(sysm, red, prescribe, start, t, h, q1, True, False)
+    it_ = _Iterate(sysm, red, prescribe, start, t, h, q1, mu, True, False)
     scale = max(np.linalg.norm(red.vector(start.M @ it_.a1)), np.linalg.norm(red.vector(it_.f)),
                 np.linalg.norm(red.vector(start.M @ it_.v1)) / h, 1e-300)
     total = 0
     for corrected, tol in ((False, max(s.tol, _STAGE_TOL)), (True, s.tol)):
-        def make(q1, tangent, corrected=corrected):
-            return _Iterate(sysm, red, prescribe, start, t, h, q1, tangent, corrected)
+        def make(q1, mu, tangent, corrected=corrected):
+            return _Iterate(sysm, red, prescribe, start, t, h, q1, mu, tangent, corrected)
 
-        got = _newton(sysm, red, make, it_ if not corrected else make(it_.q1, True), scale, tol, h, s)
+        got = _newton(sysm, red, make, it_ if not corrected else make(it_.q1, it_.mu, True), scale, tol, h, s)
         if got is None:
             return None
         it_, n = got
         total += n
+    con = None if it_.con is None else sysm.constraints(it_.q1, it_.t1)
     return (it_.q1.copy(), it_.v1.copy(), it_.a1.copy(), it_.a1.copy(), total, it_.M1,
-            red.support_power(it_.r_full, 0.5 * h * (v + it_.v1)), None, None)
+            red.support_power(it_.r_full, 0.5 * h * (v + it_.v1)), con, None if it_.mu is None else it_.mu.copy())
 
 
 def _newton(sysm, red, make, it_, scale, tol, h, s: DynamicSettings):
-    """Newton from the iterate ``it_`` (``make(q1, tangent)`` builds one) to the tolerance ``tol``
-    of ``scale``: ``(iterate, iterations)`` or None. The matrix is kept while the residual
-    contracts by ``_KEEP``; a correction goes through :func:`_advance`."""
+    """Newton from the iterate ``it_`` (``make(q1, mu, tangent)`` builds one) to the tolerance
+    ``tol`` of ``scale``: ``(iterate, iterations)`` or None. The matrix is kept while the
+    residual contracts by ``_KEEP``; a correction goes through :func:`_advance`."""
     hist: list[float] = []
     solve = None
     last_fresh = False
     for it in range(1, s.max_iter + 1):
-        if not np.isfinite(it_.nr):
+        if not np.isfinite(it_.error(scale)):
             sysm.last_failure = _non_finite_report(sysm, it_.q1, it_.t1)
             return None
-        hist.append(it_.nr / scale)
-        done = it_.nr <= tol * scale or (last_fresh and _stagnated(hist))
+        hist.append(it_.error(scale))
+        done = (it_.nr <= tol * scale and it_.nc <= tol) or (last_fresh and _stagnated(hist))
         fresh = solve is None or (len(hist) >= 2 and hist[-1] > _KEEP * hist[-2])
         if not done and fresh:
             if it_.parts is None:
-                it_ = make(it_.q1, True)
+                it_ = make(it_.q1, it_.mu, True)
             try:
-                solve = _ec_matrix(red, it_, h, sysm.C0, s)
-            except RuntimeError:
+                solve = _ec_matrix(sysm, red, it_, h, s)
+            except (RuntimeError, DynamicsError):
                 return None
         if not done and solve is not None:
-            dqs = [red.expand(d) for d in solve(it_.r)]
-            if not all(np.all(np.isfinite(d)) for d in dqs):
+            steps = [(red.expand(d), dmu) for d, dmu in solve(it_.r, None if it_.con is None else it_.con[0])]
+            if not all(np.all(np.isfinite(d)) for d, _ in steps):
                 return None
-            done = fresh and hist[-1] <= 1e-4 and np.abs(dqs[0]).max() <= _FLOOR * np.abs(it_.q1).max()
+            done = fresh and hist[-1] <= 1e-4 and np.abs(steps[0][0]).max() <= _FLOOR * np.abs(it_.q1).max()
         if done:
             return it_, it
         last_fresh = fresh
-        it_ = _advance(lambda q1: make(q1, False), it_, dqs, scale, hist[-1])
+        it_ = _advance(lambda q1, mu: make(q1, mu, False), it_, steps, scale, hist[-1])
     return None

@@ -101,7 +101,7 @@ class _Hessian:
         return sp.csr_matrix((self.vals * q[self.cols], (self.owner, self.rows)), shape=(self.m, self.n))
 
 
-def _block_diag(A, B, n_b: int) -> sp.csr_matrix:
+def block_diag(A, B, n_b: int) -> sp.csr_matrix:
     """``diag(A, B)`` of a square sparse ``A`` and ``B`` (None: a zero block of size ``n_b``), CSR,
     by joining the index arrays (``sp.block_diag`` goes through COO: 1 ms for a 3000-coordinate
     plate, a tenth of a time step's iteration)."""
@@ -219,7 +219,7 @@ class Multibody(PlateSystem):
             return Mp
         if self._M_full is not None and self._M_full[0] is Mp:
             return self._M_full[1]  # a constant plate mass (ANCF): joined once
-        M = _block_diag(Mp, self._Mb, self._Mb.shape[0])
+        M = block_diag(Mp, self._Mb, self._Mb.shape[0])
         self._M_full = (Mp, M)
         return M
 
@@ -227,7 +227,7 @@ class Multibody(PlateSystem):
         qp, vp = q[: self.n_plate], v[: self.n_plate]
         f, K, Ct = super().forces(qp, vp, t, want_tangent, load_factor)
         nb = 12 * len(self.bodies)
-        fb = self._body_weights(self.lam_t(t) if load_factor is None else float(load_factor))
+        fb = self.body_weights(self.lam_t(t) if load_factor is None else float(load_factor))
         Kb = None
         if self.spin is not None and self.bodies:
             # centrifugal load on the bodies: V = 1/2 Omega^2 q^T (Mb (x) P) q on (x, d1, d2, d3)
@@ -237,10 +237,10 @@ class Multibody(PlateSystem):
             fb = fb + Kb @ q[self.n_plate:]
         f = np.concatenate([f, fb])
         if K is not None:
-            K = _block_diag(K, Kb, nb)
-        return f, K, None if Ct is None else _block_diag(Ct, None, nb)
+            K = block_diag(K, Kb, nb)
+        return f, K, None if Ct is None else block_diag(Ct, None, nb)
 
-    def _body_weights(self, lt: float) -> np.ndarray:
+    def body_weights(self, lt: float) -> np.ndarray:
         """The generalized force of the bodies' weight (on their positions) at load factor ``lt``,
         the plate's."""
         fb = np.zeros(12 * len(self.bodies))
@@ -254,7 +254,7 @@ class Multibody(PlateSystem):
         n = self.n_plate
         f, S = super().mean_forces(q0[:n], q1[:n], v0[:n], v1[:n], t, want_tangent)
         nb = 12 * len(self.bodies)
-        fb = self._body_weights(self.lam_t(t))
+        fb = self.body_weights(self.lam_t(t))
         if S is not None:
             S = sp.block_diag([S, sp.csr_matrix((nb, nb))], format="csr")
         return np.concatenate([f, fb]), S
@@ -301,12 +301,12 @@ class Multibody(PlateSystem):
             return self._assembled_motion_terms(q, v, a, t, want_tangent, split)
         n, nb = self.n_plate, 12 * len(self.bodies)
         mp = super().motion_terms(q[:n], v[:n], a[:n], t, want_tangent, split)
-        fb = self._body_weights(self.lam_t(t))
+        fb = self.body_weights(self.lam_t(t))
         Mab = self._Mb @ a[n:]
         join = lambda x, y: None if x is None else np.concatenate([x, y])  # noqa: E731
-        M = None if mp.M is None else _block_diag(mp.M, self._Mb, nb)
-        K = None if mp.K is None else _block_diag(mp.K, None, nb)
-        Ct = None if mp.Ct is None else _block_diag(mp.Ct, None, nb)
+        M = None if mp.M is None else block_diag(mp.M, self._Mb, nb)
+        K = None if mp.K is None else block_diag(mp.K, None, nb)
+        Ct = None if mp.Ct is None else block_diag(mp.Ct, None, nb)
         vb = np.array(v[n:], dtype=float)
         return Motion(np.concatenate([mp.r, Mab + fb]), join(mp.f, fb), join(mp.Ma, Mab), None, M, K, Ct,
                       lambda: np.concatenate([mp.Mv, self._Mb @ vb]))
@@ -330,6 +330,19 @@ class Multibody(PlateSystem):
             p = p + b.mass * vx
             L = L + b.mass * np.cross(x, vx) + sum(T[i] * np.cross(d[i], vd[i]) for i in range(3))
         return p, L
+
+    def translations(self, q) -> np.ndarray:
+        """(n, 3): the rigid translations' rates, the plate's then the bodies' (their centres)."""
+        U = np.zeros((self.n, 3))
+        U[: self.n_plate] = super().translations(q[: self.n_plate])
+        for k in range(len(self.bodies)):
+            U[self.body_slice(k)][:3] = np.eye(3)
+        return U
+
+    def quadratic_rows(self) -> int:
+        """The first rows of ``constraints``, quadratic in the coordinates (the bodies' axes and the
+        point joints: ``G(q_mid) (q1 - q0) = Phi(q1) - Phi(q0)``); the DKT's triad rows follow."""
+        return self._Q.m
 
     def rebase(self, q, v, a, abar):
         """The state with the plate's rotations absorbed into its frames (``PlateSystem.rebase``); the bodies unchanged."""

@@ -345,13 +345,14 @@ def factorize_lu(A):
     return spla.splu(sp.csc_matrix(A)).solve
 
 
-def factorize_kkt(S, G):
-    """Factorize the saddle-point matrix ``[[S, G^T], [G, 0]]`` (``S`` (n, n), ``G`` (m, n)
-    sparse); return ``solve(rhs_dyn, rhs_con) -> (x, y)`` with ``S x + G^T y = rhs_dyn`` and
-    ``G x = rhs_con``. ``RuntimeError`` when it is singular (redundant or conflicting
-    constraints, a mechanism). The matrix is ``solve.matrix``."""
+def factorize_kkt(S, G, B=None):
+    """Factorize the saddle-point matrix ``[[S, G^T], [B, 0]]`` (``S`` (n, n), ``G`` and ``B``
+    (m, n) sparse; ``B = G`` unless given: the constraints' Jacobian where it is not the
+    reactions' directions, as in a midpoint rule); return ``solve(rhs_dyn, rhs_con) -> (x, y)``
+    with ``S x + G^T y = rhs_dyn`` and ``B x = rhs_con``. ``RuntimeError`` when it is singular
+    (redundant or conflicting constraints, a mechanism). The matrix is ``solve.matrix``."""
     n = S.shape[0]
-    A = sp.bmat([[S, G.T], [G, None]], format="csc")
+    A = sp.bmat([[S, G.T], [G if B is None else B, None]], format="csc")
     lu = factorize_lu(A)
 
     def solve(rhs_dyn, rhs_con):

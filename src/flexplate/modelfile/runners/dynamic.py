@@ -57,9 +57,6 @@ class DynamicRunner:
                 if key in block:
                     raise src.error(f"{p}.{key}", f"{key} applies to scheme = 'generalized-alpha' only (the "
                                     f"{s['scheme']} scheme is a midpoint rule, without parameters)")
-        if s["scheme"] == "energy-conserving" and (self.bodies or self.joints):
-            raise src.error(f"{p}.scheme", "'energy-conserving' is not allowed with rigid bodies and joints; allowed: "
-                            "'energy-momentum' (ancf-tp) or 'generalized-alpha'")
         if s["rho_inf"] is None:
             s["rho_inf"] = 1.0
         n = int(round(s["t_end"] / s["dt"]))
