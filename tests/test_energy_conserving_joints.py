@@ -127,3 +127,22 @@ def test_the_ec_joints_benchmark_matches_the_code():
     assert got["strain_max"] == pytest.approx(rec["strain_max"], rel=1e-6)
     assert got["steps"] == rec["steps"] and got["failed_attempts"] == 0
     assert got["energy_error"] <= 5e-9 and got["momentum_drift"] <= 1e-8
+
+
+@pytest.mark.parametrize("element, scheme", [("ancf-tp", "energy-momentum"), ("dkt-batoz", "energy-conserving")])
+def test_the_midpoint_schemes_damp_a_plate_with_bodies(tmp_path, capsys, element, scheme):
+    """examples/multibody/free_hub.toml with Rayleigh damping by either midpoint scheme (the
+    damping matrix on the plate's rows of the system: it once failed on the shapes, a traceback):
+    the run completes and the energy lost is the damping's work to 1 %."""
+    text = (ROOT / "examples" / "multibody" / "free_hub.toml").read_text()
+    text = re.sub(r'^element\s*=.*$', f'element = "{element}"', text, count=1, flags=re.M)
+    text = re.sub(r"^rho_inf\s*=.*$", f'scheme = "{scheme}"\nrayleigh = [0.5, 1.0e-4]', text, count=1, flags=re.M)
+    text = re.sub(r"^t_end\s*=.*$", "t_end = 0.3", text, count=1, flags=re.M)
+    path = tmp_path / "free_hub.toml"
+    path.write_text(text)
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    capsys.readouterr()
+    e = json.loads((tmp_path / "out" / "free_hub.json").read_text())["energy"]
+    lost = e["initial"] - e["final"]
+    assert lost > 1e-3 * e["initial"]
+    assert -e["work"] == pytest.approx(lost, rel=1e-2)

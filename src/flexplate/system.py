@@ -316,6 +316,10 @@ class PlateSystem:
         """(n, 3): the coordinates' rates in the rigid translations along x, y and z at ``q``."""
         return np.array([rigid_velocity(self.model, q, np.zeros(3), e) for e in np.eye(3)]).T
 
+    def damping_matrix(self):
+        """The Rayleigh damping matrix ``C0`` on the system's coordinates, or None."""
+        return self.C0
+
     def body_weights(self, lt: float) -> np.ndarray:
         """The generalized force of the rigid bodies' weight at load factor ``lt`` (their
         coordinates follow the plate's): a plate alone has none."""

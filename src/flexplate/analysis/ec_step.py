@@ -107,11 +107,6 @@ def _motion_forces(sysm, q, v, want_tangent):
     return tuple(_on_system(sysm, x) for x in sysm.model.motion_forces(q[:n], v[:n], want_tangent))
 
 
-def _damping(sysm):
-    """The Rayleigh damping matrix on the system's coordinates, or None."""
-    return _on_system(sysm, sysm.C0)
-
-
 class StepEnds:
     """What the step needs of its start ``q0, v0`` (fixed during the step): the mass, the
     energies, the forces ``f_int + h - lam_g f_g`` (gravity at unit factor: ``gravity``), the
@@ -264,7 +259,7 @@ class _Iterate:
             F = F + c * w
         fe, Ke = _loads(sysm, qm)
         r_full = Mbar @ self.a1 + F - lt * fe
-        C0 = _damping(sysm)
+        C0 = sysm.damping_matrix()
         if C0 is not None:
             r_full = r_full + C0 @ vbar
         self.r_full, self.f = r_full, F - lt * fe
@@ -296,7 +291,7 @@ def _ec_matrix(sysm, red, it_, h, s: DynamicSettings):
     A = (2.0 / h**2) * it_.M1 + S
     if rank_one is not None:  # the correction's c dw/dq1 = c P Mbar P: to first order c Mbar
         A = A + rank_one[2] * it_.Mbar
-    C0 = _damping(sysm)
+    C0 = sysm.damping_matrix()
     if C0 is not None:
         A = A + C0 / h
     if Ct is not None:  # the gyroscopic part is not symmetric

@@ -147,7 +147,7 @@ def em_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
                 it_ = _Iterate(sysm, red, prescribe, M, q, v, t, h, it_.d, lam, True)
             con_mat = None if it_.con is None else (it_.con[0], it_.con_m[1], it_.con_m[2])
             try:
-                solve = _em_matrix(red, M, it_.S, con_mat, lam, h, sysm.C0, s)
+                solve = _em_matrix(red, M, it_.S, con_mat, lam, h, sysm.damping_matrix(), s)
             except (RuntimeError, DynamicsError):
                 return None
         if not done and solve is not None:

@@ -339,6 +339,10 @@ class Multibody(PlateSystem):
             U[self.body_slice(k)][:3] = np.eye(3)
         return U
 
+    def damping_matrix(self):
+        """The plate's Rayleigh damping on the system's coordinates (the bodies undamped), or None."""
+        return None if self.C0 is None else block_diag(self.C0, None, 12 * len(self.bodies))
+
     def quadratic_rows(self) -> int:
         """The first rows of ``constraints``, quadratic in the coordinates (the bodies' axes and the
         point joints: ``G(q_mid) (q1 - q0) = Phi(q1) - Phi(q0)``); the DKT's triad rows follow."""
