@@ -448,7 +448,7 @@ def _grid_step(sysm, red, prescribe, mon, settings: DynamicSettings, coef, jac, 
         if settings.scheme == "energy-momentum":
             # the joints' rows hold on the positions, and the scheme keeps their forces workless:
             # no velocity projection (it would take energy out)
-            out = em_step(sysm, red, prescribe, q, v, a, t, h, settings)
+            out = em_step(sysm, red, prescribe, q, v, a, t, h, settings, mu)
         elif settings.scheme == "energy-conserving":
             out = ec_step(sysm, red, prescribe, q, v, a, t, h, settings, mu)
         else:

@@ -62,6 +62,7 @@ from ..errors import DynamicsError
 from ..loads import Gravity, evaluate_loads
 from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize, factorize_kkt, factorize_lu
 from .alpha_step import _FLOOR, _non_finite_report, _stagnated
+from .em_step import warm_multipliers
 
 #: the largest residual ratio of two iterations that keeps the factorized matrix (an iteration
 #: costs a mass, a force and two energies: on the flying DKT plate 0.02 spends 12 % less CPU
@@ -374,10 +375,7 @@ def ec_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings, mu0=None):
     cut and 13 % faster, and the safeguard costs that.
     """
     start = StepEnds(sysm, q, v, t)
-    mu = None
-    if start.Phi is not None:
-        ok = mu0 is not None and np.shape(mu0) == start.Phi.shape and np.all(np.isfinite(mu0))
-        mu = np.array(mu0, float) if ok else np.zeros(start.Phi.size)
+    mu = None if start.Phi is None else warm_multipliers(mu0, start.Phi.size)
     q1 = q + h * v + 0.5 * h * h * a
     it_ = _Iterate(sysm, red, prescribe, start, t, h, q1, mu, True, False)
     scale = max(np.linalg.norm(red.vector(start.M @ it_.a1)), np.linalg.norm(red.vector(it_.f)),

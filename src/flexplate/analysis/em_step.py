@@ -63,6 +63,13 @@ def _em_matrix(red, M, S, con, lam, h, C0, s: DynamicSettings):
     return lambda r, Phi: kkt(-r, -Phi)
 
 
+def warm_multipliers(mu0, m: int) -> np.ndarray:
+    """The first guess of a step's ``m`` multipliers: the last step's when they fit, else zero."""
+    if mu0 is not None and np.shape(mu0) == (m,) and np.all(np.isfinite(mu0)):
+        return np.array(mu0, float)
+    return np.zeros(m)
+
+
 class _Iterate:
     """The step's equations at one iterate ``q1 = q + d``: the residual on all and on the free
     coordinates, its norm relative to the step's scale, the constraints.
@@ -114,10 +121,14 @@ def _rigid_polish(sysm, red, prescribe, M, q, v, t, h, it_):
     return _Iterate(sysm, red, prescribe, M, q, v, t, h, it_.d + R.T @ c, None, False)
 
 
-def em_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
+def em_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings, mu0=None):
     """One step from ``(q, v)`` at ``t`` to ``t + h`` (``a``: the last step's mean acceleration,
-    for the first guess): ``(q1, v1, a1, a1, iterations, M, support work, constraints at q1,
-    multipliers)``, or None when Newton does not converge (the step is cut).
+    and ``mu0``, the last step's multipliers, for the first guess): ``(q1, v1, a1, a1,
+    iterations, M, support work, constraints at q1, multipliers)``, or None when Newton does not
+    converge (the step is cut). The last step's multipliers spare the first iterations the
+    joints' whole reactions; here they save little (the free hub under gravity, ancf-tp, dt =
+    0.01 s, 3 s: 3073 iterations against 3103 from zero), in the energy-conserving scheme they
+    save cut steps (``ec_step``).
 
     A correction that makes the residual grow more than tenfold is halved (up to six times)
     before the iterate is taken: from the predictor of a fast deformation the stiff membrane
@@ -125,7 +136,7 @@ def em_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings):
     t1 = t + h
     M = sysm.mass(q)
     con0 = sysm.constraints(q, t)
-    lam = None if con0 is None else np.zeros(con0[1].shape[0])
+    lam = None if con0 is None else warm_multipliers(mu0, con0[1].shape[0])
     it_ = _Iterate(sysm, red, prescribe, M, q, v, t, h, h * v + 0.5 * h * h * a, lam, True)
     scale = max(np.linalg.norm(red.vector(M @ it_.a1)), np.linalg.norm(red.vector(it_.f)),
                 np.linalg.norm(red.vector(M @ it_.v1)) / h, 1e-300)
