@@ -9,9 +9,13 @@ Two systems of a DKT strip (dkt-batoz, 1 x 0.1 x 0.01 m, 6 triangles) and one ri
   the rotation vectors) to a hub on a ``Revolute`` joint about z through its centre, turning at
   2 rad/s, under gravity along -z: the strip sags and swings; no moment about the joint's axis.
 * ``thrown``: the strip welded to a free body, no ground and no loads, thrown tumbling.
+* ``spin-up``: examples/multibody/hub.toml with dkt-spacar on 6 x 1 cells to 4 s: the hub's
+  spin prescribed (spun up to 3 rad/s in 3 s), a dead tip load; the prescribed motion's work and
+  the load's enter the balance.
 
-Recorded over ``T_END``: the largest energy error ``max |E - E0| / scale`` (no load works:
-gravity is in the potential, the joints' reactions do no work), the drift of the linear
+Recorded over ``T_END``: the largest energy error ``max |E - E0 - W| / scale`` (``W`` the work
+of the loads and the prescribed motion; gravity is in the potential, the joints' reactions do
+no work), the drift of the linear
 momentum (thrown) or of the angular momentum about the joint's axis (hub), the joints' largest
 residual at the end, Newton iterations and CPU seconds. docs/dynamics.md renders the table
 (block ``ec-joints``); tests/test_energy_conserving_joints.py builds its systems from here.
@@ -115,24 +119,60 @@ def run(name: str, scheme: str, dt: float, t_end: float = T_END, tol: float = 1e
         setattr(dyn, attr, step)
     cpu = time.process_time() - t0
     return {"system": name, "scheme": scheme, "dt": dt, "steps": len(res.t) - 1, "failed_attempts": count[1],
-            "energy_error": drift(res.energy, res.energy_scale), "momentum_drift": momentum_drift(name, res),
+            "energy_error": drift(np.asarray(res.energy) - np.asarray(res.work), res.energy_scale),
+            "momentum_drift": momentum_drift(name, res),
             "strain_max": float(max(res.strain) / res.energy_scale),
             "joints": float(np.abs(mb.constraints(res.q[-1], res.t[-1])[0]).max()),
             "iterations": int(sum(res.iterations)), "cpu_seconds": round(cpu, 1)}
 
 
+def spin_up(scheme: str, dt: float = 0.02) -> dict:
+    """The ``spin-up`` row: examples/multibody/hub.toml run by the model file (its energy record)."""
+    import json
+    import re
+    import tempfile
+
+    from flexplate import modelfile
+
+    text = (ROOT / "examples" / "multibody" / "hub.toml").read_text()
+    edits = ((r'^element\s*=.*$', 'element = "dkt-spacar"'), (r"^nx\s*=.*$", "nx = 6"), (r"^t_end\s*=.*$", "t_end = 4.0"),
+             (r"^rho_inf\s*=.*$", 'scheme = "energy-conserving"' if scheme == "energy-conserving" else "rho_inf = 1.0"),
+             (r"^output\s*=.*$", 'output = ["json"]'), (r"^dt\s*=.*$", f"dt = {dt!r}"))
+    for old, new in edits:
+        text = re.sub(old, new, text, count=1, flags=re.M)
+    dyn, attr, step, counted, count = _counted(scheme)
+    setattr(dyn, attr, counted)
+    t0 = time.process_time()
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            (Path(tmp) / "hub.toml").write_text(text)
+            modelfile.run_file(Path(tmp) / "hub.toml", Path(tmp) / "out", quiet=True, echo=lambda s: None)
+            doc = json.loads((Path(tmp) / "out" / "hub.json").read_text())
+    finally:
+        setattr(dyn, attr, step)
+    e = doc["energy"]
+    return {"system": "spin-up", "scheme": scheme, "dt": doc["settings"]["dt"], "steps": doc["n_steps"],
+            "failed_attempts": count[1], "energy_error": e["created_max"], "momentum_drift": None,
+            "strain_max": None, "joints": None, "iterations": doc["newton_iterations"]["total"],
+            "cpu_seconds": round(time.process_time() - t0, 1)}
+
+
+def _g(x, fmt: str) -> str:
+    return "" if x is None else format(x, fmt)
+
+
 def table(data: dict) -> str:
-    out = ["| system | scheme | dt [s] | steps | energy error (of its scale) | momentum drift | largest strain "
+    out = ["| system | scheme | dt [s] | steps | energy error E - E0 - W (of its scale) | momentum drift | largest strain "
            "energy (of the scale) | joints' residual | Newton iterations | failed attempts (cut) | CPU s |",
            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in data["rows"]:
-        what = "linear" if r["system"] == "thrown" else "L about the axis"
+        what = {"thrown": " (linear)", "hub": " (L about the axis)"}.get(r["system"], "")
         scheme = r["scheme"] + (", rho_inf = 1" if r["scheme"] == "generalized-alpha" else "")
         out.append(f"| {r['system']} | {scheme} | {r['dt']:g} | {r['steps']} | {r['energy_error']:.2g} | "
-                   f"{r['momentum_drift']:.2g} ({what}) | {r['strain_max']:.2g} | {r['joints']:.1g} | "
+                   f"{_g(r['momentum_drift'], '.2g')}{what} | {_g(r['strain_max'], '.2g')} | {_g(r['joints'], '.1g')} | "
                    f"{r['iterations']} | {r['failed_attempts']} | {r['cpu_seconds']:g} |")
     out.append("")
-    out.append(f"t = 0..{data['t_end']:g} s, Newton tolerance 1e-9; `python bench/ec_joints.py`. CPU seconds on "
+    out.append(f"t = 0..{data['t_end']:g} s (spin-up: 4 s), Newton tolerance 1e-9; `python bench/ec_joints.py`. CPU seconds on "
                f"{data['machine']}, {data['date']}.")
     return "\n".join(out)
 
@@ -148,7 +188,9 @@ def main(argv=None) -> int:
     if not args.docs:
         import datetime
 
-        rows = [run(name, scheme, dt) for name, dt in CASES for scheme in ("energy-conserving", "generalized-alpha")]
+        schemes = ("energy-conserving", "generalized-alpha")
+        rows = [run(name, scheme, dt) for name, dt in CASES for scheme in schemes] + [spin_up(s) for s in schemes] + [
+            spin_up("energy-conserving", 0.01)]
         cpu = next((ln.split(":", 1)[1].strip() for ln in _common.machine().splitlines() if ln.startswith("- CPU")), "?")
         data = {"t_end": T_END, "date": datetime.date.today().isoformat(), "machine": cpu + " (shared)", "rows": rows}
     return _common.publish(args.json, data, "dynamics.md", "ec-joints", table)

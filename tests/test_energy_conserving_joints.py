@@ -112,8 +112,32 @@ def test_the_ec_joints_block_in_the_docs_is_the_benchmark():
         assert 3.5 <= np.log10(ga["energy_error"] / ec["energy_error"]) <= 4.5  # "about 4 orders"
     hub, hub_ga = rows[("hub", "energy-conserving")], rows[("hub", "generalized-alpha")]
     assert hub["momentum_drift"] > hub_ga["momentum_drift"] and hub_ga["failed_attempts"] > 0
-    assert round(hub["cpu_seconds"] / hub_ga["cpu_seconds"], 1) == 7.5
+    assert round(hub["cpu_seconds"] / hub_ga["cpu_seconds"]) == 8  # "about 8 times"
     assert rows[("thrown", "energy-conserving")]["momentum_drift"] <= 1e-8
+    spin = [r for r in data["rows"] if r["system"] == "spin-up"]
+    ec2, ga2, ec1 = (next(r for r in spin if (r["scheme"], r["dt"]) == k) for k in
+                     (("energy-conserving", 0.02), ("generalized-alpha", 0.02), ("energy-conserving", 0.01)))
+    assert ec2["energy_error"] / ec1["energy_error"] == pytest.approx(4.0, rel=0.1)  # O(dt^2)
+    assert round(ga2["energy_error"] / ec2["energy_error"], -1) == 80  # "80 times closer"
+
+
+def test_a_spin_up_from_rest_ends_at_the_round_off_floor(tmp_path, capsys):
+    """examples/multibody/hub.toml with dkt-spacar, the energy-conserving scheme and no tip load:
+    the first steps' force scale is 2e-10 N, the residual's floor 8e-14 N; the run completes and
+    its balance is the O(dt^2) of the prescribed rows (bench/ec_joints.py, 4.5e-7 with the load)."""
+    text = (ROOT / "examples" / "multibody" / "hub.toml").read_text()
+    text = text[: text.index("[[load]]")] + text[text.index("[[analysis]]"):]
+    for old, new in ((r'^element\s*=.*$', 'element = "dkt-spacar"'), (r"^nx\s*=.*$", "nx = 6"),
+                     (r"^t_end\s*=.*$", "t_end = 0.4"), (r"^rho_inf\s*=.*$", 'scheme = "energy-conserving"'),
+                     (r"^output\s*=.*$", 'output = ["json"]')):
+        assert re.search(old, text, flags=re.M), old
+        text = re.sub(old, new, text, count=1, flags=re.M)
+    path = tmp_path / "hub.toml"
+    path.write_text(text)
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    capsys.readouterr()
+    e = json.loads((tmp_path / "out" / "hub.json").read_text())["energy"]
+    assert e["final"] > 1e-4 and e["work"] == pytest.approx(e["final"], rel=1e-5)
 
 
 @pytest.mark.slow

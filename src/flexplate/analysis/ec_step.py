@@ -398,7 +398,13 @@ def ec_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings, mu0=None):
 def _newton(sysm, red, make, it_, scale, tol, h, s: DynamicSettings):
     """Newton from the iterate ``it_`` (``make(q1, mu, tangent)`` builds one) to the tolerance
     ``tol`` of ``scale``: ``(iterate, iterations)`` or None. The matrix is kept while the
-    residual contracts by ``_KEEP``; a correction goes through :func:`_advance`."""
+    residual contracts by ``_KEEP``; a correction goes through :func:`_advance`.
+
+    A fresh matrix's correction below the positions' round-off ends Newton: at once below 1e-4
+    of the scale, and above it once the residual has stopped falling (a floating-point fixed
+    point). A motion that starts from rest has a tiny scale: the first step of a hub spun up from
+    rest (examples/multibody/hub.toml with dkt-spacar and no tip load) has a scale of 2e-10 N,
+    the internal force's round-off is 8e-14 N, and without the second clause every cut failed."""
     hist: list[float] = []
     solve = None
     last_fresh = False
@@ -420,7 +426,8 @@ def _newton(sysm, red, make, it_, scale, tol, h, s: DynamicSettings):
             steps = [(red.expand(d), dmu) for d, dmu in solve(it_.r, None if it_.con is None else it_.con[0])]
             if not all(np.all(np.isfinite(d)) for d, _ in steps):
                 return None
-            done = fresh and hist[-1] <= 1e-4 and np.abs(steps[0][0]).max() <= _FLOOR * np.abs(it_.q1).max()
+            done = fresh and np.abs(steps[0][0]).max() <= _FLOOR * np.abs(it_.q1).max() and (
+                hist[-1] <= 1e-4 or (len(hist) >= 3 and hist[-1] >= 0.5 * hist[-3]))
         if done:
             return it_, it
         last_fresh = fresh
