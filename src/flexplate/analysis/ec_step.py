@@ -61,8 +61,9 @@ from ..elements.base import RigidKinematics, require
 from ..errors import DynamicsError
 from ..loads import Gravity, evaluate_loads
 from ..solvers import NEWTON_SYMMETRIZE_RTOL, factorize, factorize_kkt, factorize_lu
-from .alpha_step import _FLOOR, _non_finite_report, _stagnated
-from .em_step import warm_multipliers
+from .alpha_step import _FLOOR, _non_finite_report
+from .em_step import _FLOOR_TOLS, warm_multipliers
+from .newton import _at_round_off_floor
 
 #: the largest residual ratio of two iterations that keeps the factorized matrix (an iteration
 #: costs a mass, a force and two energies: on the flying DKT plate 0.02 spends 12 % less CPU
@@ -400,7 +401,11 @@ def _newton(sysm, red, make, it_, scale, tol, h, s: DynamicSettings):
     ``tol`` of ``scale``: ``(iterate, iterations)`` or None. The matrix is kept while the
     residual contracts by ``_KEEP``; a correction goes through :func:`_advance`.
 
-    A fresh matrix's correction below the positions' round-off ends Newton: at once below 1e-4
+    A flat residual counts as converged only below ``_FLOOR_TOLS`` times ``tol`` (the
+    energy-momentum scheme's rule: above it the step's energy error would be the residual's; on
+    bench/flying_dkt.py and bench/ec_joints.py no final-stage step stalled between that and the
+    1e-4 of generalized-alpha, four first-stage ones did, at 1.5e-5 to 9e-5, where the bound is
+    1e-4 either way). A fresh matrix's correction below the positions' round-off ends Newton: at once below 1e-4
     of the scale, and above it once the residual has stopped falling (a floating-point fixed
     point). A motion that starts from rest has a tiny scale: the first step of a hub spun up from
     rest (examples/multibody/hub.toml with dkt-spacar and no tip load) has a scale of 2e-10 N,
@@ -413,7 +418,8 @@ def _newton(sysm, red, make, it_, scale, tol, h, s: DynamicSettings):
             sysm.last_failure = _non_finite_report(sysm, it_.q1, it_.t1)
             return None
         hist.append(it_.error(scale))
-        done = (it_.nr <= tol * scale and it_.nc <= tol) or (last_fresh and _stagnated(hist))
+        done = (it_.nr <= tol * scale and it_.nc <= tol) or (
+            last_fresh and _at_round_off_floor(hist, min(1e-4, _FLOOR_TOLS * tol)))
         fresh = solve is None or (len(hist) >= 2 and hist[-1] > _KEEP * hist[-2])
         if not done and fresh:
             if it_.parts is None:
