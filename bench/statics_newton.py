@@ -4,7 +4,7 @@
     python bench/statics_newton.py          # run, write bench/statics_newton.json and the docs block
     python bench/statics_newton.py --docs   # only the docs block from the JSON
 
-Cases: ``flexplate example slit-plate`` (dkt-batoz, mesh 10: 1760 triangles, the path stopped at
+Cases: ``flexplate example slit-plate`` (dkt-batoz, mesh 10: 1600 triangles, the path stopped at
 Table 4a's levels, the line search as the retry of a failed increment) and the roll-up of
 ``flexplate example rollup`` (dkt-batoz, mesh 32, 16 increments, by load control and by arc
 length). Each run in this process after one small run that loads the compiled kernels; CPU seconds

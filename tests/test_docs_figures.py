@@ -305,6 +305,29 @@ def test_the_slower_sze_benchmarks_match_the_code(name, element, mesh, opts):
     _sze_rerun(name, element, mesh, **opts)
 
 
+def test_the_slit_plates_directions_in_the_docs_are_the_benchmark():
+    """docs/benchmarks.md#what-is-not-reached: the grids refined one direction at a time
+    (bench/slit_directions.py), the prose's points from its JSON, each direction converging from
+    below."""
+    sd = _bench("slit_directions")
+    data = json.loads((ROOT / "bench" / "slit_directions.json").read_text())
+    assert _block("benchmarks.md", "slit-directions") == sd.table(data)
+    dev = {(r["n_radial"], r["n_theta"]): 100 * r["dev_A"] for r in data["rows"]}
+    assert [round(dev[(10, 160)] - dev[(10, 80)], 1), round(dev[(20, 80)] - dev[(10, 80)], 1),
+            round(dev[(10, 80)] - dev[(10, 40)], 1), round(dev[(10, 80)] - dev[(5, 80)], 1)] == [1.6, 0.7, 5.5, 2.0]
+    assert dev[(10, 40)] < dev[(10, 80)] < dev[(10, 160)] < 0 and dev[(5, 80)] < dev[(10, 80)] < dev[(20, 80)] < 0
+    assert all(abs(r["load_factor"] - 1.0) <= 1e-12 for r in data["rows"])
+
+
+@pytest.mark.slow
+def test_the_slit_plates_directions_benchmark_matches_the_code():
+    sd = _bench("slit_directions")
+    data = json.loads((ROOT / "bench" / "slit_directions.json").read_text())
+    (rec,) = [r for r in data["rows"] if (r["n_radial"], r["n_theta"]) == (10, 40)]
+    got = sd.run(10, 40)
+    assert (got["W_A"], got["W_B"]) == (pytest.approx(rec["W_A"], rel=1e-6), pytest.approx(rec["W_B"], rel=1e-6))
+
+
 def test_the_tp48_orders_in_the_docs_are_the_benchmarks():
     tb = _bench("tp48_orders")
     data = json.loads((ROOT / "bench" / "tp48_orders.json").read_text())
