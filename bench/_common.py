@@ -48,6 +48,23 @@ def machine() -> str:
             "- the machine was shared with other engineers running tests: CPU seconds are the robust figures")
 
 
+def stamp() -> dict:
+    """``{"date", "machine"}`` of a measurement: today and the CPU (the machine is shared)."""
+    cpu = next((ln.split(":", 1)[1].strip() for ln in machine().splitlines() if ln.startswith("- CPU")), "?")
+    return {"date": datetime.date.today().isoformat(), "machine": cpu + " (shared)"}
+
+
+def parser(doc: str, name: str):
+    """The arguments every measuring benchmark takes: ``--json`` (default bench/<name>.json) and
+    ``--docs`` (render the stored measurement only); the caller may add its own."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--json", default=str(ROOT / "bench" / f"{name}.json"))
+    ap.add_argument("--docs", action="store_true", help="render the docs' block from --json, without running")
+    return ap
+
+
 def write_section(name: str, body: str) -> None:
     """Replace (or append) the block between ``<!-- bench:name -->`` markers in docs/performance.md."""
     PERF.parent.mkdir(parents=True, exist_ok=True)

@@ -23,7 +23,6 @@ residual at the end, Newton iterations and CPU seconds. docs/dynamics.md renders
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -178,21 +177,16 @@ def table(data: dict) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--json", default=str(ROOT / "bench" / "ec_joints.json"))
-    ap.add_argument("--docs", action="store_true")
-    args = ap.parse_args(argv)
     import _common
+
+    args = _common.parser(__doc__, "ec_joints").parse_args(argv)
 
     data = None
     if not args.docs:
-        import datetime
-
         schemes = ("energy-conserving", "generalized-alpha")
         rows = [run(name, scheme, dt) for name, dt in CASES for scheme in schemes] + [spin_up(s) for s in schemes] + [
             spin_up("energy-conserving", 0.01)]
-        cpu = next((ln.split(":", 1)[1].strip() for ln in _common.machine().splitlines() if ln.startswith("- CPU")), "?")
-        data = {"t_end": T_END, "date": datetime.date.today().isoformat(), "machine": cpu + " (shared)", "rows": rows}
+        data = {"t_end": T_END, **_common.stamp(), "rows": rows}
     return _common.publish(args.json, data, "dynamics.md", "ec-joints", table)
 
 

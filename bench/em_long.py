@@ -16,7 +16,6 @@ JSON. docs/dynamics.md#long-runs-by-the-energy-momentum-scheme renders the table
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import re
@@ -97,17 +96,15 @@ def table(data: dict) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--json", default=str(ROOT / "bench" / "em_long.json"))
+    import _common
+
+    ap = _common.parser(__doc__, "em_long")
     ap.add_argument("--case", action="append", choices=[c[1] for c in CASES], help="run only these")
-    ap.add_argument("--docs", action="store_true")
     args = ap.parse_args(argv)
     if not args.docs:
         old = {r["example"]: r for r in json.loads(Path(args.json).read_text())["runs"]} if args.case else {}
         runs = [run(*c) if not args.case or c[1] in args.case else old[c[0]] for c in CASES]
         data = {"runs": runs}
-    import _common
-
     return _common.publish(args.json, None if args.docs else data, "dynamics.md", "em-long", table)
 
 

@@ -12,7 +12,6 @@ from Table 4a, CPU seconds. docs/benchmarks.md#what-is-not-reached renders the t
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -58,19 +57,11 @@ def table(data: dict) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--json", default=str(ROOT / "bench" / "slit_directions.json"))
-    ap.add_argument("--docs", action="store_true")
-    args = ap.parse_args(argv)
     import _common
 
-    data = None
-    if not args.docs:
-        import datetime
+    args = _common.parser(__doc__, "slit_directions").parse_args(argv)
 
-        cpu = next((ln.split(":", 1)[1].strip() for ln in _common.machine().splitlines() if ln.startswith("- CPU")), "?")
-        data = {"date": datetime.date.today().isoformat(), "machine": cpu + " (shared)",
-                "rows": [run(*g) for g in GRIDS]}
+    data = None if args.docs else {**_common.stamp(), "rows": [run(*g) for g in GRIDS]}
     return _common.publish(args.json, data, "benchmarks.md", "slit-directions", table)
 
 

@@ -20,6 +20,20 @@ EC = _bench("ec_joints")
 _hub, _thrown = EC.hub, EC.thrown
 
 
+def _example(tmp_path, name: str, edits, drop_loads: bool = False):
+    """examples/multibody/<name> with the regular-expression ``edits`` (each must match), without
+    its [[load]] tables if asked, written to ``tmp_path``."""
+    text = (ROOT / "examples" / "multibody" / name).read_text()
+    if drop_loads:
+        text = text[: text.index("[[load]]")] + text[text.index("[[analysis]]"):]
+    for old, new in edits:
+        assert re.search(old, text, flags=re.M), old
+        text = re.sub(old, new, text, count=1, flags=re.M)
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
 def _drift(x, scale):
     x = np.asarray(x)
     return float(np.abs(x - x[0]).max() / scale)
@@ -87,13 +101,9 @@ def test_a_dkt_plate_welded_to_a_free_body_keeps_energy_and_linear_momentum():
 def test_the_model_file_key_with_joints(tmp_path, capsys):
     """examples/multibody/free_hub.toml with dkt-batoz and scheme = "energy-conserving" to 0.2 s:
     the run says so, its energy constant to the tolerance."""
-    text = (ROOT / "examples" / "multibody" / "free_hub.toml").read_text()
-    for old, new in ((r'^element\s*=.*$', 'element = "dkt-batoz"'), (r"^rho_inf\s*=.*$", 'scheme = "energy-conserving"'),
-                     (r"^t_end\s*=.*$", "t_end = 0.2")):
-        assert re.search(old, text, flags=re.M), old
-        text = re.sub(old, new, text, count=1, flags=re.M)
-    path = tmp_path / "free_hub.toml"
-    path.write_text(text)
+    path = _example(tmp_path, "free_hub.toml", ((r'^element\s*=.*$', 'element = "dkt-batoz"'),
+                                                (r"^rho_inf\s*=.*$", 'scheme = "energy-conserving"'),
+                                                (r"^t_end\s*=.*$", "t_end = 0.2")))
     assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
     assert "dynamic (energy-conserving), 20 steps" in capsys.readouterr().out
     doc = json.loads((tmp_path / "out" / "free_hub.json").read_text())
@@ -125,15 +135,10 @@ def test_a_spin_up_from_rest_ends_at_the_round_off_floor(tmp_path, capsys):
     """examples/multibody/hub.toml with dkt-spacar, the energy-conserving scheme and no tip load:
     the first steps' force scale is 2e-10 N, the residual's floor 8e-14 N; the run completes and
     its balance is the O(dt^2) of the prescribed rows (bench/ec_joints.py, 4.5e-7 with the load)."""
-    text = (ROOT / "examples" / "multibody" / "hub.toml").read_text()
-    text = text[: text.index("[[load]]")] + text[text.index("[[analysis]]"):]
-    for old, new in ((r'^element\s*=.*$', 'element = "dkt-spacar"'), (r"^nx\s*=.*$", "nx = 6"),
-                     (r"^t_end\s*=.*$", "t_end = 0.4"), (r"^rho_inf\s*=.*$", 'scheme = "energy-conserving"'),
-                     (r"^output\s*=.*$", 'output = ["json"]')):
-        assert re.search(old, text, flags=re.M), old
-        text = re.sub(old, new, text, count=1, flags=re.M)
-    path = tmp_path / "hub.toml"
-    path.write_text(text)
+    path = _example(tmp_path, "hub.toml", ((r'^element\s*=.*$', 'element = "dkt-spacar"'), (r"^nx\s*=.*$", "nx = 6"),
+                                          (r"^t_end\s*=.*$", "t_end = 0.4"),
+                                          (r"^rho_inf\s*=.*$", 'scheme = "energy-conserving"'),
+                                          (r"^output\s*=.*$", 'output = ["json"]')), drop_loads=True)
     assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
     capsys.readouterr()
     e = json.loads((tmp_path / "out" / "hub.json").read_text())["energy"]
@@ -158,12 +163,9 @@ def test_the_midpoint_schemes_damp_a_plate_with_bodies(tmp_path, capsys, element
     """examples/multibody/free_hub.toml with Rayleigh damping by either midpoint scheme (the
     damping matrix on the plate's rows of the system: it once failed on the shapes, a traceback):
     the run completes and the energy lost is the damping's work to 1 %."""
-    text = (ROOT / "examples" / "multibody" / "free_hub.toml").read_text()
-    text = re.sub(r'^element\s*=.*$', f'element = "{element}"', text, count=1, flags=re.M)
-    text = re.sub(r"^rho_inf\s*=.*$", f'scheme = "{scheme}"\nrayleigh = [0.5, 1.0e-4]', text, count=1, flags=re.M)
-    text = re.sub(r"^t_end\s*=.*$", "t_end = 0.3", text, count=1, flags=re.M)
-    path = tmp_path / "free_hub.toml"
-    path.write_text(text)
+    path = _example(tmp_path, "free_hub.toml", ((r'^element\s*=.*$', f'element = "{element}"'),
+                                                (r"^rho_inf\s*=.*$", f'scheme = "{scheme}"\nrayleigh = [0.5, 1.0e-4]'),
+                                                (r"^t_end\s*=.*$", "t_end = 0.3")))
     assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
     capsys.readouterr()
     e = json.loads((tmp_path / "out" / "free_hub.json").read_text())["energy"]
