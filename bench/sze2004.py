@@ -3,6 +3,7 @@ load-deflection plots beside the paper's tables (docs/benchmarks.md, docs/img/sz
 
     python bench/sze2004.py            # run every case, write bench/sze2004.json, the plots, the table
     python bench/sze2004.py --table    # only the table from bench/sze2004.json (docs/benchmarks.md's block)
+    python bench/sze2004.py --add      # run only the cases the JSON does not have, keep the others
 
 Each case is ``flexplate example NAME --element EL --mesh N``; CPU seconds are process time of
 the example's run (one thread; the machine was shared, see docs/performance.md).
@@ -22,15 +23,24 @@ CASES = [("slit-plate", "dkt-batoz", 10, {}), ("slit-plate", "dkt-spacar", 10, {
          ("slit-plate", "dkt-batoz", 10, {**FULL, "n_steps": 5, "line_search": False}),
          ("sze-shear", "dkt-batoz", 16, {}), ("sze-shear", "dkt-spacar", 16, {}), ("sze-shear", "ancf-tp", 16, {}),
          ("sze-shear", "ancf-fp", 16, {}), ("sze-rollup", "dkt-batoz", 64, {}), ("sze-rollup", "dkt-batoz", 128, {}),
-         ("sze-rollup", "dkt-spacar", 128, {}), ("sze-rollup", "ancf-tp", 64, {})]
+         ("sze-rollup", "dkt-spacar", 128, {}), ("sze-rollup", "ancf-tp", 64, {}),
+         # the elements added later (--add): the 48-coordinate thin plate and the nonlinear full plate
+         ("sze-shear", "ancf-tp48", 8, {}), ("sze-shear", "ancf-fp-nl", 16, {}), ("sze-rollup", "ancf-tp48", 16, {}),
+         ("sze-rollup", "ancf-tp48", 32, {}), ("sze-rollup", "ancf-fp-nl", 64, {}), ("sze-rollup", "ancf-fp-nl", 128, {})]
 JSON = ROOT / "bench" / "sze2004.json"
 
 
-def run_all() -> list:
+def run_all(kept=()) -> list:
+    """Every case of ``CASES`` in order: a record of ``kept`` (the stored runs) where it has the
+    case, else a fresh run."""
     from flexplate.examples import registry
 
     reg, out = registry(), []
+    old = {(r["name"], r["element"], r["mesh"], json.dumps(r["options"], sort_keys=True)): r for r in kept}
     for name, el, mesh, opts in CASES:
+        if (rec := old.get((name, el, mesh, json.dumps(opts, sort_keys=True)))) is not None:
+            out.append(rec)
+            continue
         t = time.process_time()
         res = reg[name].run(element=el, mesh=mesh, **opts)
         cpu = time.process_time() - t
@@ -111,13 +121,19 @@ def plots(runs: list) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--table", action="store_true")
+    ap.add_argument("--add", action="store_true", help="run only the cases bench/sze2004.json does not have")
     a = ap.parse_args()
     if a.table:
         print(table(json.loads(JSON.read_text())["runs"]))
         return
-    runs = run_all()
-    JSON.write_text(json.dumps({"machine": machine(), "date": time.strftime("%Y-%m-%d"),
-                                "command": "python bench/sze2004.py", "runs": runs}, indent=1) + "\n")
+    stored = json.loads(JSON.read_text()) if a.add else {}
+    runs = run_all(stored.get("runs", ()))
+    meta = {"machine": machine(), "date": time.strftime("%Y-%m-%d"), "command": "python bench/sze2004.py"}
+    if a.add:  # the first run's machine and date, and those of the added cases
+        meta = {**{k: stored[k] for k in ("machine", "date", "command")},
+                "added": {**meta, "command": "python bench/sze2004.py --add",
+                          "cases": [f"{n} {e} {m}" for n, e, m, _ in CASES[len(stored["runs"]):]]}}
+    JSON.write_text(json.dumps({**meta, "runs": runs}, indent=1) + "\n")
     plots(runs)
     print(table(runs))
 

@@ -295,6 +295,11 @@ def test_the_sze_benchmarks_in_the_docs_are_the_benchmark():
         assert (ROOT / "docs" / "img" / f"{img}.png").is_file()
     _sze_rerun("sze-shear", "dkt-batoz", 16)
     _sze_rerun("sze-shear", "ancf-tp", 16)
+    _sze_rerun("sze-shear", "ancf-tp48", 8)
+    runs = {(r["name"], r["element"], r["mesh"]): r["checks"][0]["measured"] for r in data["runs"] if not r["options"]}
+    # the roll-up's prose (docs/benchmarks.md#what-is-not-reached): tp48 does not converge, fp-nl slowly
+    assert [f"{runs[('sze-rollup', e, m)]:.2g}" for e, m in (("ancf-tp48", 16), ("ancf-tp48", 32), ("ancf-fp-nl", 64),
+                                                             ("ancf-fp-nl", 128))] == ["0.0084", "0.01", "0.0028", "0.0019"]
 
 
 @pytest.mark.slow
