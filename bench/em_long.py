@@ -89,7 +89,7 @@ def table(data: dict) -> str:
     out = ["| example | t_end | steps | periods run | energy created at most (of its scale) | "
            "largest drift of L_z (of the largest norm of L) | CPU s |", "|---|---:|---:|---:|---:|---:|---:|"]
     for r in data["runs"]:
-        L = "not recorded" if r["Lz_drift"] is None else f"{r['Lz_drift']:.2g}"
+        L = f"{r['Lz_drift']:.2g}"
         out.append(f"| `{r['example']}` | {r['t_end']:.4g} s | {r['steps']} | {r['periods']:.1f} | "
                    f"{r['created_max']:.2g} | {L} | {r['cpu_seconds']:g} |")
     return "\n".join(out)

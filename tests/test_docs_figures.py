@@ -123,8 +123,7 @@ def test_the_energy_momentum_long_runs_in_the_docs_are_the_benchmark():
     assert [r["example"] for r in data["runs"]] == [c[0] for c in el.CASES]
     for r in data["runs"]:
         assert r["periods"] >= 99.5 and r["created_max"] < 1e-3, r
-        # the pendulum's 100-period run predates the script's L_z scale (its record says so)
-        assert (r["Lz_drift"] is None and "not recorded" in r["note"]) or r["Lz_drift"] < 1e-4, r
+        assert r["Lz_drift"] < 1e-4, r  # of the largest |L|: the pendulum's L_z about its pin is 0
 
 
 @pytest.mark.slow
