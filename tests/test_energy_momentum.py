@@ -277,3 +277,32 @@ def test_the_flying_plate_model_file(tmp_path):
     model, v0 = thrown("ancf-tp", 4)
     M = model.mass()
     assert E[0] == pytest.approx(0.5 * v0 @ (M @ v0), rel=1e-12)  # the example's initial velocity
+
+
+@pytest.mark.parametrize("noise, converges", [(5e-5, False), (1e-13, True)])
+def test_a_step_stalled_above_the_round_off_floor_is_not_taken(noise, converges):
+    """A residual that stops falling counts as round-off only below 100 x tol (em_step._FLOOR_TOLS).
+    The step's force is given a noise of ``noise`` times the step's scale, fresh at every call: at
+    5e-5 the residual stalls there (three iterations within a factor of two, below
+    generalized-alpha's 1e-4), and the step must be refused (it would create that energy; the
+    earlier floor took such steps on the pendulum until its balance left energy_tol); at 1e-13
+    the step is taken."""
+    from flexplate.analysis.em_step import em_step
+    from flexplate.system import PlateSystem, rigid_velocity
+
+    m = Model(rectangle_quads(2), "ancf-tp", Section(Material(1.0e5, 0.3, 1.0), 0.01), "FFFF", "full")
+    sysm, h = PlateSystem(m), 0.01
+    red = sysm.reduction
+    v = rigid_velocity(m, m.q0, (0.3, 1.0, 0.2))
+    scale = np.linalg.norm(red.vector(sysm.mass(m.q0) @ v)) / h
+    rng = np.random.default_rng(0)
+    clean = sysm.mean_forces
+
+    def noisy(*args, **kw):
+        f, S = clean(*args, **kw)
+        return f + noise * scale * rng.standard_normal(f.shape) / np.sqrt(f.size), S
+
+    sysm.mean_forces = noisy
+    out = em_step(sysm, red, lambda *a: None, m.q0.copy(), v, np.zeros_like(v), 0.0, h,
+                  DynamicSettings(dt=h, t_end=h, scheme="energy-momentum"))
+    assert (out is not None) == converges
