@@ -365,8 +365,8 @@ def ec_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings, mu0=None):
     and ``mu0``, the last step's multipliers, for the first guess): ``(q1, v1, a1, a1, iterations,
     M(q1), support work, constraints at q1, multipliers)`` as ``em_step`` returns, or None when
     Newton does not converge (the step is cut). From ``mu = 0`` a step must find the joints'
-    whole reactions (a hub's weight): its first residual was 0.7 of the scale, and on the hub of
-    bench/ec_joints.py at dt = 0.01 s 70 of 353 attempts failed, against 45 of 290 from ``mu0``.
+    whole reactions (a hub's weight), and more of the hub's steps (bench/ec_joints.py, in a trial
+    at dt = 0.01 s) failed that way.
 
     Newton runs twice: first without the energy correction (the trapezoidal forces: a smooth
     equation) to ``_STAGE_TOL``, then from there with it, whose ``c`` (a quotient of energy

@@ -126,9 +126,8 @@ def em_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings, mu0=None):
     and ``mu0``, the last step's multipliers, for the first guess): ``(q1, v1, a1, a1,
     iterations, M, support work, constraints at q1, multipliers)``, or None when Newton does not
     converge (the step is cut). The last step's multipliers spare the first iterations the
-    joints' whole reactions; here they save little (the free hub under gravity, ancf-tp, dt =
-    0.01 s, 3 s: 3073 iterations against 3103 from zero), in the energy-conserving scheme they
-    save cut steps (``ec_step``).
+    joints' whole reactions; here they save little (about 1 % of the iterations of the free hub
+    under gravity, in a trial), in the energy-conserving scheme they save cut steps (``ec_step``).
 
     A correction that makes the residual grow more than tenfold is halved (up to six times)
     before the iterate is taken: from the predictor of a fast deformation the stiff membrane
