@@ -47,7 +47,8 @@ coordinates (Gonzalez's construction, row by row). So the reactions do no work o
 (``mu . Gt dq = 0``), whatever their size, and the energy is kept to the Newton tolerance with
 joints too. The triad rows' coordinates are rotations and axes, not positions: the correction
 leaves the linear momentum of a free system. Newton's matrix adds ``H(mu) / 2`` (the quadratic
-rows' Hessian at ``q_mid``) and the saddle point ``[[A, Gt^T], [Gt, 0]]``.
+rows' Hessian at ``q_mid``) and the saddle point ``[[A, Gt^T], [G(q1), 0]]`` (not symmetric:
+``Phi(q1)``'s Jacobian where the reactions take ``Gt``).
 """
 
 from __future__ import annotations
@@ -391,7 +392,8 @@ def ec_step(sysm, red, prescribe, q, v, a, t, h, s: DynamicSettings, mu0=None):
             return None
         it_, n = got
         total += n
-    con = None if it_.con is None else sysm.constraints(it_.q1, it_.t1)
+    # the constraints at q1 as the iterate evaluated them: (Phi, G(q1))
+    con = None if it_.con is None else (it_.con[0], it_.con[3])
     return (it_.q1.copy(), it_.v1.copy(), it_.a1.copy(), it_.a1.copy(), total, it_.M1,
             red.support_power(it_.r_full, 0.5 * h * (v + it_.v1)), con, None if it_.mu is None else it_.mu.copy())
 
