@@ -4,6 +4,7 @@ load-deflection plots beside the paper's tables (docs/benchmarks.md, docs/img/sz
     python bench/sze2004.py            # run every case, write bench/sze2004.json, the plots, the table
     python bench/sze2004.py --table    # only the table from bench/sze2004.json (docs/benchmarks.md's block)
     python bench/sze2004.py --add      # run only the cases the JSON does not have, keep the others
+    python bench/sze2004.py --add --rerun sze-rollup/dkt-batoz   # and those of a changed element
 
 Each case is ``flexplate example NAME --element EL --mesh N``; CPU seconds are process time of
 the example's run (one thread; the machine was shared, see docs/performance.md).
@@ -26,16 +27,20 @@ CASES = [("slit-plate", "dkt-batoz", 10, {}), ("slit-plate", "dkt-spacar", 10, {
          ("sze-rollup", "dkt-spacar", 128, {}), ("sze-rollup", "ancf-tp", 64, {}),
          # the elements added later (--add): the 48-coordinate thin plate and the nonlinear full plate
          ("sze-shear", "ancf-tp48", 8, {}), ("sze-shear", "ancf-fp-nl", 16, {}), ("sze-rollup", "ancf-tp48", 16, {}),
-         ("sze-rollup", "ancf-tp48", 32, {}), ("sze-rollup", "ancf-fp-nl", 64, {}), ("sze-rollup", "ancf-fp-nl", 128, {})]
+         ("sze-rollup", "ancf-tp48", 32, {}), ("sze-rollup", "ancf-fp-nl", 64, {}), ("sze-rollup", "ancf-fp-nl", 128, {}),
+         # the DKTs' unit-edge bending strain (the example's default for them)
+         ("sze-rollup", "dkt-batoz", 128, {"bending_strain": "unit-edge"}),
+         ("sze-rollup", "dkt-batoz", 256, {"bending_strain": "unit-edge"}),
+         ("sze-rollup", "dkt-spacar", 256, {"bending_strain": "unit-edge"})]
 JSON = ROOT / "bench" / "sze2004.json"
 
 
-def run_all(kept=()) -> list:
+def run_all(kept=()) -> tuple[list, list]:
     """Every case of ``CASES`` in order: a record of ``kept`` (the stored runs) where it has the
-    case, else a fresh run."""
+    case, else a fresh run; and the fresh runs' cases."""
     from flexplate.examples import registry
 
-    reg, out = registry(), []
+    reg, out, fresh = registry(), [], []
     old = {(r["name"], r["element"], r["mesh"], json.dumps(r["options"], sort_keys=True)): r for r in kept}
     for name, el, mesh, opts in CASES:
         if (rec := old.get((name, el, mesh, json.dumps(opts, sort_keys=True)))) is not None:
@@ -46,8 +51,9 @@ def run_all(kept=()) -> list:
         cpu = time.process_time() - t
         out.append({"name": name, "element": el, "mesh": mesh, "options": opts, "cpu_s": round(cpu, 2),
                     "checks": res["checks"], "series": res["series"]})
+        fresh.append(f"{name} {el} {mesh}" + "".join(f" {k}={v}" for k, v in opts.items()))
         print(name, el, mesh, f"{cpu:.1f} s", [f"{c['measured']:.4g}" for c in res["checks"]], flush=True)
-    return out
+    return out, fresh
 
 
 def _fmt(c) -> str:
@@ -108,9 +114,10 @@ def plots(runs: list) -> None:
     U, W = ref.rollup_tip(m, 12.0, 2.0)
     ax.plot(U, 2 * m, "k-", lw=0.8, label="circle of radius EI/M")
     for r in runs:
-        if r["name"] == "sze-rollup" and r["mesh"] == 128:
+        if r["name"] == "sze-rollup" and (r["mesh"], bool(r["options"])) in ((128, False), (256, True)):
             s = r["series"]
-            ax.plot(s["U"], 2 * np.array(s["load_factor"]), ".", ms=4, label=f"{r['element']} 128, $-U$")
+            extra = "".join(f", {v}" for v in r["options"].values())
+            ax.plot(s["U"], 2 * np.array(s["load_factor"]), ".", ms=4, label=f"{r['element']} {r['mesh']}{extra}, $-U$")
     ax.set(xlabel="$-U$ of the tip", ylabel="$M/M_{max}$ (turns)", title="strip rolled up two turns")
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -122,17 +129,23 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--table", action="store_true")
     ap.add_argument("--add", action="store_true", help="run only the cases bench/sze2004.json does not have")
+    ap.add_argument("--rerun", nargs="*", default=[], metavar="NAME/ELEMENT",
+                    help="with --add: run these cases again too (after a change of the element)")
     a = ap.parse_args()
     if a.table:
         print(table(json.loads(JSON.read_text())["runs"]))
         return
     stored = json.loads(JSON.read_text()) if a.add else {}
-    runs = run_all(stored.get("runs", ()))
+    kept = [r for r in stored.get("runs", ()) if f"{r['name']}/{r['element']}" not in a.rerun]
+    runs, fresh = run_all(kept)
     meta = {"machine": machine(), "date": time.strftime("%Y-%m-%d"), "command": "python bench/sze2004.py"}
-    if a.add:  # the first run's machine and date, and those of the added cases
+    if a.add:  # the first run's machine and date, and those of each later --add
+        before = stored.get("added", [])
         meta = {**{k: stored[k] for k in ("machine", "date", "command")},
-                "added": {**meta, "command": "python bench/sze2004.py --add",
-                          "cases": [f"{n} {e} {m}" for n, e, m, _ in CASES[len(stored["runs"]):]]}}
+                "added": [*(before if isinstance(before, list) else [before]),
+                          {**meta, "command": " ".join(["python bench/sze2004.py --add", *(["--rerun", *a.rerun]
+                                                                                           if a.rerun else [])]),
+                           "cases": fresh}]}
     JSON.write_text(json.dumps({**meta, "runs": runs}, indent=1) + "\n")
     plots(runs)
     print(table(runs))

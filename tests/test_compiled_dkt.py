@@ -59,19 +59,21 @@ def _assert_equal(el, q, monkeypatch, label):
     assert np.abs(ref[0]).max() > 0 and np.abs(ref[1]).max() > 0  # a state that strains
 
 
+@pytest.mark.parametrize("bending_strain", ["eq2", "unit-edge"])
 @pytest.mark.parametrize("cls", ELEMENTS)
 @pytest.mark.parametrize("drilling", DRILLING)
-def test_compiled_dkt_kernel_equals_the_numpy_kernel(monkeypatch, cls, drilling):
-    el = cls(rectangle_triangles(3, 2, 1.0, 0.7, pattern="/"), SEC, drilling=drilling)
+def test_compiled_dkt_kernel_equals_the_numpy_kernel(monkeypatch, cls, drilling, bending_strain):
+    el = cls(rectangle_triangles(3, 2, 1.0, 0.7, pattern="/"), SEC, drilling=drilling, bending_strain=bending_strain)
     for label, q in _states(el, np.random.default_rng(11)).items():
         _assert_equal(el, q, monkeypatch, label)
 
 
+@pytest.mark.parametrize("bending_strain", ["eq2", "unit-edge"])
 @pytest.mark.parametrize("cls", ELEMENTS)
-def test_compiled_dkt_kernel_equals_the_numpy_kernel_in_rebased_frames(monkeypatch, cls):
+def test_compiled_dkt_kernel_equals_the_numpy_kernel_in_rebased_frames(monkeypatch, cls, bending_strain):
     """``NodeRotations``: after a re-base (frames turned, rotation vectors zeroed) both kernels
     read the element's current frames."""
-    el = cls(rectangle_triangles(2, 3, 0.8, 1.0, pattern="diamond"), SEC)
+    el = cls(rectangle_triangles(2, 3, 0.8, 1.0, pattern="diamond"), SEC, bending_strain=bending_strain)
     rng = np.random.default_rng(5)
     q0 = el.initial_coordinates()
     q = el.rigid_transform(q0 + 0.05 * rng.standard_normal(q0.shape), Rotation.from_rotvec((1.0, -2.0, 0.5)).as_matrix(),
@@ -83,10 +85,11 @@ def test_compiled_dkt_kernel_equals_the_numpy_kernel_in_rebased_frames(monkeypat
     _assert_equal(el, q1 + 0.02 * rng.standard_normal(q1.shape), monkeypatch, "rebased, perturbed")
 
 
+@pytest.mark.parametrize("bending_strain", ["eq2", "unit-edge"])
 @pytest.mark.parametrize("cls", ELEMENTS)
-def test_the_compiled_dkt_kernel_keeps_rigid_motions_strain_free(monkeypatch, cls):
+def test_the_compiled_dkt_kernel_keeps_rigid_motions_strain_free(monkeypatch, cls, bending_strain):
     """An invariance of its own: a rigid motion of the reference has no energy and no force."""
-    el = cls(rectangle_triangles(3, 3, pattern="/"), SEC)
+    el = cls(rectangle_triangles(3, 3, pattern="/"), SEC, bending_strain=bending_strain)
     monkeypatch.setenv("FLEXPLATE_KERNELS", "compiled")
     Q = Rotation.from_rotvec((0.3, -1.2, 2.9)).as_matrix()
     q = el.rigid_transform(el.initial_coordinates(), Q, (1.0, 2.0, 3.0))

@@ -13,9 +13,11 @@ from flexplate.mesh import from_arrays, rectangle_triangles
 from flexplate.rotations import expmap, logmap, rotate_with_derivatives
 
 
-def _one(nodes=((0.0, 0.0), (1.1, 0.2), (0.3, 0.9)), E=2.0, nu=0.3, rho=1.5, h=0.1, drilling=0.0):
+def _one(nodes=((0.0, 0.0), (1.1, 0.2), (0.3, 0.9)), E=2.0, nu=0.3, rho=1.5, h=0.1, drilling=0.0,
+         bending_strain="eq2"):
     """One cell; ``drilling = 0``: the paper's element (Sec. 2) without the drilling energy."""
-    return DKTSpacar(from_arrays(nodes, [[0, 1, 2]]), Section(Material(E, nu, rho), h), drilling=drilling)
+    return DKTSpacar(from_arrays(nodes, [[0, 1, 2]]), Section(Material(E, nu, rho), h), drilling=drilling,
+                     bending_strain=bending_strain)
 
 
 # --- Eq. (27) from Eq. (20) and (15), in rational arithmetic ----------------------------
@@ -74,8 +76,9 @@ def test_shape_functions_partition_of_unity():
 
 
 # --- rigid-motion invariance ------------------------------------------------------------
-def test_rigid_motion_gives_zero_strain_and_force(rng):
-    el = _one()
+@pytest.mark.parametrize("bending_strain", ["eq2", "unit-edge"])
+def test_rigid_motion_gives_zero_strain_and_force(rng, bending_strain):
+    el = _one(bending_strain=bending_strain)
     q0 = el.initial_coordinates()
     for _ in range(5):
         Q = expmap(rng.normal(size=(1, 3)) * 2.0)[0]
@@ -84,8 +87,9 @@ def test_rigid_motion_gives_zero_strain_and_force(rng):
         assert np.abs(el.internal_force(q)).max() < 1e-13
 
 
-def test_strains_of_a_deformed_element_are_rotation_invariant(rng):
-    el = _one()
+@pytest.mark.parametrize("bending_strain", ["eq2", "unit-edge"])
+def test_strains_of_a_deformed_element_are_rotation_invariant(rng, bending_strain):
+    el = _one(bending_strain=bending_strain)
     q = el.initial_coordinates() + rng.normal(size=18) * 0.2
     Q = expmap(np.array([[0.4, -2.1, 1.3]]))[0]
     qr = el.rigid_transform(q, Q, np.array([1.0, 2.0, 3.0]))
@@ -94,12 +98,54 @@ def test_strains_of_a_deformed_element_are_rotation_invariant(rng):
 
 
 # --- force and tangent from one energy ------------------------------------------------
+@pytest.mark.parametrize("bending_strain", ["eq2", "unit-edge"])
 @pytest.mark.parametrize("drilling", [0.0, 0.7])
 @pytest.mark.parametrize("scale", [0.05, 0.5])
-def test_force_and_tangent_match_finite_differences(rng, scale, drilling):
-    el = _one(drilling=drilling)
+def test_force_and_tangent_match_finite_differences(rng, scale, drilling, bending_strain):
+    el = _one(drilling=drilling, bending_strain=bending_strain)
     q = el.initial_coordinates() + rng.normal(size=18) * scale
     assert_force_and_tangent_match_energy(el, q)
+
+
+# --- the unit-edge bending strain --------------------------------------------------------
+def _bent(el, rng, stretch):
+    """The cell stretched by ``stretch`` in its plane and its triads tilted at random."""
+    x = el.initial_coordinates().reshape(-1, 6).copy()
+    x[:, :3] *= stretch
+    x[:, 3:5] = 0.2 * rng.normal(size=(3, 2))
+    return x.ravel()
+
+
+def test_the_unit_edge_bending_strain_is_eq2_without_the_stretch(rng):
+    """Under an in-plane stretch ``lam`` every edge is ``lam`` times as long, so Eq. (2)'s
+    ``ez . l`` is ``lam`` times the unit-edge ``L ez . l / |l|``; the membrane strains agree."""
+    a, b = _one(), _one(bending_strain="unit-edge")
+    for lam in (0.7, 1.0, 1.3):
+        q = _bent(a, rng, lam)
+        ea, eb = a.strains(q), b.strains(q)
+        assert np.abs(ea[:, 3:]).min() > 1e-3
+        np.testing.assert_allclose(ea[:, 3:], lam * eb[:, 3:], rtol=1e-13)
+        np.testing.assert_array_equal(ea[:, :3], eb[:, :3])
+
+
+def test_the_unit_edge_strain_keeps_the_linear_stiffness_and_the_inplane_stress_stiffness(rng):
+    """Equal to first order about the flat reference: the same ``K(q0)``; and for an in-plane
+    increment (no bending stress) the same stress stiffness, so the same linear buckling loads."""
+    a, b = _one(drilling=0.5), _one(drilling=0.5, bending_strain="unit-edge")
+    q0 = a.initial_coordinates()
+    np.testing.assert_allclose(b.tangent(q0), a.tangent(q0), rtol=0, atol=1e-14 * np.abs(a.tangent(q0)).max())
+    du = np.zeros((3, 6))
+    du[:, :2] = rng.normal(size=(3, 2))
+    Ka, Kb = a.stress_stiffness(q0, du.ravel()), b.stress_stiffness(q0, du.ravel())
+    assert np.abs(Ka).max() > 0
+    np.testing.assert_allclose(Kb, Ka, rtol=0, atol=1e-13 * np.abs(Ka).max())
+
+
+def test_bending_strain_refuses_an_unknown_value():
+    from flexplate.errors import InputError
+
+    with pytest.raises(InputError, match="bending_strain = 'unit' is not allowed; allowed: 'eq2', 'unit-edge'"):
+        _one(bending_strain="unit")
 
 
 def test_inplane_stiffness_equals_constant_strain_triangle():

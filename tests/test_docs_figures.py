@@ -296,15 +296,22 @@ def test_the_sze_benchmarks_in_the_docs_are_the_benchmark():
     _sze_rerun("sze-shear", "ancf-tp", 16)
     _sze_rerun("sze-shear", "ancf-tp48", 8)
     runs = {(r["name"], r["element"], r["mesh"]): r["checks"][0]["measured"] for r in data["runs"] if not r["options"]}
-    # the roll-up's prose (docs/benchmarks.md#what-is-not-reached): tp48 does not converge, fp-nl slowly
+    # the roll-up's prose (docs/benchmarks.md#rollup): tp48 does not converge, fp-nl slowly; Eq. (2)
+    # by arc length, and the unit-edge strain that meets the goal
     assert [f"{runs[('sze-rollup', e, m)]:.2g}" for e, m in (("ancf-tp48", 16), ("ancf-tp48", 32), ("ancf-fp-nl", 64),
                                                              ("ancf-fp-nl", 128))] == ["0.0084", "0.01", "0.0028", "0.0019"]
+    assert [f"{runs[('sze-rollup', 'dkt-batoz', m)]:.2g}" for m in (64, 128)] == ["0.0085", "0.0035"]
+    unit = {(r["element"], r["mesh"]): r for r in data["runs"] if r["options"] == {"bending_strain": "unit-edge"}}
+    assert [f"{unit[('dkt-batoz', m)]['checks'][0]['measured']:.2g}" for m in (128, 256)] == ["0.0016", "0.00041"]
+    assert f"{unit[('dkt-spacar', 256)]['checks'][0]['measured']:.2g}" == "0.00044"
+    assert all(c["passed"] for c in unit[("dkt-batoz", 256)]["checks"]) and unit[("dkt-batoz", 256)]["cpu_s"] < 20
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name,element,mesh,opts", [("slit-plate", "dkt-batoz", 10, {}),
                                                      ("slit-plate", "dkt-batoz", 10, {"levels": False, "n_steps": 10}),
-                                                     ("sze-rollup", "dkt-batoz", 128, {})])
+                                                     ("sze-rollup", "dkt-batoz", 128, {}),
+                                                     ("sze-rollup", "dkt-batoz", 256, {"bending_strain": "unit-edge"})])
 def test_the_slower_sze_benchmarks_match_the_code(name, element, mesh, opts):
     _sze_rerun(name, element, mesh, **opts)
 

@@ -139,10 +139,18 @@ def test_example_cli_writes_checks(tmp_path, capsys):
     out = tmp_path / "b.json"
     assert main(["example", "buckling", "--element", "dkt-batoz", "--mesh", "8", "--json", str(out)]) == 0
     d = json.loads(out.read_text())
-    assert set(d) == {"name", "element", "mesh", "checks", "series"}
+    assert set(d) == {"name", "element", "mesh", "options", "checks", "series"} and d["options"] == {}
     assert all(set(c) >= {"what", "measured", "reference", "tolerance", "passed"} for c in d["checks"])
     assert main(["example", "nope"]) == 2
     assert "unknown example" in capsys.readouterr().err
+    # element options: only the examples that take them, and the element's own
+    assert main(["example", "buckling", "--mesh", "8", "--option", "bending_strain=eq2"]) == 2
+    assert "example 'buckling' takes no element options" in capsys.readouterr().err
+    assert main(["example", "rollup", "--mesh", "8", "--option", "bending_strain=unit", "--quiet"]) == 2
+    assert "bending_strain = 'unit' is not allowed; allowed: 'eq2', 'unit-edge'" in capsys.readouterr().err
+    assert main(["example", "rollup", "--element", "ancf-tp", "--mesh", "4", "--option", "bending_strain=eq2",
+                 "--quiet"]) == 2
+    assert "has no option 'bending_strain'" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("element", ["ancf-tp", "dkt-spacar"])

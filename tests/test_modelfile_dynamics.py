@@ -169,6 +169,11 @@ def test_bad_dynamic_blocks_give_one_line_errors(tmp_path, capsys):
     assert "drilling: -1.0 is not allowed; allowed: a number >= 0" in _error(tmp_path, capsys, "drilling = -1.0\n" + dkt)
     anc = PENDULUM.format(element="ancf-tp", pattern="", t_end=0.2)
     assert "element 'ancf-tp' has no drilling rotation" in _error(tmp_path, capsys, "drilling = 0.1\n" + anc)
+    # the DKT's bending strain: two values, and only on the triangles
+    assert ("bad.toml:1: bending_strain: 'unit' is not allowed; allowed: 'eq2', 'unit-edge'"
+            in _error(tmp_path, capsys, 'bending_strain = "unit"\n' + dkt))
+    assert "bad.toml:1: bending_strain: element 'ancf-tp' has no bending_strain option" in _error(
+        tmp_path, capsys, 'bending_strain = "unit-edge"\n' + anc)
     # rigid bodies are checked like every other table (tests/test_modelfile_multibody.py)
     assert "rigid_body[0]: missing key 'name'" in _error(tmp_path, capsys, base + "\n[[rigid_body]]\nmass = 1.0\n")
 

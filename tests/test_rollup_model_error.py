@@ -1,6 +1,6 @@
-"""The roll-up's model error (docs/benchmarks.md, "What is not reached"): the closed form of the
-strain measures against an independent minimization, and the DKT's radii of
-bench/rollup_model_error.json converging to it, not to the inextensible EI / M."""
+"""The roll-up's model error (docs/benchmarks.md): the closed form of Eq. (2)'s strain measures
+against an independent minimization, and the DKT's radii of bench/rollup_model_error.json
+converging to it, not to the inextensible EI / M; with the unit-edge bending strain, to EI / M."""
 
 import json
 from pathlib import Path
@@ -37,7 +37,7 @@ def test_the_closed_form_is_the_minimum_of_the_strip_energy(h):
 
 
 def test_the_dkt_radius_converges_to_the_closed_form_not_to_ei_over_m():
-    runs = {(r["h"], r["n"]): r for r in _data()["runs"]}
+    runs = {(r["h"], r["n"]): r for r in _data()["runs"] if r["bending_strain"] == "eq2"}
     for (h, n), r in runs.items():
         lam, phi = ref.rollup_stretched(1.0, L, h, 2.0)
         assert r["closed_form"] == pytest.approx(lam / phi, rel=1e-12)
@@ -49,6 +49,19 @@ def test_the_dkt_radius_converges_to_the_closed_form_not_to_ei_over_m():
     ratio = (coarse["radius"] - coarse["closed_form"]) / (fine["radius"] - fine["closed_form"])
     assert 3.0 < ratio < 5.0  # second order towards lam / phi
     assert 1 - fine["radius"] / fine["inextensible"] > 0.003  # and 0.3 % away from EI / M
+
+
+def test_the_unit_edge_radius_converges_to_ei_over_m_at_every_thickness():
+    """No stretch in the bending strain: the circle of radius EI / M (h = 0.1 and 0.2 alike)."""
+    runs = {(r["h"], r["n"]): r for r in _data()["runs"] if r["bending_strain"] == "unit-edge"}
+    for (h, n), r in runs.items():
+        assert r["inextensible"] == pytest.approx(L / (4 * np.pi), rel=1e-12)  # EI / M, whatever D
+        assert r["closed_form"] == pytest.approx(r["inextensible"], rel=1e-14) and r["load_factor"] == pytest.approx(1.0)
+        if n == 256:
+            assert abs(r["radius"] / r["inextensible"] - 1) < 5e-4, (h, r["radius"])
+    coarse, fine = runs[(0.1, 128)], runs[(0.1, 256)]
+    ratio = (coarse["radius"] - coarse["inextensible"]) / (fine["radius"] - fine["inextensible"])
+    assert 3.0 < ratio < 5.0  # second order towards EI / M
 
 
 def test_the_docs_table_is_the_benchmark():
@@ -63,12 +76,13 @@ def test_the_docs_table_is_the_benchmark():
 
 
 @pytest.mark.slow
-def test_the_benchmark_case_reruns():
+@pytest.mark.parametrize("bending_strain", ["eq2", "unit-edge"])
+def test_the_benchmark_case_reruns(bending_strain):
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("rme", ROOT / "bench" / "rollup_model_error.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    want = next(r for r in _data()["runs"] if (r["h"], r["n"]) == (0.1, 128))
-    got = mod.measure(0.1, 128)
+    want = next(r for r in _data()["runs"] if (r["h"], r["n"], r["bending_strain"]) == (0.1, 128, bending_strain))
+    got = mod.measure(0.1, 128, bending_strain)
     assert got["radius"] == pytest.approx(want["radius"], rel=1e-8)

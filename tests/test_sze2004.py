@@ -146,16 +146,39 @@ def test_slit_plate_10x80_against_table_4a_along_the_path():
     assert got[at][-1] == pytest.approx([13.371, 17.010], rel=1e-3)
 
 
-@pytest.mark.slow
-def test_rollup_two_turns_by_arc_length_without_restraints():
-    from flexplate.examples.sze import rollup2
-
-    res = rollup2("dkt-batoz", 128)
+def _rollup_errors(res):
     lam = np.array(res["series"]["load_factor"])
     U, W = ref.rollup_tip(lam, 12.0, 2.0)
-    err = np.hypot(np.array(res["series"]["U"]) - U, np.array(res["series"]["W"]) - W) / 12.0
+    return lam, np.hypot(np.array(res["series"]["U"]) - U, np.array(res["series"]["W"]) - W) / 12.0
+
+
+@pytest.mark.slow
+def test_rollup_two_turns_by_arc_length_without_restraints():
+    """Eq. (2)'s bending strain on 128 x 2 cells: off the circle by its model error (radius 0.275 %
+    inside, docs/benchmarks.md) plus the mesh's; no director leaves its cells on the way (the
+    tip's rotation summed over the increments is the circle's)."""
+    from flexplate.examples.sze import rollup2
+
+    res = rollup2("dkt-batoz", 128, bending_strain="eq2")
+    lam, err = _rollup_errors(res)
     assert lam[-1] * 2 >= 2.0  # past two full turns
-    assert err.max() < 2.5e-3  # measured 2.3e-3 (1.9e-3 at the end); the goal 1e-3 is not met
+    assert 2.75e-3 < err.max() < 4e-3  # measured 3.5e-3: the closed form's 0.275 % and the mesh's 0.13 %
+    summed = {c["what"]: c for c in res["checks"]}["tip rotation summed over the increments, over 2 pi turns lam"]
+    assert summed["passed"] and abs(summed["measured"] - 1) < 5e-3  # measured 1.0036 (1.136 on the spurious branch)
+
+
+@pytest.mark.slow
+def test_rollup_two_turns_within_a_thousandth_of_l_with_the_unit_edge_strain():
+    """The issue's goal: the tip within 0.1 % of L of the circle along the whole path to two full
+    turns (dkt-batoz, 256 x 2 cells, unit-edge bending strain: the example's default)."""
+    from flexplate.examples import registry
+
+    ex = registry()["sze-rollup"]
+    assert ex.default_mesh == 256 and ex.element_options("dkt-batoz") == {"bending_strain": "unit-edge"}
+    res = ex.run(element="dkt-batoz", mesh=256, **ex.element_options("dkt-batoz"))
+    lam, err = _rollup_errors(res)
+    assert lam[-1] * 2 >= 2.0 and err.max() < 1e-3  # measured 4.1e-4
+    assert all(c["passed"] for c in res["checks"])
 
 
 def _run_model_file(name, tmp_path):
@@ -192,9 +215,10 @@ def test_the_rollup_model_file_rolls_two_turns(tmp_path):
     doc, u = _run_model_file("sze-rollup", tmp_path)
     from flexplate.meshgen import structured_triangles
 
-    X = structured_triangles(128, 2, 12.0, 1.0, "diamond").nodes
+    X = structured_triangles(256, 2, 12.0, 1.0, "diamond").nodes
     tip = np.isclose(X[:, 0], 12.0)
     lam = doc["load_factors"][-1]
     Ue, We = ref.rollup_tip(lam, 12.0, 2.0)
     assert lam >= 1.0
-    assert np.hypot(-u[tip, 0].mean() - Ue[0], u[tip, 2].mean() - We[0]) / 12.0 < 2.5e-3  # measured 1.9e-3
+    # the example's end figure (unit-edge bending strain, 256 x 2 cells)
+    assert np.hypot(-u[tip, 0].mean() - Ue[0], u[tip, 2].mean() - We[0]) / 12.0 < 1e-3  # measured 4.1e-4

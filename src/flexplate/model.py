@@ -1,7 +1,7 @@
 """A model: mesh + element + section + boundary conditions -> free coordinates.
 
-Boundary conditions are four letters for the edges ``x0``, ``y0``, ``x1``,
-``y1`` (x = 0, y = 0, x = a, y = b), each
+Boundary conditions are four letters for the edges ``x0``, ``y0``, ``x1``, ``y1`` (x = 0, y = 0,
+x = a, y = b), each
 
 - ``F`` free,
 - ``S`` simply supported (element-specific: transverse displacement and the
@@ -10,11 +10,10 @@ Boundary conditions are four letters for the edges ``x0``, ``y0``, ``x1``,
 - ``M`` mirror symmetry of the transverse field (zero normal slope; the
   cantilever test's side edges, ``"CMFM"``).
 
-Constraints are imposed by elimination: the analyses work on the free
-coordinates ``free``; ``expand`` puts a reduced vector back. Every letter and
-sub-problem names components in the plate's own axes (``z`` is the normal),
-whatever the plate's placement in space: the free coordinates are the columns
-of the basis ``Model.reduction`` (``flexplate.reduction``).
+Constraints are imposed by elimination: the analyses work on the free coordinates ``free``;
+``expand`` puts a reduced vector back. Every letter and sub-problem names components in the plate's
+own axes (``z`` is the normal), whatever the plate's placement in space: the free coordinates are
+the columns of the basis ``Model.reduction`` (``flexplate.reduction``).
 """
 
 from __future__ import annotations
@@ -84,20 +83,17 @@ class Model:
     chunk_cells : int, optional
         Cells per kernel call (default: about 32 MB of element matrices).
     congruent_cells : bool
-        At the reference state, evaluate the element once per class of cells that
-        are translates of each other (node offsets equal to 2^-40 of the mesh size)
-        and copy the result to the others: a structured mesh has one or two classes,
-        so K and M of a linear analysis cost one element evaluation, not one per
-        cell. The matrices agree with the cell-by-cell evaluation to round-off. The
-        classes are evaluated by an element built afresh from mesh, section and
-        options, so attributes changed on ``Model.kernel`` by hand are not seen
-        (its state is: a DKT with re-based frames is evaluated cell by cell); set
-        False for that.
+        At the reference state, evaluate the element once per class of cells that are translates
+        of each other (node offsets equal to 2^-40 of the mesh size) and copy the result to the
+        others: a structured mesh has one or two classes, so K and M of a linear analysis cost one
+        element evaluation, not one per cell. The matrices agree with the cell-by-cell evaluation
+        to round-off. The classes are evaluated by an element built afresh from mesh, section and
+        options, so attributes changed on ``Model.kernel`` by hand are not seen (its state is: a
+        DKT with re-based frames is evaluated cell by cell); set False for that.
     element_options : dict
-        Options of the element's constructor (``Element.options``), e.g.
-        ``{"drilling": 0.0}`` for a DKT whose drilling rotation stays fixed in
-        the ``"full"`` problem; the element sets them per sub-problem
-        (``Element.options_for``).
+        Options of the element's constructor (``Element.options``), e.g. ``{"drilling": 0.0}``
+        for a DKT whose drilling rotation stays fixed in the ``"full"`` problem; the element sets
+        them per sub-problem (``Element.options_for``).
     """
 
     mesh: Mesh
@@ -389,6 +385,10 @@ class Model:
 
         require(self.layout, DiscreteGradient, "the energy-momentum scheme")
         return self.assemble_cells(q0, lambda el, a, b: el.discrete_gradient(a, b, tangent), v=q1)
+
+    def max_cells(self, q, evaluate) -> float:
+        """The largest over the cells of ``evaluate(element, q)`` (NaN wins), piece by piece."""
+        return float(np.max([np.max(evaluate(el, qc)) for _, el, qc, _ in self._pieces(np.asarray(q, float))]))
 
     def sum_cells(self, q, evaluate) -> float:
         """The sum over the cells of ``evaluate(element, q)`` (per-cell values, e.g. the strain

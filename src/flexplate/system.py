@@ -49,6 +49,11 @@ class Problem(Protocol):
         """``x`` after a converged increment, with the element's frames re-based to it."""
         ...
 
+    def inadmissible(self, x) -> str | None:
+        """Why the converged ``x`` lies on a spurious branch of the element (Newton then cuts the
+        increment), or None (``analysis.static.inadmissible``)."""
+        ...
+
     def state(self) -> Any:
         """The element state that goes with ``x`` (the DKT's frames), or None."""
         ...

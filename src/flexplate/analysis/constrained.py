@@ -160,6 +160,12 @@ class _ConstrainedProblem:
     def state(self):
         return self.system.state()
 
+    def inadmissible(self, x):
+        from .static import inadmissible
+
+        model = self.system.model  # a PlateSystem or Multibody: the plate's coordinates come first
+        return inadmissible(model, x[:model.kernel.n_dofs])
+
 
 @dataclass(frozen=True, eq=False)
 class Equilibrium:

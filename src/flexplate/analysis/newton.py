@@ -367,12 +367,16 @@ def _load_control(prob: Problem, q, settings: NewtonSettings, ref, path: StaticP
             # energy minimum along an overshooting step is a short step, and Newton on a
             # stiffening plate recovers from the overshoot in fewer iterations: 31 s against 11 s)
             qn, hist = _newton(prob, start, lam + step, settings, ref, line_search=True)
+        why = None if qn is None else prob.inadmissible(qn)
+        if why is not None:  # converged, on a branch of the element that is not the plate's
+            qn, hist = None, hist[0]
         if qn is None:
             cuts += 1
             if cuts > settings.max_cuts:
                 raise ConvergenceError(
                     f"Newton failed at load factor {lam + step:.6g} (last converged {lam:.6g}) after "
-                    f"{settings.max_cuts} step cuts; residual history {[f'{h:.2e}' for h in hist[-5:]]}", path
+                    f"{settings.max_cuts} step cuts; " + (f"the last increment converged to {why}" if why else
+                                                          f"residual history {[f'{h:.2e}' for h in hist[-5:]]}"), path
                 )
             dlam = step / 2
             continue
@@ -470,17 +474,22 @@ def _arc_length(prob: Problem, q, s: NewtonSettings, ref, path, progress=None):
     for _ in range(s.max_increments):
         if lam >= s.target:
             break
+        why = None
         for _cut in range(s.max_cuts + 1):
             qt, Dq, Dlam, hist = _arc_increment(prob, q, lam, dl, prev, s, ref, jac)
             if qt is None and jac is not None:
                 # a fresh tangent before the radius is cut: full Newton from the same start
                 jac.clear()
                 qt, Dq, Dlam, hist = _arc_increment(prob, q, lam, dl, prev, s, ref, None)
-            if qt is not None:
+            # a DKT strip rolled by arc length (128 x 2 cells, 32 increments for two turns) landed
+            # on a tip node whose director had turned 94 degrees off its cells, and stayed there
+            why = None if qt is None else prob.inadmissible(qt)
+            if qt is not None and why is None:
                 break
             dl /= 2
         else:
-            raise ConvergenceError(f"arc length failed after load factor {lam:.6g}", path)
+            raise ConvergenceError(f"arc length failed after load factor {lam:.6g}"
+                                   + (f": the last increment converged to {why}" if why else ""), path)
         q = prob.rebase(qt)
         lam = lam + Dlam
         prev = Dq / np.linalg.norm(Dq)

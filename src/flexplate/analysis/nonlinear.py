@@ -63,6 +63,11 @@ class _Problem:
     def state(self):
         return self.model.kernel.state()
 
+    def inadmissible(self, q):
+        from .static import inadmissible
+
+        return inadmissible(self.model, q)
+
 
 def solve_static(model: Model, loads, settings: NewtonSettings = NewtonSettings(), q0=None,
                  lam0: float = 0.0, progress=None) -> StaticPath:

@@ -313,6 +313,8 @@ def add_example_parser(sub):
     p.add_argument("--list", action="store_true", help="list the examples")
     p.add_argument("--element", default=None, help="element (default: the example's first)")
     p.add_argument("--mesh", type=_positive_int, default=None, help="cells along the plate (default per example)")
+    p.add_argument("--option", type=_option, action="append", default=[], metavar="NAME=VALUE",
+                   help="element option (repeatable; the examples that take them), e.g. bending_strain=eq2")
     p.add_argument("--json", default=None, help="write the checks and series as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress (else shown after 1 s, on stderr)")
 
@@ -335,12 +337,15 @@ def cmd_example(args):
         raise FlexplateError(f"example {ex.name!r} does not run element {element!r}; allowed: {', '.join(ex.elements)}")
     from ..progress import Progress
 
+    options = ex.element_options(element, args.option)
     prog = Progress(0, args.quiet, label=ex.name, delay=1.0)
     try:
-        result = ex.run(element=element, mesh=args.mesh or ex.default_mesh, progress=prog.step)
+        result = ex.run(element=element, mesh=args.mesh or ex.default_mesh, progress=prog.step, **options)
     finally:
         prog.close()
-    print(f"{ex.name} ({result['element']}, mesh {result['mesh']}):")
+    result["options"] = options
+    shown = "".join(f", {k} = {v}" for k, v in options.items())
+    print(f"{ex.name} ({result['element']}{shown}, mesh {result['mesh']}):")
     for c in result["checks"]:
         mark = "ok  " if c["passed"] else "FAIL"
         print(f"  {mark} {c['what']}: {c['measured']:.6g} (reference {c['reference']:.6g}, tolerance "

@@ -275,6 +275,21 @@ class NodeRotations(Protocol):
 
 
 @runtime_checkable
+class Directors(Protocol):
+    """Elements whose bending strains see a nodal director against the edges of its cells (the
+    DKTs' ``ez . l``, Eq. 2): they resist a director's turn relative to its cell only up to
+    ``max_director_tilt``, where the restoring moment of ``sin`` peaks; a state beyond it is on a
+    spurious branch of the element, not on the plate's path."""
+
+    #: the largest admissible angle between a director and the facet normal of a cell [rad]
+    max_director_tilt: float
+
+    def director_tilt(self, q) -> np.ndarray:
+        """Angle per cell node (n_cells, 3) [rad] between the node's director and the normal of
+        the cell's facet through its three nodes (NaN for a collapsed facet)."""
+
+
+@runtime_checkable
 class Slopes(Protocol):
     """Elements whose nodes carry the position gradients ``r_,x = (x_x, y_x, z_x)`` and
     ``r_,y = (x_y, y_y, z_y)`` as coordinates (the ANCF plates): a node's orientation is that of

@@ -40,6 +40,24 @@ class Example:
     default_mesh: int
     #: why the example has no model file (examples/), if it has none
     no_model_file: str = ""
+    #: element options the example runs with where its element has them (``flexplate example
+    #: --option`` overrides them); None: the example takes no element options
+    options: dict | None = None
+
+    def element_options(self, element: str, given=()) -> dict:
+        """The options of a run of ``element``: the example's that the element has, updated by
+        ``given`` (``(name, value)`` pairs; an element without them refuses them when it is built)."""
+        from ..elements.base import element_class
+        from ..errors import InputError
+
+        given = dict(given)
+        if self.options is None:
+            if given:
+                raise InputError(f"example {self.name!r} takes no element options; got --option "
+                                 f"{next(iter(given))}={given[next(iter(given))]}")
+            return {}
+        known = element_class(element).options
+        return {**{k: v for k, v in self.options.items() if k in known}, **given}
 
 
 def registry() -> dict[str, Example]:

@@ -223,7 +223,7 @@ def buckling(element: str = "dkt-batoz", mesh: int = 16, progress=None) -> dict:
 
 EXAMPLES = (
     Example("rollup", "cantilever strip rolled into a circle by an end moment", rollup,
-            ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 32),
+            ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 32, options={}),
     Example("elastica", "cantilever strip under a tip load against the Euler elastica", elastica,
             ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 16),
     Example("buckling", "simply supported square plate under uniform compression", buckling,

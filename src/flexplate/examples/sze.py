@@ -14,7 +14,9 @@
   Table 2a), load control at the tabulated levels.
 - ``sze-rollup``: the strip rolled up by an end moment (Sec. 3.2) to two full turns by arc
   length, without rotation restraints, against the circle of radius EI / M along the whole path
-  (and Table 3a's S4R columns on the first turn).
+  (and Table 3a's S4R columns on the first turn). The DKTs run with the unit-edge bending strain
+  (``bending_strain = "unit-edge"``; ``flexplate example sze-rollup --option bending_strain=eq2``
+  for the paper's Eq. 2, whose radius converges 0.275 % inside the circle).
 
 The ANCF plates need parallelogram cells (``CellMaps``): they cannot mesh the annulus; they run
 the strips.
@@ -29,7 +31,7 @@ from . import Example, check
 from .statics import _lam
 
 
-def _strip(element: str, n: int, L: float, b: float, h: float, E: float, nu: float):
+def _strip(element: str, n: int, L: float, b: float, h: float, E: float, nu: float, options: dict | None = None):
     from ..elements.base import element_class
     from ..material import Material, Section
     from ..mesh import rectangle_quads, rectangle_triangles
@@ -39,7 +41,7 @@ def _strip(element: str, n: int, L: float, b: float, h: float, E: float, nu: flo
     mesh = rectangle_triangles(n, 2, L, b, pattern="diamond") if cls.cell_type == "triangle" \
         else rectangle_quads(n, 1, L, b)
     sec = Section(Material(E, nu, 1.0), h)
-    return Model(mesh, cls, sec, "CFFF", "full"), sec
+    return Model(mesh, cls, sec, "CFFF", "full", element_options=dict(options or {})), sec
 
 
 def _edge(model):
@@ -146,14 +148,15 @@ def shear(element: str = "dkt-batoz", mesh: int = 16, progress=None) -> dict:
                        "table": ref.TABLE_2A.tolist(), "elastica": exact.tolist()}}
 
 
-def rollup2(element: str = "dkt-batoz", mesh: int = 128, turns: float = 2.0, progress=None) -> dict:
+def rollup2(element: str = "dkt-batoz", mesh: int = 128, turns: float = 2.0, progress=None, **options) -> dict:
     """Sze's strip (Sec. 3.2) rolled ``turns`` full turns by ``M = turns M_max`` (arc length),
-    against the circle of radius ``EI / M`` at every converged point of the path."""
+    against the circle of radius ``EI / M`` at every converged point of the path (``options``:
+    the element's, e.g. ``bending_strain="unit-edge"`` for the DKTs)."""
     from ..analysis.nonlinear import NewtonSettings, solve_static
     from .statics import NodeRotations
 
     p = ref.END_MOMENT
-    model, sec = _strip(element, mesh, p["L"], p["b"], p["h"], p["E"], p["nu"])
+    model, sec = _strip(element, mesh, p["L"], p["b"], p["h"], p["E"], p["nu"], options)
     EI = sec.D * p["b"]
     M = turns * 2 * np.pi * EI / p["L"]
     edge, w = _edge(model)
@@ -215,5 +218,5 @@ EXAMPLES = (
     Example("sze-shear", "Sze's cantilever strip under an end shear force (Table 2a)", shear,
             ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 16),
     Example("sze-rollup", "Sze's strip rolled two full turns by an end moment, by arc length", rollup2,
-            ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 128),
+            ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 256, options={"bending_strain": "unit-edge"}),
 )

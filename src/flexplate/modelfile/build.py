@@ -259,6 +259,9 @@ def build(spec: ModelSpec) -> ModelSpec:
     if spec.drilling is not None and "drilling" not in element_class(spec.element_name).options:
         raise src.error("drilling", f"element {spec.element_name!r} has no drilling rotation; drilling applies to "
                         "the triangles (dkt-spacar, dkt-batoz)")
+    if spec.bending_strain is not None and "bending_strain" not in element_class(spec.element_name).options:
+        raise src.error("bending_strain", f"element {spec.element_name!r} has no bending_strain option; it applies "
+                        "to the triangles (dkt-spacar, dkt-batoz)")
     _check_boundary(spec, dof_names)
     spec.load_terms = _load_terms(spec)
     for a in spec.analyses:

@@ -220,6 +220,7 @@ TOP = {
     "thickness": (POSITIVE, REQUIRED),
     "subproblem": (Choice("transverse", "inplane", "full"), "transverse"),
     "drilling": (Num("a number >= 0 (the DKT's drilling stiffness factor; 0 fixes rz)", lambda v: v >= 0), None),
+    "bending_strain": (Choice("eq2", "unit-edge"), None),
 }
 
 
@@ -381,6 +382,7 @@ class ModelSpec:
     models: dict = field(default_factory=dict)
     resume: bool = False  # flexplate run --resume: dynamic blocks continue from their checkpoints
     drilling: float | None = None  # DKT: element option "drilling" (None: the element's default)
+    bending_strain: str | None = None  # DKT: element option "bending_strain" (None: Eq. 2)
 
     def new_model(self, subproblem: str, extra_fixed=()):
         """A new Model of a sub-problem: the [boundary] letters, its coordinate lists, and ``extra_fixed``."""
@@ -391,7 +393,8 @@ class ModelSpec:
         sets = {k: v for k, v in letters.items() if k not in EDGE_NAMES}
         extra = [(int(n), name) for k, names in self.boundary.items() if not isinstance(names, str)
                  for n in self.mesh.node_set(k) for name in names]
-        options = {} if self.drilling is None else {"drilling": self.drilling}
+        options = {k: v for k, v in (("drilling", self.drilling), ("bending_strain", self.bending_strain))
+                   if v is not None}
         return Model(self.mesh, self.element_name, self.section, bc, subproblem,
                      extra_fixed=tuple(extra) + tuple(extra_fixed), node_set_bcs=sets, element_options=options)
 

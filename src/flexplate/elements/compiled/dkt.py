@@ -3,13 +3,14 @@ r"""Compiled kernels of the large-rotation triangles ``dkt-spacar`` and ``dkt-ba
 The same energy as the NumPy kernel of ``elements.dkt.spacar`` (Sec. 2 of DETC2007-34754)::
 
     W = eps^T S eps / 2 + k/2 sum_i phi_i^2
-    eps = ((l_e.l_e - L_e^2) / (2 L_e), s_k ez_nd(k) . l_e(k))     Eqs. (1), (2)
+    eps = ((l_e.l_e - L_e^2) / (2 L_e), s_k c_k ez_nd(k) . l_e(k))     Eqs. (1), (2)
     f   = D^T S eps + k sum_i phi_i dphi_i                          Eq. (17)
     K   = D^T S D + sum_i s_i d2eps_i + (drilling)                  Eq. (18)
 
 with the drilling angle ``phi_i = arg z_i``, ``z_i = (ex_i - i ey_i) . sum_a w_ia l_a`` and
 ``dphi = Im(dz / z)``, ``d2phi = Im(d2z / z - dz dz^T / z^2)`` (the NumPy kernel's
-``_drilling``). The two elements differ only in ``S_bending``, an input here.
+``_drilling``), and ``c_k = 1`` (Eq. 2) or ``L_e / |l_e|`` (``bending_strain = "unit-edge"``).
+The two elements differ only in ``S_bending``, an input here.
 
 Two passes: :func:`node_axes` rotates the three base axes of every node and differentiates them
 twice in its rotation vector (``rotations.rotate_with_derivatives`` with the base frame applied),
@@ -135,8 +136,9 @@ def node_axes(psi, frames, coef, limit, order, E, dE, ddE, nt=1):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _strains(c, cn, x, E, L, r, l, eps):
-    """Positions ``r``, edges ``l`` and strains ``eps`` (9,) of cell ``c`` (nodes ``cn[c]``)."""
+def _strains(c, cn, x, E, L, unit, r, l, eps, ub):
+    """Positions ``r``, edges ``l`` and strains ``eps`` (9,) of cell ``c`` (nodes ``cn[c]``); per
+    bending strain ``ub[k] = (ez.l, c_k, 1 / |l|^2 or 0)``."""
     for p in range(3):
         for d in range(3):
             r[p, d] = x[c, 6 * p + d]
@@ -148,11 +150,16 @@ def _strains(c, cn, x, E, L, r, l, eps):
         eps[e] = (ll - L[c, e] * L[c, e]) / (2 * L[c, e])
     for k in range(6):
         v, e = cn[c, _NODE[k]], _EDGE[k]
-        eps[3 + k] = _SIGN[k] * (E[v, 2, 0] * l[e, 0] + E[v, 2, 1] * l[e, 1] + E[v, 2, 2] * l[e, 2])
+        u = E[v, 2, 0] * l[e, 0] + E[v, 2, 1] * l[e, 1] + E[v, 2, 2] * l[e, 2]
+        ub[k, 0], ub[k, 1], ub[k, 2] = u, 1.0, 0.0
+        if unit:
+            r2 = l[e, 0] * l[e, 0] + l[e, 1] * l[e, 1] + l[e, 2] * l[e, 2]
+            ub[k, 1], ub[k, 2] = L[c, e] / math.sqrt(r2), 1.0 / r2
+        eps[3 + k] = _SIGN[k] * ub[k, 1] * u
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _rows(c, cn, E, dE, L, l, gm, gb, hb):
+def _rows(c, cn, E, dE, L, l, ub, gm, gb, hb):
     """The strain gradients in the edge and rotation coordinates ``y = (l_0, l_1, l_2, psi_0,
     psi_1, psi_2)``: ``d eps_e / d l_e = gm[e]``, ``d eps_3+k / d l_EDGE[k] = gb[k]`` and
     ``d eps_3+k / d psi_NODE[k] = hb[k]`` (every other entry zero)."""
@@ -160,10 +167,11 @@ def _rows(c, cn, E, dE, L, l, gm, gb, hb):
         for d in range(3):
             gm[e, d] = l[e, d] / L[c, e]
     for k in range(6):
-        e, s = _EDGE[k], _SIGN[k]
+        e, s = _EDGE[k], _SIGN[k] * ub[k, 1]
+        w = ub[k, 0] * ub[k, 2]  # the scale's share: d(c u)/dl = c (ez - u l / |l|^2)
         v = cn[c, _NODE[k]]  # (indices, not views: a view costs Numba a reference count)
         for d in range(3):
-            gb[k, d] = s * E[v, 2, d]
+            gb[k, d] = s * (E[v, 2, d] - w * l[e, d])
             hb[k, d] = s * (l[e, 0] * dE[v, 2, 0, d] + l[e, 1] * dE[v, 2, 1, d] + l[e, 2] * dE[v, 2, 2, d])
 
 
@@ -202,20 +210,33 @@ def _material(c, Sm, Sb, gm, gb, hb, SV, Ky):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _geometric(c0, cn, dE, ddE, L, l, sig, Ky):
-    """``Ky += sum_i s_i d2 eps_i / dy2`` (the second term of Eq. 18) in the coordinates ``y``."""
+def _geometric(c0, cn, E, dE, ddE, L, l, ub, unit, sig, Ky):
+    """``Ky += sum_i s_i d2 eps_i / dy2`` (the second term of Eq. 18) in the coordinates ``y``;
+    ``unit``: with the terms of the unit-edge scale ``c_k = L_e / |l_e|``."""
     for e in range(3):
         c = sig[e] / L[c0, e]
         for d in range(3):
             Ky[3 * e + d, 3 * e + d] += c
     for k in range(6):
-        e, sk = 3 * _EDGE[k], _SIGN[k] * sig[3 + k]
+        e, sk = 3 * _EDGE[k], _SIGN[k] * sig[3 + k] * ub[k, 1]
         rc = 9 + 3 * _NODE[k]
         v, b = cn[c0, _NODE[k]], _EDGE[k]
         l0, l1, l2 = l[b, 0], l[b, 1], l[b, 2]
-        for i in range(3):
+        if unit:
+            u, r2 = ub[k, 0], ub[k, 2]
             for a in range(3):
-                g = sk * dE[v, 2, a, i]
+                for d in range(3):
+                    # d2(c u)/dl2 = c / |l|^2 (-(ez l^T + l ez^T) - u I + 3 u l l^T / |l|^2)
+                    val = -(E[v, 2, a] * l[b, d] + l[b, a] * E[v, 2, d]) + 3.0 * u * r2 * l[b, a] * l[b, d]
+                    if a == d:
+                        val -= u
+                    Ky[e + a, e + d] += sk * r2 * val
+        for i in range(3):
+            lg = 0.0
+            if unit:  # the scale's part of d2(c u)/dl dpsi: -c l (l . dez/dpsi) / |l|^2
+                lg = ub[k, 2] * (l0 * dE[v, 2, 0, i] + l1 * dE[v, 2, 1, i] + l2 * dE[v, 2, 2, i])
+            for a in range(3):
+                g = sk * (dE[v, 2, a, i] - lg * l[b, a])
                 Ky[e + a, rc + i] += g
                 Ky[rc + i, e + a] += g
             for j in range(3):
@@ -336,19 +357,21 @@ def _to_nodes(c, fy, Ky, want_tangent, f, K, Kx):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def cells(cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, W, f, K, nt=1):
+def cells(cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, W, f, K, nt=1, unit=False):
     """Energy ``W`` (n,), force ``f`` (n, 18) and, with ``want_tangent``, tangent ``K``
     (n, 18, 18) of every cell, written in place. ``cells_nodes`` (n, 3) the cells' nodes into
     the nodal axes ``E``, ``dE``, ``ddE`` of :func:`node_axes`; ``x`` (n, 18) the cells'
     coordinates; ``L`` (n, 3) the reference edge lengths, ``Sm`` (n, 3, 3) and ``Sb`` (n, 6, 6)
     the stiffnesses, ``kd`` (n,) the drilling stiffness and ``Wr + i Wi`` (n, 3, 3) its complex
-    edge weights. The cells are split into ``nt`` contiguous ranges, one per thread."""
+    edge weights; ``unit`` the unit-edge bending strain. The cells are split into ``nt``
+    contiguous ranges, one per thread."""
     n = x.shape[0]
     nt = max(1, min(nt, n))
     for t in prange(nt):
         r, l, gm = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
         gb, hb = np.empty((6, 3)), np.empty((6, 3))
         eps, sig = np.empty(9), np.empty(9)
+        ub = np.empty((6, 3))
         fy = np.empty(18)
         zr, zi = np.empty(18), np.empty(18)
         idx = np.empty(12, dtype=np.int64)
@@ -357,16 +380,16 @@ def cells(cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tang
         Kx = np.empty((18, 18))
         for c in range(t * n // nt, (t + 1) * n // nt):
             W[c] = _cell(c, cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f, K,
-                         r, l, gm, gb, hb, eps, sig, fy, zr, zi, idx, SV, Ky, Kx)
+                         r, l, gm, gb, hb, eps, sig, fy, zr, zi, idx, SV, Ky, Kx, unit, ub)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
 def _cell(c, cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f, K, r, l, gm, gb, hb, eps, sig, fy,
-          zr, zi, idx, SV, Ky, Kx):
+          zr, zi, idx, SV, Ky, Kx, unit, ub):
     """Cell ``c``: returns its energy, writes its force ``f[c]`` and (``want_tangent``) tangent
     ``K[c]``, computed in the edge and rotation coordinates ``y`` (each strain depends on one
     edge). Indices, not views (``x[c]``): a view costs Numba a reference count."""
-    _strains(c, cn, x, E, L, r, l, eps)
+    _strains(c, cn, x, E, L, unit, r, l, eps, ub)
     for a in range(3):
         sig[a] = Sm[c, a, 0] * eps[0] + Sm[c, a, 1] * eps[1] + Sm[c, a, 2] * eps[2]
     for a in range(6):
@@ -378,7 +401,7 @@ def _cell(c, cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f
     for a in range(9):
         Wc += eps[a] * sig[a]
     Wc *= 0.5
-    _rows(c, cn, E, dE, L, l, gm, gb, hb)
+    _rows(c, cn, E, dE, L, l, ub, gm, gb, hb)
     fy[:] = 0.0
     for d in range(3):
         for e in range(3):
@@ -388,7 +411,7 @@ def _cell(c, cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f
             fy[9 + 3 * _NODE[k] + d] += sig[3 + k] * hb[k, d]
     if want_tangent:
         _material(c, Sm, Sb, gm, gb, hb, SV, Ky)
-        _geometric(c, cn, dE, ddE, L, l, sig, Ky)
+        _geometric(c, cn, E, dE, ddE, L, l, ub, unit, sig, Ky)
     if drilling:
         Wc += _drilling(c, cn, E, dE, ddE, l, kd[c], Wr, Wi, want_tangent, fy, Ky, zr, zi, idx)
     _to_nodes(c, fy, Ky, want_tangent, f, K, Kx)
@@ -448,5 +471,6 @@ def kernel(el, q, want_tangent):
     x = np.ascontiguousarray(el.gather(q))
     W, f = np.empty(n), np.empty((n, 18))
     K = np.empty((n if want_tangent else 1, 18, 18))
-    cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, bool(el.drilling), want_tangent, W, f, K, threads_for(n))
+    cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, bool(el.drilling), want_tangent, W, f, K, threads_for(n),
+          bool(el.unit_edge))
     return W, f, K if want_tangent else None

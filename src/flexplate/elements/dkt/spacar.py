@@ -26,6 +26,16 @@ Generalized strains, invariant under any rigid motion:
 - bending, Eq. (2): ``e4 = -ez2.l1, e5 = ez3.l1, e6 = -ez3.l2,
   e7 = ez1.l2, e8 = -ez1.l3, e9 = ez2.l3``.
 
+Option ``bending_strain`` (beyond the paper): ``"eq2"`` (default) is Eq. (2); ``"unit-edge"``
+takes the edge's direction instead of the edge, ``e_k = s_k L_e ez.l_e / |l_e|``. Both are equal
+to first order about the flat reference (so are the linear stiffness and the linear buckling
+loads), but Eq. (2)'s strain grows with the edge's stretch ``lam``: on a strip bent by a moment
+it is ``lam phi`` (``phi`` the turning per unit of reference length), the energy couples the
+stretch to the bending and a pure moment shortens the strip by ``(h phi)^2 / 12``
+(``reference.sze2004.rollup_stretched``). The unit-edge strain is ``phi`` itself
+(``L sin`` of the angle between the normal and the edge), with no such coupling: the strip
+rolls into the circle of radius ``EI / M``.
+
 Drilling (beyond the paper): per cell node i the angle ``phi_i = arg z_i``,
 ``z_i = sum_a w_a (X_a + i Y_a) (ex_i - i ey_i) . l_a`` (``X_a, Y_a`` the
 edge's reference components in the node's reference triad; real weights
@@ -60,6 +70,7 @@ from ...errors import InputError
 from ...rotations import rotate_with_derivatives
 from .. import compiled
 from ..base import Element, register
+from .drilling import DrillingEnergy
 from .inertia import DKTInertia
 
 # Eq. (27): integer mass coefficients, factor rho h A / 10080, on
@@ -85,11 +96,6 @@ _BEND_SIGN = np.array([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0])
 # edge e = r[_EDGE_PLUS[e]] - r[_EDGE_MINUS[e]]
 _EDGE_PLUS = np.array([2, 0, 1])
 _EDGE_MINUS = np.array([1, 2, 0])
-# S[a, p] = +1 / -1 when node p is the head / tail of edge a
-_EDGE_INCIDENCE = np.zeros((3, 3))
-_EDGE_INCIDENCE[np.arange(3), _EDGE_PLUS] = 1.0
-_EDGE_INCIDENCE[np.arange(3), _EDGE_MINUS] = -1.0
-_I3 = np.arange(3)
 
 # Eq. (3): each bending shape function as L_p^2 L_s + L1 L2 L3 / 2, (p, s) 0-based
 _BEND_SHAPE = [(1, 2), (2, 1), (2, 0), (0, 2), (0, 1), (1, 0)]
@@ -116,7 +122,7 @@ _HESS_AT_MIDPOINTS = np.stack([_bending_hessians(L) for L in _MIDPOINTS])  # (3,
 
 
 @register
-class DKTSpacar(DKTInertia, Element):
+class DKTSpacar(DKTInertia, DrillingEnergy, Element):
     """SPACAR discrete Kirchhoff triangle (Sec. 2, Eqs. 1-28).
 
     Parameters
@@ -140,7 +146,9 @@ class DKTSpacar(DKTInertia, Element):
         "inplane": ("z", "rx", "ry", "rz"),
         "full": (),
     }
-    options = {"drilling": 1.0}
+    options = {"drilling": 1.0, "bending_strain": "eq2"}
+    #: values of the option ``bending_strain``: Eq. (2) or its unit-edge form (module docstring)
+    BENDING_STRAINS = ("eq2", "unit-edge")
     edge_conditions = {
         "S": {"x": ("z", "ry"), "y": ("z", "rx")},
         "C": {"x": ("x", "y", "z", "rx", "ry", "rz"), "y": ("x", "y", "z", "rx", "ry", "rz")},
@@ -159,6 +167,9 @@ class DKTSpacar(DKTInertia, Element):
                 np.isfinite(a) and a >= 0):
             raise InputError(f"drilling = {a!r} is not allowed; allowed: a factor >= 0 of G h A (0 keeps the "
                              "drilling rotation fixed)")
+        if opts["bending_strain"] not in cls.BENDING_STRAINS:
+            raise InputError(f"bending_strain = {opts['bending_strain']!r} is not allowed; allowed: "
+                             f"{', '.join(map(repr, cls.BENDING_STRAINS))}")
         if subproblem != "full":
             opts["drilling"] = 0.0  # the paper's sub-problems fix rz (Sec. 2.1)
         return opts
@@ -170,9 +181,15 @@ class DKTSpacar(DKTInertia, Element):
             names = names + ("rz",)
         return names
 
-    def __init__(self, mesh, section, frames=None, drilling=None):
+    def __init__(self, mesh, section, frames=None, drilling=None, bending_strain="eq2"):
         super().__init__(mesh, section)
-        self.drilling = float(self.options_for("full", {} if drilling is None else {"drilling": drilling})["drilling"])
+        given = {"bending_strain": bending_strain} if drilling is None else \
+            {"drilling": drilling, "bending_strain": bending_strain}
+        opts = self.options_for("full", given)
+        self.drilling = float(opts["drilling"])
+        self.bending_strain = opts["bending_strain"]
+        #: Eq. (2) on the edges' unit vectors (option ``bending_strain = "unit-edge"``)
+        self.unit_edge = self.bending_strain == "unit-edge"
         P = mesh.nodes[mesh.cells]  # (n, 3, 2) plate coordinates
         xb, yb = P[..., 0], P[..., 1]
         # Eq. (22): a_i = x_k - x_j, b_i = y_k - y_j for (i, j, k) cyclic
@@ -261,8 +278,18 @@ class DKTSpacar(DKTInertia, Element):
         (ez, _, _), = self._triad(q, order=1)
         l = self._edges(r)
         em = (np.einsum("nek,nek->ne", l, l) - self.length**2) / (2 * self.length)
-        eb = _BEND_SIGN * np.einsum("nbk,nbk->nb", ez[:, _BEND_NODE], l[:, _BEND_EDGE])
-        return np.concatenate([em, eb], axis=1)
+        return np.concatenate([em, self._bending(ez, l)[0]], axis=1)
+
+    def _bending(self, ez, l):
+        """Bending strains ``eps_4..9`` (n, 6), Eq. (2) or its unit-edge form, with their factors:
+        ``u = ez.l`` (n, 6), the scale ``c = L / |l|`` (1 for Eq. 2) and ``1 / |l|^2`` of each
+        strain's edge (n, 6; 0 for Eq. 2), so that ``eps = s c u``."""
+        u = np.einsum("nbk,nbk->nb", ez[:, _BEND_NODE], l[:, _BEND_EDGE])
+        if not self.unit_edge:
+            return _BEND_SIGN * u, u, np.ones_like(u), np.zeros_like(u)
+        rho2 = np.einsum("nbk,nbk->nb", l[:, _BEND_EDGE], l[:, _BEND_EDGE])
+        c = self.length[:, _BEND_EDGE] / np.sqrt(rho2)
+        return _BEND_SIGN * c * u, u, c, 1.0 / rho2
 
     def plate_strains(self, q):
         """``KirchhoffStrains`` at the edge midpoints (the exact rule of ``S_b``, area / 3 each):
@@ -279,20 +306,6 @@ class DKTSpacar(DKTInertia, Element):
         n = len(eps)
         return (np.broadcast_to(em[:, None], (n, 3, 3)), kappa,
                 np.broadcast_to(self.area[:, None] / 3.0, (n, 3)), mid)
-
-    def _drill_weights(self):
-        """``w_a (X_ia + i Y_ia)``: complex edge weights per cell node, (n, node, edge)."""
-        Z = self.drill_reference[..., 0] + 1j * self.drill_reference[..., 1]
-        return self.drill_weights[:, None, :] * Z
-
-    def drilling_strains(self, q):
-        """Drilling angle per cell node (n_cells, 3) [rad]: the node triad's rotation
-        about the normal relative to the cell's polar rotation,
-        ``phi_i = arg z_i``, ``z_i = sum_a w_a (X_ia + i Y_ia) (ex_i - i ey_i) . l_a``."""
-        r, _ = self._split(q)
-        (ex, _, _), (ey, _, _) = self._triad(q, axes=(0, 1), order=1)
-        z = np.einsum("nia,nic,nac->ni", self._drill_weights(), ex - 1j * ey, self._edges(r))
-        return np.angle(z)
 
     def _stress(self, eps):
         return np.concatenate(
@@ -322,59 +335,16 @@ class DKTSpacar(DKTInertia, Element):
             g = l[:, e] / self.length[:, e, None]
             Dm[:, e, _EDGE_PLUS[e], :3] += g
             Dm[:, e, _EDGE_MINUS[e], :3] -= g
+        _, u, c, ir2 = self._bending(ez, l)
         for k in range(6):
             e, nd, s = _BEND_EDGE[k], _BEND_NODE[k], _BEND_SIGN[k]
-            Dm[:, 3 + k, _EDGE_PLUS[e], :3] += s * ez[:, nd]
-            Dm[:, 3 + k, _EDGE_MINUS[e], :3] -= s * ez[:, nd]
-            Dm[:, 3 + k, nd, 3:] += s * np.einsum("nc,nci->ni", l[:, e], G[:, nd])
+            sc = (s * c[:, k])[:, None]
+            # d(c u)/dl = c (ez - u l / |l|^2): the scale's derivative (zero for Eq. 2)
+            g = sc * (ez[:, nd] - (u[:, k] * ir2[:, k])[:, None] * l[:, e])
+            Dm[:, 3 + k, _EDGE_PLUS[e], :3] += g
+            Dm[:, 3 + k, _EDGE_MINUS[e], :3] -= g
+            Dm[:, 3 + k, nd, 3:] += sc * np.einsum("nc,nci->ni", l[:, e], G[:, nd])
         return Dm
-
-    def _drilling(self, q, r, l, want_tangent, du=None):
-        """Force (n, 18) and tangent (n, 18, 18) of ``W = k/2 sum_i phi_i^2``.
-
-        ``z_i`` is bilinear in the triad (ex_i, ey_i) and the edges, so with
-        ``phi = Im log z``: ``dphi = Im(dz / z)``, ``d2phi = Im(d2z / z - dz dz^T / z^2)``.
-        With ``du`` (cell coordinates, n x 18): only the terms of ``k phi`` (the geometric part),
-        ``phi`` replaced by its linearization ``dphi . du``.
-        """
-        order = 2 if want_tangent else 1
-        (ex, dex, ddex), (ey, dey, ddey) = self._triad(q, axes=(0, 1), order=order)
-        W = self._drill_weights()  # (n, i, a)
-        t = ex - 1j * ey  # (n, i, 3)
-        z = np.einsum("nia,nic,nac->ni", W, t, l)
-        phi = np.angle(z)
-        n = len(r)
-        # dz_i: positions of node p through the edges (A_ip = sum_a W_ia S_ap, S the incidence),
-        # rotations of node i through its triad
-        A = W @ _EDGE_INCIDENCE  # (n, i, p)
-        dt = dex - 1j * dey  # (n, i, 3, 3): dt / dpsi_i
-        Wl = np.einsum("nia,nac->nic", W, l)  # sum_a W_ia l_a
-        Dz = np.zeros((n, 3, 3, 6), complex)
-        Dz[..., :3] = A[..., None] * t[:, :, None, :]
-        Dz[:, _I3, _I3, 3:] = np.einsum("nic,nicj->nij", Wl, dt)
-        # z = 0 only at a degenerate iterate (a triad turned a quarter turn from its cell): the
-        # non-finite force that follows fails the Newton step, which is cut; no warning needed
-        with np.errstate(divide="ignore", invalid="ignore"):
-            Dz = Dz.reshape(n, 3, 18) / z[..., None]  # dz / z
-        Dphi = Dz.imag
-        k = self.drill_stiffness[:, None]
-        kphi = k * (phi if du is None else np.einsum("nix,nx->ni", Dphi, du))
-        f = np.einsum("ni,nix->nx", kphi, Dphi)
-        if not want_tangent:
-            return f, None
-        K = np.zeros((n, 18, 18)) if du is not None else np.swapaxes(Dphi * k[..., None], 1, 2) @ Dphi
-        K -= (np.swapaxes(Dz * kphi[..., None], 1, 2) @ Dz).imag
-        # sum_i (k phi_i / z_i) d2z_i: position-rotation and rotation-rotation blocks
-        with np.errstate(divide="ignore", invalid="ignore"):  # z = 0: see above
-            c = kphi / z  # (n, i)
-        Hz = np.zeros((n, 3, 6, 3, 6))
-        B = np.einsum("ni,nip,nicj->npcij", c, A, dt).imag  # d2 / dr_pc dpsi_ij
-        Hz[:, :, :3, :, 3:] = B
-        Hz[:, :, 3:, :, :3] = B.transpose(0, 3, 4, 1, 2)
-        ddt = ddex - 1j * ddey  # (n, i, 3, 3, 3)
-        # (the two index arrays are not adjacent: numpy puts their axis first)
-        Hz[:, _I3, 3:, _I3, 3:] += np.einsum("ni,nic,nicjk->injk", c, Wl, ddt).imag
-        return f, K + Hz.reshape(n, 18, 18)
 
     def _kernel(self, q, want_tangent=True):
         if compiled.enabled(self.mesh.n_cells):  # the same, compiled (elements.compiled.dkt)
@@ -385,8 +355,7 @@ class DKTSpacar(DKTInertia, Element):
         (ez, G, H), = self._triad(q, order=2 if want_tangent else 1)
         l = self._edges(r)
         em = (np.einsum("nek,nek->ne", l, l) - self.length**2) / (2 * self.length)
-        eb = _BEND_SIGN * np.einsum("nbk,nbk->nb", ez[:, _BEND_NODE], l[:, _BEND_EDGE])
-        eps = np.concatenate([em, eb], axis=1)
+        eps = np.concatenate([em, self._bending(ez, l)[0]], axis=1)
         sig = self._stress(eps)
         Dm = self._strain_jacobian(r, ez, G, l)
         n = len(r)
@@ -401,10 +370,10 @@ class DKTSpacar(DKTInertia, Element):
         Dm, Db = D[:, :3], D[:, 3:]
         K = np.swapaxes(Dm, 1, 2) @ (self.S_membrane @ Dm)
         K += np.swapaxes(Db, 1, 2) @ (self.S_bending @ Db)
-        K = K + self._geometric(sig, l, G, H)
+        K = K + self._geometric(sig, l, ez, G, H)
         return f, (K + Kd if self.drilling else K)
 
-    def _geometric(self, sig, l, G, H):
+    def _geometric(self, sig, l, ez, G, H):
         """``sum_i s_i d2e_i/dx2`` (the second term of Eq. 18) for the stresses ``sig`` (n, 9)."""
         n = len(sig)
         Kg = np.zeros((n, 3, 6, 3, 6))
@@ -416,11 +385,22 @@ class DKTSpacar(DKTInertia, Element):
             Kg[:, m, :3, m, :3] += c
             Kg[:, p, :3, m, :3] -= c
             Kg[:, m, :3, p, :3] -= c
+        _, u, cu, ir2 = self._bending(ez, l)
         for k in range(6):
             e, nd, s = _BEND_EDGE[k], _BEND_NODE[k], _BEND_SIGN[k]
-            sk = (s * sig[:, 3 + k])[:, None, None]
+            sk = (s * sig[:, 3 + k] * cu[:, k])[:, None, None]
             p, m = _EDGE_PLUS[e], _EDGE_MINUS[e]
             Gs = sk * G[:, nd]  # d ez / d psi, (n, 3, 3)
+            if self.unit_edge:
+                # the scale L / |l|: d2/dl2 of c u and the part of d2/dl dpsi it adds
+                le, ezk, uk, r2 = l[:, e], ez[:, nd], u[:, k, None, None], ir2[:, k, None, None]
+                Hll = sk * r2 * (-(ezk[:, :, None] * le[:, None, :] + le[:, :, None] * ezk[:, None, :])
+                                 - uk * I3 + 3.0 * uk * r2 * le[:, :, None] * le[:, None, :])
+                Kg[:, p, :3, p, :3] += Hll
+                Kg[:, m, :3, m, :3] += Hll
+                Kg[:, p, :3, m, :3] -= Hll
+                Kg[:, m, :3, p, :3] -= Hll
+                Gs = Gs - sk * r2 * le[:, :, None] * np.einsum("nc,nci->ni", le, G[:, nd])[:, None, :]
             Kg[:, p, :3, nd, 3:] += Gs
             Kg[:, m, :3, nd, 3:] -= Gs
             Kg[:, nd, 3:, p, :3] += np.swapaxes(Gs, 1, 2)
@@ -439,7 +419,7 @@ class DKTSpacar(DKTInertia, Element):
         n = len(r)
         D = self._strain_jacobian(r, ez, G, l).reshape(n, 9, 18)
         dx = self.gather(du)
-        K = self._geometric(self._stress((D @ dx[..., None])[..., 0]), l, G, H)
+        K = self._geometric(self._stress((D @ dx[..., None])[..., 0]), l, ez, G, H)
         if self.drilling:
             K = K + self._drilling(q, r, l, True, du=dx)[1]
         return K
