@@ -7,7 +7,9 @@ load-deflection plots beside the paper's tables (docs/benchmarks.md, docs/img/sz
     python bench/sze2004.py --add --rerun sze-rollup/dkt-batoz   # and those of a changed element
 
 Each case is ``flexplate example NAME --element EL --mesh N``; CPU seconds are process time of
-the example's run (one thread; the machine was shared, see docs/performance.md).
+the example's run, after the first case of the run has loaded the compiled kernels (one thread
+when run as ``OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python bench/sze2004.py``, as the
+command recorded in the JSON says; the machine was shared, see docs/performance.md).
 """
 
 from __future__ import annotations
@@ -31,7 +33,14 @@ CASES = [("slit-plate", "dkt-batoz", 10, {}), ("slit-plate", "dkt-spacar", 10, {
          # the DKTs' unit-edge bending strain (the example's default for them)
          ("sze-rollup", "dkt-batoz", 128, {"bending_strain": "unit-edge"}),
          ("sze-rollup", "dkt-batoz", 256, {"bending_strain": "unit-edge"}),
-         ("sze-rollup", "dkt-spacar", 256, {"bending_strain": "unit-edge"})]
+         ("sze-rollup", "dkt-spacar", 256, {"bending_strain": "unit-edge"}),
+         # the OPT membrane (the example's default for the slit plate)
+         ("slit-plate", "dkt-batoz", 12, {"membrane": "andes"}),
+         ("slit-plate", "dkt-batoz", 10, {**FULL, "line_search": False, "membrane": "andes"}),
+         ("slit-plate", "dkt-batoz", 12, {**FULL, "line_search": False, "membrane": "andes"}),
+         ("slit-plate", "dkt-batoz", 12, {**FULL, "n_steps": 5, "line_search": False, "membrane": "andes"}),
+         ("slit-plate", "dkt-batoz", 5, {**FULL, "line_search": False, "membrane": "andes"}),
+         ("slit-plate", "dkt-batoz", 16, {**FULL, "line_search": False, "membrane": "andes"})]
 JSON = ROOT / "bench" / "sze2004.json"
 
 
@@ -41,6 +50,9 @@ def run_all(kept=()) -> tuple[list, list]:
     from flexplate.examples import registry
 
     reg, out, fresh = registry(), [], []
+    for el in sorted({e for n, e, _, _ in CASES if n == "sze-shear"}):  # load the compiled kernels once
+        reg["sze-shear"].run(element=el, mesh=2)
+    reg["slit-plate"].run(element="dkt-batoz", mesh=2, levels=False, n_steps=2, membrane="andes")
     old = {(r["name"], r["element"], r["mesh"], json.dumps(r["options"], sort_keys=True)): r for r in kept}
     for name, el, mesh, opts in CASES:
         if (rec := old.get((name, el, mesh, json.dumps(opts, sort_keys=True)))) is not None:
@@ -86,10 +98,10 @@ def plots(runs: list) -> None:
     ax.plot(T[:, 1], T[:, 0], "ko", mfc="none", label="Sze Table 4a, $W_A$")
     ax.plot(T[:, 2], T[:, 0], "ks", mfc="none", label="Sze Table 4a, $W_B$")
     for r in runs:
-        if r["name"] == "slit-plate" and r["mesh"] == 10 and not r["options"]:
-            s = r["series"]
-            ax.plot(s["W_A"], s["load_factor"], "-", label=f"{r['element']} 10x80, $W_A$")
-            ax.plot(s["W_B"], s["load_factor"], "--", label=f"{r['element']} 10x80, $W_B$")
+        if r["name"] == "slit-plate" and r["options"] in ({}, {"membrane": "andes"}) and r["mesh"] in (10, 12):
+            s, grid = r["series"], f"{r['mesh']}x{8 * r['mesh']}" + "".join(f", {v}" for v in r["options"].values())
+            ax.plot(s["W_A"], s["load_factor"], "-", label=f"{r['element']} {grid}, $W_A$")
+            ax.plot(s["W_B"], s["load_factor"], "--", label=f"{r['element']} {grid}, $W_B$")
     ax.set(xlabel="deflection", ylabel="$P/P_{max}$", title="slit annular plate")
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -138,13 +150,16 @@ def main() -> None:
     stored = json.loads(JSON.read_text()) if a.add else {}
     kept = [r for r in stored.get("runs", ()) if f"{r['name']}/{r['element']}" not in a.rerun]
     runs, fresh = run_all(kept)
-    meta = {"machine": machine(), "date": time.strftime("%Y-%m-%d"), "command": "python bench/sze2004.py"}
+    import os
+
+    env = "".join(f"{k}={os.environ[k]} " for k in ("OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS") if k in os.environ)
+    meta = {"machine": machine(), "date": time.strftime("%Y-%m-%d"), "command": env + "python bench/sze2004.py"}
     if a.add:  # the first run's machine and date, and those of each later --add
         before = stored.get("added", [])
         meta = {**{k: stored[k] for k in ("machine", "date", "command")},
                 "added": [*(before if isinstance(before, list) else [before]),
-                          {**meta, "command": " ".join(["python bench/sze2004.py --add", *(["--rerun", *a.rerun]
-                                                                                           if a.rerun else [])]),
+                          {**meta, "command": env + " ".join(["python bench/sze2004.py --add",
+                                                                *(["--rerun", *a.rerun] if a.rerun else [])]),
                            "cases": fresh}]}
     JSON.write_text(json.dumps({**meta, "runs": runs}, indent=1) + "\n")
     plots(runs)

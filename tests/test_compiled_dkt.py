@@ -70,6 +70,21 @@ def test_compiled_dkt_kernel_equals_the_numpy_kernel(monkeypatch, cls, drilling,
 
 @pytest.mark.parametrize("bending_strain", ["eq2", "unit-edge"])
 @pytest.mark.parametrize("cls", ELEMENTS)
+def test_compiled_opt_membrane_equals_the_numpy_one(monkeypatch, cls, bending_strain):
+    """``membrane = "andes"`` (elements/dkt/andes.py): every state of the kernel test, and after a
+    re-base."""
+    el = cls(rectangle_triangles(3, 2, 1.0, 0.7, pattern="diamond"), SEC, bending_strain=bending_strain,
+             membrane="andes")
+    states = _states(el, np.random.default_rng(19))
+    for label, q in states.items():
+        _assert_equal(el, q, monkeypatch, label)
+    q1, frames = el.rebase(states["rotated"])
+    el.set_state(frames)
+    _assert_equal(el, q1 + 0.01, monkeypatch, "rebased")
+
+
+@pytest.mark.parametrize("bending_strain", ["eq2", "unit-edge"])
+@pytest.mark.parametrize("cls", ELEMENTS)
 def test_compiled_dkt_kernel_equals_the_numpy_kernel_in_rebased_frames(monkeypatch, cls, bending_strain):
     """``NodeRotations``: after a re-base (frames turned, rotation vectors zeroed) both kernels
     read the element's current frames."""
@@ -112,7 +127,8 @@ def test_the_dkt_result_does_not_depend_on_the_thread_count():
         E, dE, ddE = np.empty((m, 3, 3)), np.empty((m, 3, 3, 3)), np.empty((m, 3, 3, 3, 3))
         dkt.node_axes(psi, el.frames, dkt.COEFFS, dkt.LIMIT, 2, E, dE, ddE, nt)
         W, f, K = np.empty(n), np.empty((n, 18)), np.empty((n, 18, 18))
-        dkt.cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, True, True, W, f, K, nt)
+        dkt.cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, True, True, W, f, K, nt, False, False, dkt._NO_ANDES,
+                  dkt._NO_ANDES)
         TC, Wm = dkt_inertia._inertia_arrays(el)
         inertia = [np.empty((n, 18, 18)), np.empty((n, 18)), np.empty((n, 18, 18)), np.empty((n, 18)),
                    np.empty((n, 18, 18)), np.empty((n, 18)), np.empty((n, 18)), np.empty(n), np.empty((n, 18))]
@@ -214,13 +230,15 @@ MOTION_KEYS = ("energy", "force", "convective", "mass_a", "mass_v", "gravity", "
                "tangent", "convective_tangent", "mass", "gravity_stiffness")
 
 
+@pytest.mark.parametrize("options", [{}, {"bending_strain": "unit-edge"}, {"membrane": "andes"}])
 @pytest.mark.parametrize("cls", ELEMENTS)
-def test_compiled_dkt_motion_terms_equal_the_numpy_ones(monkeypatch, cls):
+def test_compiled_dkt_motion_terms_equal_the_numpy_ones(monkeypatch, cls, options):
     """The one-pass terms of a time step's iteration (``motion_terms``: energy, internal and
     convective force, ``M a`` and ``M v`` without the mass, gravity with its potential and, with the
     tangent, the matrices), compiled = NumPy to 1e-12 at every state of the kernel test (large
-    rotations, beyond the series) and in re-based frames, with and without gravity."""
-    el = cls(rectangle_triangles(3, 2, 1.0, 0.7, pattern="diamond"), SEC)
+    rotations, beyond the series) and in re-based frames, with and without gravity, for each
+    element option that changes the stiffness kernel."""
+    el = cls(rectangle_triangles(3, 2, 1.0, 0.7, pattern="diamond"), SEC, **options)
     rng = np.random.default_rng(29)
     states = _states(el, rng)
     q1, frames = el.rebase(states["near pi"])

@@ -1,6 +1,7 @@
-"""The DKT's spurious branch (docs/elements.md#directors): a director tilted past 45 degrees from
-its cell is measured (``Directors.director_tilt``, against closed forms), refused as a converged
-increment (``analysis.static.inadmissible``), and cut by load control and arc length."""
+"""Increments Newton gives up: the DKT's spurious branch (docs/elements.md#directors), a director
+tilted past 45 degrees from its cell, measured (``Directors.director_tilt``, against closed forms),
+refused as a converged increment (``analysis.static.inadmissible``) and cut by load control and
+arc length; and an increment whose residual has diverged (``newton.DIVERGED``)."""
 
 import numpy as np
 import pytest
@@ -86,6 +87,29 @@ class _Line:
 
     def inadmissible(self, x):
         return "a spurious branch" if x[0] > self.bad else None
+
+
+class _WrongTangent(_Line):
+    """``r = x - lam`` with the tangent 1e-3: every correction overshoots a thousandfold."""
+
+    def residual_and_tangent(self, x, lam, tangent=True):
+        import scipy.sparse as sp
+
+        self.calls = getattr(self, "calls", 0) + 1
+        return x - lam, 1e-3 * sp.identity(1, format="csc"), np.ones(1)
+
+
+def test_a_diverged_increment_is_cut_at_once():
+    """The residual grows a thousandfold an iteration: the increment is given up once it passes
+    ``DIVERGED`` (1e10) times its start, after 5 residuals, not after ``max_iter`` (25)."""
+    from flexplate.analysis import newton
+
+    prob = _WrongTangent(np.inf)
+    s = NewtonSettings(n_steps=1, max_cuts=0, line_search=False, extrapolate=False)
+    x0 = np.zeros(1)
+    with pytest.raises(ConvergenceError):
+        _load_control(prob, x0, s, 1.0, _path(x0), 0.0)
+    assert prob.calls == 5 and newton.DIVERGED == 1e10
 
 
 def _path(x0):

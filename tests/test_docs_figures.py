@@ -317,7 +317,7 @@ def test_the_slower_sze_benchmarks_match_the_code(name, element, mesh, opts):
 
 
 def test_the_slit_plates_directions_in_the_docs_are_the_benchmark():
-    """docs/benchmarks.md#what-is-not-reached: the grids refined one direction at a time
+    """docs/benchmarks.md#slit-plate: the CST's grids refined one direction at a time
     (bench/slit_directions.py), the prose's points from its JSON, each direction converging from
     below."""
     sd = _bench("slit_directions")
@@ -328,6 +328,39 @@ def test_the_slit_plates_directions_in_the_docs_are_the_benchmark():
             round(dev[(10, 80)] - dev[(10, 40)], 1), round(dev[(10, 80)] - dev[(5, 80)], 1)] == [1.6, 0.7, 5.5, 2.0]
     assert dev[(10, 40)] < dev[(10, 80)] < dev[(10, 160)] < 0 and dev[(5, 80)] < dev[(10, 80)] < dev[(20, 80)] < 0
     assert all(abs(r["load_factor"] - 1.0) <= 1e-12 for r in data["rows"])
+
+
+def test_the_slit_plates_figures_in_the_docs_are_the_benchmarks():
+    """docs/benchmarks.md#slit-plate: the OPT membrane's deviations, times and convergence, and the
+    CST's times, as bench/sze2004.json has them; the fitted limit from the same records."""
+    runs = json.loads((ROOT / "bench" / "sze2004.json").read_text())["runs"]
+    text = (ROOT / "docs" / "benchmarks.md").read_text()
+    slit = {(r["mesh"], json.dumps(r["options"], sort_keys=True)): r for r in runs
+            if r["name"] == "slit-plate" and r["element"] == "dkt-batoz"}
+
+    def get(mesh, **opts):
+        return slit[(mesh, json.dumps(opts, sort_keys=True))]
+
+    def dev(r, key="W_A", col=1):
+        return 100 * (1 - r["series"][key][-1] / r["series"]["table"][-1][col])
+
+    full = {"levels": False, "n_steps": 10, "line_search": False}
+    path = get(12, membrane="andes")
+    assert all(c["passed"] for c in path["checks"])
+    assert f"W_A is {dev(path):.2f} % and W_B {dev(path, 'W_B', 2):.2f} % below" in text
+    assert f"It takes {path['cpu_s']:.1f} CPU s on one thread" in text and path["cpu_s"] < 10
+    five, ten = get(12, **{**full, "n_steps": 5}, membrane="andes"), get(12, **full, membrane="andes")
+    assert f"{five['cpu_s']:.1f} s in 5 load steps and {ten['cpu_s']:.1f} s in 10" in text
+    e = {n: dev(get(n, **full, membrane="andes")) for n in (5, 10, 12, 16)}
+    assert (f"{e[5]:.2f} % low on 5 x 40, {e[10]:.2f} % on 10 x 80 ({get(10, **full, membrane='andes')['cpu_s']:.1f} s), "
+            f"{e[12]:.2f} % on 12 x 96 and {e[16]:.2f} % on") in text
+    C = (e[10] - e[16]) / (1 / 100 - 1 / 256)  # e = e_inf + C / n^2 through 10 and 16
+    assert f"about {e[16] - C / 256:.2f} % below" in text
+    assert abs((e[16] - C / 256 + C / 144) - e[12]) < 0.02  # and through 12: second order
+    cst = get(10)
+    assert f"iterations: {cst['cpu_s']:.1f} CPU s on one thread" in text
+    assert f"{get(10, **full)['cpu_s']:.1f} s without line search and {get(10, levels=False, n_steps=10)['cpu_s']:.1f} s" \
+        in text
 
 
 @pytest.mark.slow

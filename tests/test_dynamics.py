@@ -144,8 +144,8 @@ def test_example_cli_writes_checks(tmp_path, capsys):
     assert main(["example", "nope"]) == 2
     assert "unknown example" in capsys.readouterr().err
     # element options: only the examples that take them, and the element's own
-    assert main(["example", "buckling", "--mesh", "8", "--option", "bending_strain=eq2"]) == 2
-    assert "example 'buckling' takes no element options" in capsys.readouterr().err
+    assert main(["example", "elastica", "--mesh", "8", "--option", "bending_strain=eq2"]) == 2
+    assert "example 'elastica' takes no element options" in capsys.readouterr().err
     assert main(["example", "rollup", "--mesh", "8", "--option", "bending_strain=unit", "--quiet"]) == 2
     assert "bending_strain = 'unit' is not allowed; allowed: 'eq2', 'unit-edge'" in capsys.readouterr().err
     assert main(["example", "rollup", "--element", "ancf-tp", "--mesh", "4", "--option", "bending_strain=eq2",

@@ -174,6 +174,12 @@ def test_bad_dynamic_blocks_give_one_line_errors(tmp_path, capsys):
             in _error(tmp_path, capsys, 'bending_strain = "unit"\n' + dkt))
     assert "bad.toml:1: bending_strain: element 'ancf-tp' has no bending_strain option" in _error(
         tmp_path, capsys, 'bending_strain = "unit-edge"\n' + anc)
+    assert "bad.toml:1: membrane: element 'ancf-tp' has no membrane option" in _error(
+        tmp_path, capsys, 'membrane = "andes"\n' + anc)
+    assert "bad.toml:1: membrane: 'opt' is not allowed; allowed: 'cst', 'andes'" in _error(
+        tmp_path, capsys, 'membrane = "opt"\n' + dkt)
+    assert "bad.toml:1: drilling: drilling = 0.5 is not allowed with membrane = 'andes'" in _error(
+        tmp_path, capsys, 'drilling = 0.5\nmembrane = "andes"\n' + dkt)
     # rigid bodies are checked like every other table (tests/test_modelfile_multibody.py)
     assert "rigid_body[0]: missing key 'name'" in _error(tmp_path, capsys, base + "\n[[rigid_body]]\nmass = 1.0\n")
 

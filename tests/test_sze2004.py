@@ -205,9 +205,10 @@ def test_the_sze_shear_model_file_reaches_table_2a(tmp_path):
 @pytest.mark.slow
 def test_the_slit_plate_model_file_gives_the_examples_path(tmp_path):
     doc, u = _run_model_file("slit-plate", tmp_path)
-    face = meshgen.slit_annulus(10, 80).node_set("slit_end")
+    face = meshgen.slit_annulus(12, 96).node_set("slit_end")
     assert {0.025, 0.075, 0.125, 0.175} <= set(np.round(doc["load_factors"], 12))
-    assert u[face[[0, -1]], 2] == pytest.approx([13.371, 17.010], rel=1e-3)  # Table 4a: 13.891, 17.528
+    # the example's (OPT membrane, 12 x 96); Table 4a: 13.891, 17.528
+    assert u[face[[0, -1]], 2] == pytest.approx([13.8273, 17.4652], rel=1e-4)
 
 
 @pytest.mark.slow

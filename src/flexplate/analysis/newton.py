@@ -20,6 +20,12 @@ import numpy as np
 from ..errors import AnalysisFailure, InputError
 from ..system import Problem
 
+#: Newton gives an increment up once its relative residual exceeds this times its start (or 1):
+#: on the slit annular plate (12 x 96, OPT membrane) a first increment of 0.1 P_max climbed to 1e14
+#: and stayed above 1e11 for its 25 iterations; the increments that converge peak below 1e5 (the
+#: secant predictor's stretched membrane)
+DIVERGED = 1e10
+
 
 class ConvergenceError(AnalysisFailure):
     """Newton's method failed even after cutting the step to the minimum; ``partial`` is the
@@ -298,7 +304,7 @@ def _newton(prob: Problem, q, lam, s: NewtonSettings, ref, line_search: bool = F
             nr = np.linalg.norm(r)
         else:
             hist.append(nr / ref)
-        if not np.isfinite(nr):
+        if not np.isfinite(nr) or (fresh and nr > DIVERGED * max(1.0, hist[0]) * ref):
             return None, hist
         # a kept matrix converges linearly: a flat residual is its round-off floor only after a
         # correction by the iterate's own tangent

@@ -189,8 +189,9 @@ def in_plane_holds(probe, mesh) -> list:
     return out
 
 
-def buckling(element: str = "dkt-batoz", mesh: int = 16, progress=None) -> dict:
-    """Simply supported square plate under uniform compression N in x: N_cr = 4 pi^2 D / b^2.
+def buckling(element: str = "dkt-batoz", mesh: int = 16, progress=None, **options) -> dict:
+    """Simply supported square plate under uniform compression N in x: N_cr = 4 pi^2 D / b^2
+    (``options``: the element's).
 
     The edges carry transverse simple supports only; in-plane, x is held on
     x = 0 and y on y = 0 (``in_plane_holds``), so the membrane state is the uniform
@@ -207,13 +208,13 @@ def buckling(element: str = "dkt-batoz", mesh: int = 16, progress=None) -> dict:
     a = 1.0
     msh = rectangle_triangles(mesh, pattern="diamond") if cls.cell_type == "triangle" else rectangle_quads(mesh)
     sec = Section(Material(1.0e3, 0.3, 1.0), 0.01)
-    probe = cls(msh, sec)
+    probe = cls(msh, sec, **options)
     sup = _transverse_support_dofs(probe)
     extra = []
     for edge, direction in (("x0", "y"), ("x1", "y"), ("y0", "x"), ("y1", "x")):
         extra += [(int(n), d) for n in msh.node_set(edge) for d in sup[direction]]
     extra += in_plane_holds(probe, msh)
-    model = Model(msh, cls, sec, "FFFF", "full", tuple(extra))
+    model = Model(msh, cls, sec, "FFFF", "full", tuple(extra), element_options=dict(options))
     lam, shapes = linear_buckling(model, [EdgeLoad("x1", force=(-1.0, 0.0, 0.0))], n_modes=2)
     exact = 4 * np.pi**2 * sec.D / a**2
     return {"name": "buckling", "element": model.kernel.name, "mesh": {"nx": mesh, "ny": mesh},
@@ -227,5 +228,5 @@ EXAMPLES = (
     Example("elastica", "cantilever strip under a tip load against the Euler elastica", elastica,
             ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 16),
     Example("buckling", "simply supported square plate under uniform compression", buckling,
-            ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp", "ancf-fp-nl"), 16),
+            ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp", "ancf-fp-nl"), 16, options={}),
 )

@@ -1,7 +1,9 @@
 """The flat large-deformation benchmarks of Sze, Liu & Lo (2004) (``flexplate.reference.sze2004``).
 
 - ``slit-plate``: the slit annular plate lifted by a line force on one face of the slit (Sec.
-  3.3, Table 4a), on ``meshgen.slit_annulus(mesh, 8 mesh)`` (the paper's 10 x 80 at mesh = 10)::
+  3.3, Table 4a), on ``meshgen.slit_annulus(mesh, 8 mesh)`` (the paper's 10 x 80 at mesh = 10;
+  the example runs 12 x 96 with the OPT membrane, ``membrane = "andes"``; ``--option
+  membrane=cst`` for the paper's)::
 
             outer (R_o = 10)            A = inner end, B = outer end of the loaded face
           .-----------.                 slit_start: clamped      slit_end: P (z) per length
@@ -65,11 +67,12 @@ def _deviation(got, table):
 
 
 def slit_plate(element: str = "dkt-batoz", mesh: int = 10, progress=None, levels: bool = True, n_steps: int = 20,
-               line_search: bool = True, newton: str = "full") -> dict:
+               line_search: bool = True, newton: str = "full", **options) -> dict:
     """Sze's slit annular plate (Table 4a) on ``mesh x 8 mesh`` cells, the path stopped at every
     tabulated load level (default Newton settings otherwise: line search on the energy slope,
     the rotation-carrying secant predictor). ``levels = False``: no stops, the full load only
-    (the table's end values checked), in ``n_steps`` increments; ``newton``: ``NewtonSettings.newton``."""
+    (the table's end values checked), in ``n_steps`` increments; ``newton``: ``NewtonSettings.newton``;
+    ``options``: the element's, e.g. ``membrane="andes"``."""
     from .. import meshgen
     from ..analysis.nonlinear import NewtonSettings, solve_static
     from ..loads import EdgeLoad
@@ -79,7 +82,8 @@ def slit_plate(element: str = "dkt-batoz", mesh: int = 10, progress=None, levels
     p = ref.SLIT_PLATE
     m = meshgen.slit_annulus(mesh, 8 * mesh, p["R_i"], p["R_o"])
     sec = Section(Material(p["E"], p["nu"], 1.0), p["h"])
-    model = Model(m, element, sec, bc="FFFF", subproblem="full", node_set_bcs={"slit_start": "C"})
+    model = Model(m, element, sec, bc="FFFF", subproblem="full", node_set_bcs={"slit_start": "C"},
+                  element_options=dict(options))
     table = ref.TABLE_4A if levels else ref.TABLE_4A[-1:]
     levels_ = table[:, 0]
     path = solve_static(model, [EdgeLoad("slit_end", force=(0.0, 0.0, p["P_max"]))],
@@ -92,9 +96,10 @@ def slit_plate(element: str = "dkt-batoz", mesh: int = 10, progress=None, levels
     W = np.array([model.kernel.node_translations(q)[[A, B], 2] for q in path.states])
     at = [int(np.argmin(np.abs(lam - v))) for v in levels_]
     got = W[at]
-    # measured (mesh 10, the paper's 10 x 80): W_A 3.7 %, W_B 3.0 % low at P_max; the triangulated
-    # polar grid converges from below (mesh 4: 19 %); the issue's goal of 0.5 % is not reached
-    tol = 0.05
+    # the issue's goal, 0.5 %; measured at P_max: the CST membrane on 10 x 80 (the paper's grid) W_A
+    # 3.7 %, W_B 3.0 % low, converging from below (it fails); the OPT membrane ("andes") 0.53 % and
+    # 0.42 % low, on 12 x 96 0.46 % and 0.36 %
+    tol = 5e-3
     checks = [
         check("W_A at P_max (Table 4a: 13.891)", got[-1, 0], ref.TABLE_4A[-1, 1], tol, relative=True),
         check("W_B at P_max (Table 4a: 17.528)", got[-1, 1], ref.TABLE_4A[-1, 2], tol, relative=True),
@@ -214,7 +219,7 @@ def _rotation_checks(model, path, lam, turns, edge) -> list:
 
 EXAMPLES = (
     Example("slit-plate", "Sze's slit annular plate lifted by a line force (Table 4a)", slit_plate,
-            ("dkt-batoz", "dkt-spacar"), 10),
+            ("dkt-batoz", "dkt-spacar"), 12, options={"membrane": "andes"}),
     Example("sze-shear", "Sze's cantilever strip under an end shear force (Table 2a)", shear,
             ("dkt-batoz", "dkt-spacar", "ancf-tp", "ancf-fp"), 16),
     Example("sze-rollup", "Sze's strip rolled two full turns by an end moment, by arc length", rollup2,

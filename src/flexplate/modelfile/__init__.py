@@ -8,6 +8,7 @@ The format is described in ``docs/model-format.md``. In short::
     subproblem = "transverse"      # transverse | inplane | full
     drilling = 0.01                # optional, DKT only: drilling stiffness factor (0 fixes rz)
     bending_strain = "unit-edge"   # optional, DKT only: "eq2" (default, the paper's) | "unit-edge"
+    membrane = "andes"             # optional, DKT only: "cst" (default, the paper's) | "andes" (OPT)
 
     [geometry]                     # type = rectangle | mesh | circle | annulus | lshape
     type = "mesh"

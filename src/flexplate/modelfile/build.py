@@ -259,9 +259,13 @@ def build(spec: ModelSpec) -> ModelSpec:
     if spec.drilling is not None and "drilling" not in element_class(spec.element_name).options:
         raise src.error("drilling", f"element {spec.element_name!r} has no drilling rotation; drilling applies to "
                         "the triangles (dkt-spacar, dkt-batoz)")
-    if spec.bending_strain is not None and "bending_strain" not in element_class(spec.element_name).options:
-        raise src.error("bending_strain", f"element {spec.element_name!r} has no bending_strain option; it applies "
-                        "to the triangles (dkt-spacar, dkt-batoz)")
+    for key in ("bending_strain", "membrane"):
+        if getattr(spec, key) is not None and key not in element_class(spec.element_name).options:
+            raise src.error(key, f"element {spec.element_name!r} has no {key} option; it applies to the triangles "
+                            "(dkt-spacar, dkt-batoz)")
+    if spec.membrane == "andes" and spec.drilling not in (None, 0.0, 1.0):
+        raise src.error("drilling", f"drilling = {spec.drilling!r} is not allowed with membrane = 'andes', whose "
+                        "drilling stiffness is Felippa's OPT element's own; allowed: 1 (the default) or 0")
     _check_boundary(spec, dof_names)
     spec.load_terms = _load_terms(spec)
     for a in spec.analyses:

@@ -111,7 +111,7 @@ def check_document(doc: dict, src: Source, folder: Path | None = None) -> ModelS
     raw = _analysis_tables(src, doc)
     spec = ModelSpec(src, folder or Path("."), top["title"], top["element"], top["thickness"], top["subproblem"],
                      geometry, material, boundary, loads, [], drilling=top["drilling"],
-                     bending_strain=top["bending_strain"])
+                     bending_strain=top["bending_strain"], membrane=top["membrane"])
     runner = None
     multibody = any(k in doc for k in MULTIBODY_TABLES)
     if multibody or any(isinstance(a, dict) and a.get("type") == "dynamic" for a in raw):

@@ -221,6 +221,7 @@ TOP = {
     "subproblem": (Choice("transverse", "inplane", "full"), "transverse"),
     "drilling": (Num("a number >= 0 (the DKT's drilling stiffness factor; 0 fixes rz)", lambda v: v >= 0), None),
     "bending_strain": (Choice("eq2", "unit-edge"), None),
+    "membrane": (Choice("cst", "andes"), None),
 }
 
 
@@ -383,6 +384,7 @@ class ModelSpec:
     resume: bool = False  # flexplate run --resume: dynamic blocks continue from their checkpoints
     drilling: float | None = None  # DKT: element option "drilling" (None: the element's default)
     bending_strain: str | None = None  # DKT: element option "bending_strain" (None: Eq. 2)
+    membrane: str | None = None  # DKT: element option "membrane" (None: the CST of Sec. 2)
 
     def new_model(self, subproblem: str, extra_fixed=()):
         """A new Model of a sub-problem: the [boundary] letters, its coordinate lists, and ``extra_fixed``."""
@@ -393,8 +395,8 @@ class ModelSpec:
         sets = {k: v for k, v in letters.items() if k not in EDGE_NAMES}
         extra = [(int(n), name) for k, names in self.boundary.items() if not isinstance(names, str)
                  for n in self.mesh.node_set(k) for name in names]
-        options = {k: v for k, v in (("drilling", self.drilling), ("bending_strain", self.bending_strain))
-                   if v is not None}
+        options = {k: v for k, v in (("drilling", self.drilling), ("bending_strain", self.bending_strain),
+                                     ("membrane", self.membrane)) if v is not None}
         return Model(self.mesh, self.element_name, self.section, bc, subproblem,
                      extra_fixed=tuple(extra) + tuple(extra_fixed), node_set_bcs=sets, element_options=options)
 

@@ -303,27 +303,97 @@ def _drilling(c, cn, E, dE, ddE, l, kd, Wr, Wi, want_tangent, fy, Ky, zr, zi, id
                 Ky[x, y] += val
                 if t != s:
                     Ky[y, x] += val
-        cz = kphi * u
-        ri = 9 + 3 * i
-        # Im(c x) = c.re x.im + c.im x.re, with t = ex - i ey: the real arithmetic of the blocks
-        for a in range(3):
-            ca = cz * (Wr[c, i, a] + 1j * Wi[c, i, a])
-            cr, ci = ca.real, ca.imag
-            for cc in range(3):
-                for j in range(3):
-                    B = ci * dE[v, 0, cc, j] - cr * dE[v, 1, cc, j]
-                    Ky[3 * a + cc, ri + j] += B
-                    Ky[ri + j, 3 * a + cc] += B
-        c0, c1, c2 = cz * w0, cz * w1, cz * w2
-        for j in range(3):
-            for k in range(j, 3):
-                val = (c0.imag * ddE[v, 0, 0, j, k] - c0.real * ddE[v, 1, 0, j, k]
-                       + c1.imag * ddE[v, 0, 1, j, k] - c1.real * ddE[v, 1, 1, j, k]
-                       + c2.imag * ddE[v, 0, 2, j, k] - c2.real * ddE[v, 1, 2, j, k])
-                Ky[ri + j, ri + k] += val
-                if k != j:
-                    Ky[ri + k, ri + j] += val
+        _d2z(c, i, v, dE, ddE, Wr, Wi, kphi * u, w0, w1, w2, Ky)
     return Wc
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _d2z(c, i, v, dE, ddE, Wr, Wi, cz, w0, w1, w2, Ky):
+    """``Ky += Im(cz d2z_i)`` (``cz = s_i / z_i``): the edge-rotation and rotation-rotation blocks
+    of ``s_i d2phi_i`` that come from the second derivative of ``z_i``."""
+    ri = 9 + 3 * i
+    # Im(c x) = c.re x.im + c.im x.re, with t = ex - i ey: the real arithmetic of the blocks
+    for a in range(3):
+        ca = cz * (Wr[c, i, a] + 1j * Wi[c, i, a])
+        cr, ci = ca.real, ca.imag
+        for cc in range(3):
+            for j in range(3):
+                B = ci * dE[v, 0, cc, j] - cr * dE[v, 1, cc, j]
+                Ky[3 * a + cc, ri + j] += B
+                Ky[ri + j, 3 * a + cc] += B
+    c0, c1, c2 = cz * w0, cz * w1, cz * w2
+    for j in range(3):
+        for k in range(j, 3):
+            val = (c0.imag * ddE[v, 0, 0, j, k] - c0.real * ddE[v, 1, 0, j, k]
+                   + c1.imag * ddE[v, 0, 1, j, k] - c1.real * ddE[v, 1, 1, j, k]
+                   + c2.imag * ddE[v, 0, 2, j, k] - c2.real * ddE[v, 1, 2, j, k])
+            Ky[ri + j, ri + k] += val
+            if k != j:
+                Ky[ri + k, ri + j] += val
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _andes_angles(c, cn, E, dE, l, Wr, Wi, zr, zi, Zr3, Zi3, phi, zw):
+    """The drilling angles ``phi`` (3,) of the cell and, per node, ``dz_i / z_i`` on its 12
+    coordinates (9 edges, its 3 rotations) into ``Zr3 + i Zi3`` (3, 12); ``zw[i] = (1 / z_i, Wl_i)``
+    (3, 4, complex) for :func:`_d2z`."""
+    for i in range(3):
+        v = cn[c, i]
+        z, u, w0, w1, w2 = _drill_node(c, i, v, E, dE, l, Wr, Wi, zr, zi)
+        phi[i] = math.atan2(z.imag, z.real)
+        zw[i, 0], zw[i, 1], zw[i, 2], zw[i, 3] = u, w0, w1, w2
+        for t in range(9):
+            Zr3[i, t], Zi3[i, t] = zr[t], zi[t]
+        for j in range(3):
+            Zr3[i, 9 + j], Zi3[i, 9 + j] = zr[9 + 3 * i + j], zi[9 + 3 * i + j]
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _yi(i, t):
+    """The coordinate ``y`` of entry ``t`` (0..11) of node ``i``'s drilling gradient."""
+    return t if t < 9 else 9 + 3 * i + (t - 9)
+
+
+@njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+def _andes(c, cn, dE, ddE, Wr, Wi, Sep, Spp, eps, gm, phi, Zr3, Zi3, zw, want_tangent, fy, Ky):
+    """The OPT membrane's drilling terms (``elements.dkt.andes``): energy ``e^T S_ep phi +
+    phi^T S_pp phi / 2`` (returned), force ``dphi^T sphi`` (``sphi = S_ep^T e + S_pp phi``) into
+    ``fy`` and, with ``want_tangent``, ``dphi^T S_pp dphi``, the coupling ``De^T S_ep dphi`` and its
+    transpose, and ``sum_i sphi_i d2phi_i`` into ``Ky``. The membrane stresses' share ``S_ep phi``
+    is the caller's."""
+    W = 0.0
+    for i in range(3):
+        acc = 0.0
+        for e in range(3):
+            W += eps[e] * Sep[c, e, i] * phi[i]
+            acc += Sep[c, e, i] * eps[e]
+        for j in range(3):
+            W += 0.5 * phi[i] * Spp[c, i, j] * phi[j]
+            acc += Spp[c, i, j] * phi[j]
+        for t in range(12):
+            fy[_yi(i, t)] += acc * Zi3[i, t]
+        if not want_tangent:
+            continue
+        for s in range(12):  # -Im(sphi_i dz dz^T / z^2)
+            x = _yi(i, s)
+            for t in range(12):
+                Ky[x, _yi(i, t)] -= acc * (Zr3[i, s] * Zi3[i, t] + Zi3[i, s] * Zr3[i, t])
+        _d2z(c, i, cn[c, i], dE, ddE, Wr, Wi, acc * zw[i, 0], zw[i, 1], zw[i, 2], zw[i, 3], Ky)
+        for j in range(3):
+            k = Spp[c, i, j]
+            for s in range(12):
+                x, a = _yi(i, s), k * Zi3[i, s]
+                for t in range(12):
+                    Ky[x, _yi(j, t)] += a * Zi3[j, t]
+        for e in range(3):
+            k = Sep[c, e, i]
+            for d in range(3):
+                g = k * gm[e, d]
+                for t in range(12):
+                    y = _yi(i, t)
+                    Ky[3 * e + d, y] += g * Zi3[i, t]
+                    Ky[y, 3 * e + d] += g * Zi3[i, t]
+    return W
 
 
 # the coordinates of y per element coordinate 6 node + dof: a node's position enters the edge
@@ -357,14 +427,16 @@ def _to_nodes(c, fy, Ky, want_tangent, f, K, Kx):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def cells(cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, W, f, K, nt=1, unit=False):
+def cells(cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, W, f, K, nt, unit, andes, Sep,
+          Spp):
     """Energy ``W`` (n,), force ``f`` (n, 18) and, with ``want_tangent``, tangent ``K``
     (n, 18, 18) of every cell, written in place. ``cells_nodes`` (n, 3) the cells' nodes into
     the nodal axes ``E``, ``dE``, ``ddE`` of :func:`node_axes`; ``x`` (n, 18) the cells'
     coordinates; ``L`` (n, 3) the reference edge lengths, ``Sm`` (n, 3, 3) and ``Sb`` (n, 6, 6)
     the stiffnesses, ``kd`` (n,) the drilling stiffness and ``Wr + i Wi`` (n, 3, 3) its complex
-    edge weights; ``unit`` the unit-edge bending strain. The cells are split into ``nt``
-    contiguous ranges, one per thread."""
+    edge weights; ``unit`` the unit-edge bending strain; ``andes`` the OPT membrane with its
+    matrices ``Sep``, ``Spp`` (n, 3, 3; ``elements.dkt.andes``) in place of the drilling penalty. The
+    cells are split into ``nt`` contiguous ranges, one per thread."""
     n = x.shape[0]
     nt = max(1, min(nt, n))
     for t in prange(nt):
@@ -372,6 +444,8 @@ def cells(cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tang
         gb, hb = np.empty((6, 3)), np.empty((6, 3))
         eps, sig = np.empty(9), np.empty(9)
         ub = np.empty((6, 3))
+        Zr3, Zi3, phi = np.empty((3, 12)), np.empty((3, 12)), np.empty(3)
+        zw = np.empty((3, 4), dtype=np.complex128)
         fy = np.empty(18)
         zr, zi = np.empty(18), np.empty(18)
         idx = np.empty(12, dtype=np.int64)
@@ -380,12 +454,13 @@ def cells(cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tang
         Kx = np.empty((18, 18))
         for c in range(t * n // nt, (t + 1) * n // nt):
             W[c] = _cell(c, cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f, K,
-                         r, l, gm, gb, hb, eps, sig, fy, zr, zi, idx, SV, Ky, Kx, unit, ub)
+                         r, l, gm, gb, hb, eps, sig, fy, zr, zi, idx, SV, Ky, Kx, unit, ub, andes, Sep, Spp, Zr3,
+                         Zi3, phi, zw)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
 def _cell(c, cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f, K, r, l, gm, gb, hb, eps, sig, fy,
-          zr, zi, idx, SV, Ky, Kx, unit, ub):
+          zr, zi, idx, SV, Ky, Kx, unit, ub, andes, Sep, Spp, Zr3, Zi3, phi, zw):
     """Cell ``c``: returns its energy, writes its force ``f[c]`` and (``want_tangent``) tangent
     ``K[c]``, computed in the edge and rotation coordinates ``y`` (each strain depends on one
     edge). Indices, not views (``x[c]``): a view costs Numba a reference count."""
@@ -401,6 +476,10 @@ def _cell(c, cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f
     for a in range(9):
         Wc += eps[a] * sig[a]
     Wc *= 0.5
+    if andes:  # the OPT membrane: the drilling angles' share of the membrane stresses first
+        _andes_angles(c, cn, E, dE, l, Wr, Wi, zr, zi, Zr3, Zi3, phi, zw)
+        for a in range(3):
+            sig[a] += Sep[c, a, 0] * phi[0] + Sep[c, a, 1] * phi[1] + Sep[c, a, 2] * phi[2]
     _rows(c, cn, E, dE, L, l, ub, gm, gb, hb)
     fy[:] = 0.0
     for d in range(3):
@@ -412,7 +491,9 @@ def _cell(c, cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f
     if want_tangent:
         _material(c, Sm, Sb, gm, gb, hb, SV, Ky)
         _geometric(c, cn, E, dE, ddE, L, l, ub, unit, sig, Ky)
-    if drilling:
+    if andes:
+        Wc += _andes(c, cn, dE, ddE, Wr, Wi, Sep, Spp, eps, gm, phi, Zr3, Zi3, zw, want_tangent, fy, Ky)
+    elif drilling:
         Wc += _drilling(c, cn, E, dE, ddE, l, kd[c], Wr, Wi, want_tangent, fy, Ky, zr, zi, idx)
     _to_nodes(c, fy, Ky, want_tangent, f, K, Kx)
     return Wc
@@ -430,6 +511,8 @@ def _arrays(el):
         el._compiled_arrays = a
     return a
 
+
+_NO_ANDES = np.zeros((1, 3, 3))  # the OPT matrices' placeholder for the other membrane
 
 #: nodes up to which the axes of the last state are kept (a Newton iteration evaluates the
 #: stiffness, the mass, the convective and the gravity terms of one element, or one chunk, at one
@@ -460,6 +543,12 @@ def axes(el, q, order):
     return E, dE, ddE
 
 
+def options(el) -> tuple:
+    """The element options' arguments of :func:`cells`: ``(unit, andes, Sep, Spp)``."""
+    Sep, Spp = (el.S_ep, el.S_pp) if el.andes else (_NO_ANDES, _NO_ANDES)
+    return bool(el.unit_edge), bool(el.andes), np.ascontiguousarray(Sep), np.ascontiguousarray(Spp)
+
+
 def kernel(el, q, want_tangent):
     """``(W, f, K)`` of a ``DKTSpacar`` (or ``DKTBatoz``) at ``q``: per-cell energy (n,), force
     (n, 18) and tangent (n, 18, 18), or None without ``want_tangent``."""
@@ -472,5 +561,5 @@ def kernel(el, q, want_tangent):
     W, f = np.empty(n), np.empty((n, 18))
     K = np.empty((n if want_tangent else 1, 18, 18))
     cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, bool(el.drilling), want_tangent, W, f, K, threads_for(n),
-          bool(el.unit_edge))
+          *options(el))
     return W, f, K if want_tangent else None

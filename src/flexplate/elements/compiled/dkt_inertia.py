@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .dkt import _arrays, axes, cells
+from .dkt import _arrays, axes, cells, options
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
@@ -360,7 +360,7 @@ def motion_terms(el, q, v, a, g, tangent, split=True):
     inertia(cn, E, dE, ddE, TC, Wm, x, w, ac, vc, gv, want, M, h, dh, fg, Kg, Ma, Mv, Vg, R, nt)
     W, f = np.empty(n), np.empty((n, 18))
     K = np.empty(big if tangent else one)
-    cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, bool(el.drilling), tangent, W, f, K, nt)
+    cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, bool(el.drilling), tangent, W, f, K, nt, *options(el))
     pick = lambda arr, on: arr if on else None  # noqa: E731
     return {"energy": W, "force": f, "convective": pick(h, split), "mass_a": pick(Ma, split),
             "mass_v": pick(Mv, split), "gravity": pick(fg, sg), "gravity_potential": pick(Vg, sg),

@@ -181,8 +181,8 @@ class DKTBatoz(DKTSpacar):
     quadrature = "bending: 3-point edge-midpoint rule (exact, DKT curvature linear); mass: closed form Eq. (27)"
     nodal_recovery = "extrapolate"
 
-    def __init__(self, mesh, section, frames=None, drilling=None, bending_strain="eq2"):
-        super().__init__(mesh, section, frames, drilling, bending_strain)
+    def __init__(self, mesh, section, frames=None, drilling=None, bending_strain="eq2", membrane="cst"):
+        super().__init__(mesh, section, frames, drilling, bending_strain, membrane)
         P = mesh.nodes[mesh.cells]
         self.B_curvature = np.einsum("ngcj,nje->ngce", dkt_curvature_nodal(P), strains_to_nodal(P))
         mat = section.material

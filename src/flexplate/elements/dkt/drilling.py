@@ -51,20 +51,16 @@ class DrillingEnergy:
         z = np.einsum("nia,nic,nac->ni", self._drill_weights(), ex - 1j * ey, self._edges(r))
         return np.angle(z)
 
-    def _drilling(self, q, r, l, want_tangent, du=None):
-        """Force (n, 18) and tangent (n, 18, 18) of ``W = k/2 sum_i phi_i^2``.
+    def _drill_geometry(self, q, r, l, order):
+        """``(phi, Dz, geometry)``: the drilling angles (n, 3), ``dz_i / z_i`` (n, 3, 18; its
+        imaginary part is ``dphi_i``) and what :meth:`_drill_hessian` needs.
 
-        ``z_i`` is bilinear in the triad (ex_i, ey_i) and the edges, so with
-        ``phi = Im log z``: ``dphi = Im(dz / z)``, ``d2phi = Im(d2z / z - dz dz^T / z^2)``.
-        With ``du`` (cell coordinates, n x 18): only the terms of ``k phi`` (the geometric part),
-        ``phi`` replaced by its linearization ``dphi . du``.
-        """
-        order = 2 if want_tangent else 1
+        ``z_i`` is bilinear in the triad (ex_i, ey_i) and the edges, so with ``phi = Im log z``:
+        ``dphi = Im(dz / z)``, ``d2phi = Im(d2z / z - dz dz^T / z^2)``."""
         (ex, dex, ddex), (ey, dey, ddey) = self._triad(q, axes=(0, 1), order=order)
         W = self._drill_weights()  # (n, i, a)
         t = ex - 1j * ey  # (n, i, 3)
         z = np.einsum("nia,nic,nac->ni", W, t, l)
-        phi = np.angle(z)
         n = len(r)
         # dz_i: positions of node p through the edges (A_ip = sum_a W_ia S_ap, S the incidence),
         # rotations of node i through its triad
@@ -78,22 +74,37 @@ class DrillingEnergy:
         # non-finite force that follows fails the Newton step, which is cut; no warning needed
         with np.errstate(divide="ignore", invalid="ignore"):
             Dz = Dz.reshape(n, 3, 18) / z[..., None]  # dz / z
+        return np.angle(z), Dz, (z, A, dt, Wl, None if order < 2 else ddex - 1j * ddey)
+
+    @staticmethod
+    def _drill_hessian(c, Dz, geometry):
+        """``sum_i c_i d2phi_i / dx2`` (n, 18, 18) for the weights ``c`` (n, 3)."""
+        z, A, dt, Wl, ddt = geometry
+        n = len(z)
+        K = -(np.swapaxes(Dz * c[..., None], 1, 2) @ Dz).imag
+        # sum_i (c_i / z_i) d2z_i: position-rotation and rotation-rotation blocks
+        with np.errstate(divide="ignore", invalid="ignore"):  # z = 0: see _drill_geometry
+            cz = c / z  # (n, i)
+        Hz = np.zeros((n, 3, 6, 3, 6))
+        B = np.einsum("ni,nip,nicj->npcij", cz, A, dt).imag  # d2 / dr_pc dpsi_ij
+        Hz[:, :, :3, :, 3:] = B
+        Hz[:, :, 3:, :, :3] = B.transpose(0, 3, 4, 1, 2)
+        # (the two index arrays are not adjacent: numpy puts their axis first)
+        Hz[:, _I3, 3:, _I3, 3:] += np.einsum("ni,nic,nicjk->injk", cz, Wl, ddt).imag
+        return K + Hz.reshape(n, 18, 18)
+
+    def _drilling(self, q, r, l, want_tangent, du=None):
+        """Force (n, 18) and tangent (n, 18, 18) of ``W = k/2 sum_i phi_i^2``. With ``du`` (cell
+        coordinates, n x 18): only the terms of ``k phi`` (the geometric part), ``phi`` replaced by
+        its linearization ``dphi . du``."""
+        phi, Dz, geometry = self._drill_geometry(q, r, l, 2 if want_tangent else 1)
         Dphi = Dz.imag
         k = self.drill_stiffness[:, None]
         kphi = k * (phi if du is None else np.einsum("nix,nx->ni", Dphi, du))
         f = np.einsum("ni,nix->nx", kphi, Dphi)
         if not want_tangent:
             return f, None
-        K = np.zeros((n, 18, 18)) if du is not None else np.swapaxes(Dphi * k[..., None], 1, 2) @ Dphi
-        K -= (np.swapaxes(Dz * kphi[..., None], 1, 2) @ Dz).imag
-        # sum_i (k phi_i / z_i) d2z_i: position-rotation and rotation-rotation blocks
-        with np.errstate(divide="ignore", invalid="ignore"):  # z = 0: see above
-            c = kphi / z  # (n, i)
-        Hz = np.zeros((n, 3, 6, 3, 6))
-        B = np.einsum("ni,nip,nicj->npcij", c, A, dt).imag  # d2 / dr_pc dpsi_ij
-        Hz[:, :, :3, :, 3:] = B
-        Hz[:, :, 3:, :, :3] = B.transpose(0, 3, 4, 1, 2)
-        ddt = ddex - 1j * ddey  # (n, i, 3, 3, 3)
-        # (the two index arrays are not adjacent: numpy puts their axis first)
-        Hz[:, _I3, 3:, _I3, 3:] += np.einsum("ni,nic,nicjk->injk", c, Wl, ddt).imag
-        return f, K + Hz.reshape(n, 18, 18)
+        K = self._drill_hessian(kphi, Dz, geometry)
+        if du is None:
+            K += np.swapaxes(Dphi * k[..., None], 1, 2) @ Dphi
+        return f, K

@@ -70,6 +70,7 @@ from ...errors import InputError
 from ...rotations import rotate_with_derivatives
 from .. import compiled
 from ..base import Element, register
+from .andes import AndesMembrane
 from .drilling import DrillingEnergy
 from .inertia import DKTInertia
 
@@ -122,7 +123,7 @@ _HESS_AT_MIDPOINTS = np.stack([_bending_hessians(L) for L in _MIDPOINTS])  # (3,
 
 
 @register
-class DKTSpacar(DKTInertia, DrillingEnergy, Element):
+class DKTSpacar(DKTInertia, DrillingEnergy, AndesMembrane, Element):
     """SPACAR discrete Kirchhoff triangle (Sec. 2, Eqs. 1-28).
 
     Parameters
@@ -146,9 +147,11 @@ class DKTSpacar(DKTInertia, DrillingEnergy, Element):
         "inplane": ("z", "rx", "ry", "rz"),
         "full": (),
     }
-    options = {"drilling": 1.0, "bending_strain": "eq2"}
+    options = {"drilling": 1.0, "bending_strain": "eq2", "membrane": "cst"}
     #: values of the option ``bending_strain``: Eq. (2) or its unit-edge form (module docstring)
     BENDING_STRAINS = ("eq2", "unit-edge")
+    #: values of the option ``membrane``: Sec. 2's constant strain, or Felippa's OPT (``andes.py``)
+    MEMBRANES = ("cst", "andes")
     edge_conditions = {
         "S": {"x": ("z", "ry"), "y": ("z", "rx")},
         "C": {"x": ("x", "y", "z", "rx", "ry", "rz"), "y": ("x", "y", "z", "rx", "ry", "rz")},
@@ -170,6 +173,12 @@ class DKTSpacar(DKTInertia, DrillingEnergy, Element):
         if opts["bending_strain"] not in cls.BENDING_STRAINS:
             raise InputError(f"bending_strain = {opts['bending_strain']!r} is not allowed; allowed: "
                              f"{', '.join(map(repr, cls.BENDING_STRAINS))}")
+        if opts["membrane"] not in cls.MEMBRANES:
+            raise InputError(f"membrane = {opts['membrane']!r} is not allowed; allowed: "
+                             f"{', '.join(map(repr, cls.MEMBRANES))}")
+        if opts["membrane"] == "andes" and a not in (0, cls.options["drilling"]):
+            raise InputError(f"drilling = {a!r} is not allowed with membrane = 'andes', whose drilling stiffness is "
+                             "Felippa's OPT element's own; allowed: the default (1, rz free) or 0 (rz fixed)")
         if subproblem != "full":
             opts["drilling"] = 0.0  # the paper's sub-problems fix rz (Sec. 2.1)
         return opts
@@ -181,15 +190,18 @@ class DKTSpacar(DKTInertia, DrillingEnergy, Element):
             names = names + ("rz",)
         return names
 
-    def __init__(self, mesh, section, frames=None, drilling=None, bending_strain="eq2"):
+    def __init__(self, mesh, section, frames=None, drilling=None, bending_strain="eq2", membrane="cst"):
         super().__init__(mesh, section)
-        given = {"bending_strain": bending_strain} if drilling is None else \
-            {"drilling": drilling, "bending_strain": bending_strain}
+        given = {"bending_strain": bending_strain, "membrane": membrane}
+        if drilling is not None:
+            given["drilling"] = drilling
         opts = self.options_for("full", given)
-        self.drilling = float(opts["drilling"])
-        self.bending_strain = opts["bending_strain"]
+        self.bending_strain, self.membrane = opts["bending_strain"], opts["membrane"]
         #: Eq. (2) on the edges' unit vectors (option ``bending_strain = "unit-edge"``)
         self.unit_edge = self.bending_strain == "unit-edge"
+        #: Felippa's OPT membrane (option ``membrane = "andes"``): it replaces the drilling penalty
+        self.andes = self.membrane == "andes"
+        self.drilling = float(opts["drilling"])
         P = mesh.nodes[mesh.cells]  # (n, 3, 2) plate coordinates
         xb, yb = P[..., 0], P[..., 1]
         # Eq. (22): a_i = x_k - x_j, b_i = y_k - y_j for (i, j, k) cyclic
@@ -241,6 +253,8 @@ class DKTSpacar(DKTInertia, DrillingEnergy, Element):
         A3 = np.stack([np.ones_like(c2), s2, c2], 1)  # (n, 3 equations, 3 edges)
         self.drill_weights = np.linalg.solve(A3, np.broadcast_to([1.0, 0.0, 0.0], (len(A3), 3))[..., None])[..., 0] \
             / self.length**2
+        if self.andes:
+            self._andes_setup(mesh, section)
 
     # -- configuration ------------------------------------------------------
     def initial_coordinates(self):
@@ -316,14 +330,20 @@ class DKTSpacar(DKTInertia, DrillingEnergy, Element):
             axis=1,
         )
 
+    def _compiled(self):
+        """The compiled kernel serves this element (``elements.compiled``)."""
+        return compiled.enabled(self.mesh.n_cells)
+
     def strain_energy(self, q):
-        if compiled.enabled(self.mesh.n_cells):
+        if self._compiled():
             from ..compiled import dkt
 
             return dkt.kernel(self, q, False)[0]
         eps = self.strains(q)
         W = 0.5 * np.einsum("ni,ni->n", eps, self._stress(eps))
-        if self.drilling:
+        if self.andes:
+            W = W + self._andes_energy(eps[:, :3], self.drilling_strains(q))
+        elif self.drilling:
             W = W + 0.5 * self.drill_stiffness * np.einsum("ni,ni->n", *(2 * [self.drilling_strains(q)]))
         return W
 
@@ -347,7 +367,7 @@ class DKTSpacar(DKTInertia, DrillingEnergy, Element):
         return Dm
 
     def _kernel(self, q, want_tangent=True):
-        if compiled.enabled(self.mesh.n_cells):  # the same, compiled (elements.compiled.dkt)
+        if self._compiled():  # the same, compiled (elements.compiled.dkt)
             from ..compiled import dkt
 
             return dkt.kernel(self, q, want_tangent)[1:]
@@ -357,21 +377,25 @@ class DKTSpacar(DKTInertia, DrillingEnergy, Element):
         em = (np.einsum("nek,nek->ne", l, l) - self.length**2) / (2 * self.length)
         eps = np.concatenate([em, self._bending(ez, l)[0]], axis=1)
         sig = self._stress(eps)
-        Dm = self._strain_jacobian(r, ez, G, l)
         n = len(r)
-        f = np.einsum("nixa,ni->nxa", Dm, sig).reshape(n, 18)
-        if self.drilling:
+        D = self._strain_jacobian(r, ez, G, l).reshape(n, 9, 18)
+        Kd = None
+        if self.andes:  # the OPT membrane's coupling to the drilling angles, its stresses in sig
+            dsig, fd, Kd = self._andes(q, r, l, em, D[:, :3], want_tangent)
+            sig[:, :3] += dsig
+        elif self.drilling:
             fd, Kd = self._drilling(q, r, l, want_tangent)
+        f = np.einsum("nix,ni->nx", D, sig)
+        if self.andes or self.drilling:
             f = f + fd
         if not want_tangent:
             return f, None
-        D = Dm.reshape(n, 9, 18)
         # D^T S D as batched matmuls (a three-operand einsum is several times slower here)
         Dm, Db = D[:, :3], D[:, 3:]
         K = np.swapaxes(Dm, 1, 2) @ (self.S_membrane @ Dm)
         K += np.swapaxes(Db, 1, 2) @ (self.S_bending @ Db)
         K = K + self._geometric(sig, l, ez, G, H)
-        return f, (K + Kd if self.drilling else K)
+        return f, (K if Kd is None else K + Kd)
 
     def _geometric(self, sig, l, ez, G, H):
         """``sum_i s_i d2e_i/dx2`` (the second term of Eq. 18) for the stresses ``sig`` (n, 9)."""
@@ -419,7 +443,13 @@ class DKTSpacar(DKTInertia, DrillingEnergy, Element):
         n = len(r)
         D = self._strain_jacobian(r, ez, G, l).reshape(n, 9, 18)
         dx = self.gather(du)
-        K = self._geometric(self._stress((D @ dx[..., None])[..., 0]), l, ez, G, H)
+        de = (D @ dx[..., None])[..., 0]
+        sig = self._stress(de)
+        if self.andes:
+            dsig, _, Kd = self._andes(q, r, l, de[:, :3], D[:, :3], True, du=dx)
+            sig[:, :3] += dsig
+            return self._geometric(sig, l, ez, G, H) + Kd
+        K = self._geometric(sig, l, ez, G, H)
         if self.drilling:
             K = K + self._drilling(q, r, l, True, du=dx)[1]
         return K
