@@ -90,6 +90,27 @@ def test_inplane_bending_of_a_cantilever_against_beam_theory(nx, ny, pattern, to
     assert ratios["cst"] < 0.5
 
 
+def test_the_resultants_see_the_opt_membrane_strain():
+    """``plate_strains`` (the stress resultants' strains) of the in-plane bending strip, scaled to
+    the linear range: with OPT each middle cell's mean strain ``eps_CST + B phi`` is 0.76-1.13 of
+    beam theory's ``M y / (E I)`` at its centroid (measured); the CST's 0.42 or 0 (locked)."""
+    ratio = {}
+    for membrane in ("andes", "cst"):
+        m = _inplane_model(10, 2, membrane, "diamond")
+        X = m.mesh.nodes
+        tip = np.where(np.isclose(X[:, 0], 10.0))[0]
+        f = np.zeros((len(X), 6))
+        f[tip, 0] = 12 * (X[tip, 1] - 0.5) / len(tip)  # a couple on the tip edge
+        u = m.expand(spla.spsolve(m.reduce(m.stiffness()).tocsc(), m.reduce(f.ravel())))
+        M = float(np.sum(f[tip, 0] * (0.5 - X[tip, 1])))  # its moment about the mid-line
+        em, _, _, x = m.kernel.plate_strains(m.q0 + 1e-6 * u)
+        c = x.mean(axis=1)
+        mid = (c[:, 0] > 2) & (c[:, 0] < 8)
+        ratio[membrane] = em[mid, 0, 0] / 1e-6 / (-M * (c[mid, 1] - 0.5) / (E_ * 0.1 / 12))
+    assert 0.7 < ratio["andes"].min() and ratio["andes"].max() < 1.2, ratio["andes"]
+    assert ratio["cst"].max() < 0.5
+
+
 @pytest.mark.parametrize("cls", [DKTSpacar, DKTBatoz])
 @pytest.mark.parametrize("bending_strain", ["eq2", "unit-edge"])
 @pytest.mark.parametrize("scale", [0.05, 0.3])

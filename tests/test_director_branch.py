@@ -138,26 +138,36 @@ def test_arc_length_cuts_an_inadmissible_increment_and_reports_it():
     assert max(exc.value.partial.load_factors) <= 0.6
 
 
-@pytest.mark.slow
-def test_the_arc_length_roll_up_stays_off_the_spurious_branch(monkeypatch):
-    """dkt-batoz, 24 x 2 cells, rolled two turns by arc length in 8 initial increments: without the
-    check the path ends with a director 77 degrees off its cells (measured); with it, every
-    director stays within the cells' turning (4 pi / 24 rad an element: 15 degrees at the most)."""
+def _rollup(n, settings):
+    """Sze's strip on ``n`` x 2 cells (dkt-batoz, Eq. 2) under the end moment of two turns:
+    ``(model, path)``."""
     from flexplate.analysis import nonlinear
     from flexplate.examples.sze import _edge, _strip
     from flexplate.loads import NodalMoment
     from flexplate.reference import sze2004 as ref
 
+    p = ref.END_MOMENT
+    model, sec = _strip("dkt-batoz", n, p["L"], p["b"], p["h"], p["E"], p["nu"])
+    M = 2 * 2 * np.pi * sec.D * p["b"] / p["L"]
+    edge, w = _edge(model)
+    loads = [NodalMoment(edge[i:i + 1], (0.0, -M * w[i], 0.0)) for i in range(len(edge))]
+    return model, nonlinear.solve_static(model, loads, settings)
+
+
+def _tilt(model, q):
+    return np.degrees(model.max_cells(q, lambda el, qc: el.director_tilt(qc)))
+
+
+@pytest.mark.slow
+def test_the_arc_length_roll_up_stays_off_the_spurious_branch(monkeypatch):
+    """dkt-batoz, 24 x 2 cells, rolled two turns by arc length in 8 initial increments: without the
+    check the path ends with a director 77 degrees off its cells (measured); with it, every
+    director stays within the cells' turning (4 pi / 24 rad an element: 15 degrees at the most)."""
+
     def run():
-        p = ref.END_MOMENT
-        model, sec = _strip("dkt-batoz", 24, p["L"], p["b"], p["h"], p["E"], p["nu"])
-        M = 2 * 2 * np.pi * sec.D * p["b"] / p["L"]
-        edge, w = _edge(model)
-        loads = [NodalMoment(edge[i:i + 1], (0.0, -M * w[i], 0.0)) for i in range(len(edge))]
-        path = nonlinear.solve_static(model, loads, NewtonSettings(n_steps=8, arc_length=True, line_search=False,
-                                                                   max_increments=2000))
+        model, path = _rollup(24, NewtonSettings(n_steps=8, arc_length=True, line_search=False, max_increments=2000))
         assert path.load_factors[-1] >= 1.0
-        return np.degrees(model.max_cells(path.states[-1], lambda el, qc: el.director_tilt(qc)))
+        return _tilt(model, path.states[-1])
 
     assert run() < 16.0
     monkeypatch.setattr(static, "inadmissible", lambda model, q: None)
@@ -170,23 +180,15 @@ def test_load_control_in_large_steps_no_longer_ends_on_the_spurious_branch(monke
     the path ends with a director 92 degrees off its cells and the tip 2.5e-2 L off the circle
     (measured); with it, at Eq. (2)'s own error (3.5e-3 L, its arc-length value: radius 0.275 %
     inside the circle and the mesh's 0.13 %, docs/benchmarks.md#rollup)."""
-    from flexplate.analysis import nonlinear
-    from flexplate.examples.sze import _edge, _strip, _tip
-    from flexplate.loads import NodalMoment
+    from flexplate.examples.sze import _tip
     from flexplate.reference import sze2004 as ref
 
     def run():
-        p = ref.END_MOMENT
-        model, sec = _strip("dkt-batoz", 128, p["L"], p["b"], p["h"], p["E"], p["nu"])
-        M = 2 * 2 * np.pi * sec.D * p["b"] / p["L"]
-        edge, w = _edge(model)
-        loads = [NodalMoment(edge[i:i + 1], (0.0, -M * w[i], 0.0)) for i in range(len(edge))]
-        path = nonlinear.solve_static(model, loads, NewtonSettings(n_steps=16, line_search=False))
+        model, path = _rollup(128, NewtonSettings(n_steps=16, line_search=False))
         q = path.states[-1]
-        U, W = ref.rollup_tip(np.array([path.load_factors[-1]]), p["L"], 2.0)
+        U, W = ref.rollup_tip(np.array([path.load_factors[-1]]), 12.0, 2.0)
         tip = _tip(model, q)
-        err = np.hypot(-tip[0] - U[0], tip[2] - W[0]) / p["L"]
-        return err, np.degrees(model.max_cells(q, lambda el, qc: el.director_tilt(qc)))
+        return np.hypot(-tip[0] - U[0], tip[2] - W[0]) / 12.0, _tilt(model, q)
 
     err, tilt = run()
     assert tilt < 10.0 and 3e-3 < err < 4e-3

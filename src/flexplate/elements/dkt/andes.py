@@ -96,6 +96,7 @@ class AndesMembrane:
         Tc = np.linalg.inv(np.stack([t[..., 0] ** 2, t[..., 1] ** 2, t[..., 0] * t[..., 1]], -1)) \
             / self.length[:, None, :]
         Ah = (A * h)[:, None, None]
+        self.B_opt = B  # the basic part's strain per drilling angle (n, 3, 3)
         self.S_ep = Ah * np.swapaxes(Tc, 1, 2) @ E @ B
         self.S_pp = Ah * np.swapaxes(B, 1, 2) @ E @ B + Kh
 

@@ -50,6 +50,10 @@ modulus G): it adds O(alpha (h_e / lambda)^2) to the in-plane stiffness
 softer drilling lets the triads lag their cells (alpha = 0.01: in-plane modes
 up to 20 % low, drilling angles of 0.02 rad in a steady spin).
 
+Option ``membrane`` (beyond the paper): ``"cst"`` (default) is the constant-strain membrane
+below; ``"andes"`` is Felippa's optimal membrane triangle with drilling freedoms, its corner
+rotations the drilling angles, in place of the drilling penalty (``andes.py``).
+
 Stiffness: in-plane ``S = F^-1`` with the flexibility of Eq. (9); bending
 ``S_b = int B^T Ebar B dA`` (Eqs. 11-16) from the curvatures of the cubic
 field Eq. (3), integrated exactly by the edge-midpoint rule (the curvature
@@ -309,11 +313,14 @@ class DKTSpacar(DKTInertia, DrillingEnergy, AndesMembrane, Element):
         """``KirchhoffStrains`` at the edge midpoints (the exact rule of ``S_b``, area / 3 each):
         the constant membrane Green strain that stretches the edges as Eq. (1) does
         (``eps_i / L_i = t_i^T E t_i``) and the curvatures ``B_curvature eps_4..9`` whose energy
-        is ``S_b``'s (Eq. (3)'s field here, the Batoz DKT field in ``dkt-batoz``)."""
+        is ``S_b``'s (Eq. (3)'s field here, the Batoz DKT field in ``dkt-batoz``). With the OPT
+        membrane the membrane strain is its basic part's mean strain ``eps_CST + B phi``."""
         eps = self.strains(q)
         t = np.stack([self.a, self.b], -1) / self.length[..., None]  # (n, edge, 2) unit tangents
         A = np.stack([t[..., 0] ** 2, t[..., 1] ** 2, t[..., 0] * t[..., 1]], -1)
         em = np.linalg.solve(A, (eps[:, :3] / self.length)[..., None])[..., 0]
+        if self.andes:
+            em = em + np.einsum("nij,nj->ni", self.B_opt, self.drilling_strains(q))
         kappa = np.einsum("ngcj,nj->ngc", self.B_curvature, eps[:, 3:])
         P = self.mesh.nodes[self.mesh.cells]
         mid = 0.5 * (P[:, [1, 2, 0]] + P[:, [2, 0, 1]])
