@@ -1,13 +1,13 @@
 """Increments Newton gives up: the DKT's spurious branch (docs/elements.md#directors), a director
 tilted past 45 degrees from its cell, measured (``Directors.director_tilt``, against closed forms),
-refused as a converged increment (``analysis.static.inadmissible``) and cut by load control and
+refused as a converged increment (``system.inadmissible``) and cut by load control and
 arc length; and an increment whose residual has diverged (``newton.DIVERGED``)."""
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from flexplate.analysis import static
+from flexplate import system as static
 from flexplate.analysis.newton import ConvergenceError, NewtonSettings, StaticPath, _arc_length, _load_control
 from flexplate.elements.base import Directors
 from flexplate.elements.dkt.batoz import DKTBatoz
@@ -195,3 +195,29 @@ def test_load_control_in_large_steps_no_longer_ends_on_the_spurious_branch(monke
     monkeypatch.setattr(static, "inadmissible", lambda model, q: None)
     err, tilt = run()
     assert tilt > 45.0 and err > 2e-2
+
+
+@pytest.mark.parametrize("scheme", ["generalized-alpha", "energy-conserving"])
+def test_a_time_step_on_the_spurious_branch_is_cut(monkeypatch, scheme):
+    """A converged time step whose state the element refuses (``PlateSystem.inadmissible``) is cut
+    like a failed one: refused once, the run goes on at half the step; refused always, it stops
+    with the reason after ``max_cuts`` cuts."""
+    from flexplate import system
+    from flexplate.analysis.dynamic import DynamicsError, DynamicSettings, integrate
+
+    model = Model(rectangle_triangles(2, 1, 1.0, 0.5, pattern="/"), "dkt-batoz", SEC, "CFFF", "full")
+    settings = DynamicSettings(dt=0.01, t_end=0.03, scheme=scheme, max_cuts=2)
+    v0 = np.zeros_like(model.q0)
+    v0[model.free] = 1e-3
+    calls = []
+
+    def once(model, q):
+        calls.append(1)
+        return "a spurious branch" if len(calls) == 1 else None
+
+    monkeypatch.setattr(system, "inadmissible", once)
+    res = integrate(model, settings, v0=v0)
+    assert res.t[-1] == pytest.approx(0.03) and len(calls) == 5  # refused, its two halves, the next two steps
+    monkeypatch.setattr(system, "inadmissible", lambda model, q: "a spurious branch")
+    with pytest.raises(DynamicsError, match="failed after 2 cuts of dt = 0.01 s: a spurious branch"):
+        integrate(model, settings, v0=v0)

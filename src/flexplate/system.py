@@ -13,7 +13,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from .elements.base import MotionTerms, NodeRotations, RigidKinematics, require
+from .elements.base import Directors, MotionTerms, NodeRotations, RigidKinematics, require
 from .loads import evaluate_loads
 from .model import Model
 
@@ -51,12 +51,26 @@ class Problem(Protocol):
 
     def inadmissible(self, x) -> str | None:
         """Why the converged ``x`` lies on a spurious branch of the element (Newton then cuts the
-        increment), or None (``analysis.static.inadmissible``)."""
+        increment), or None (``system.inadmissible``)."""
         ...
 
     def state(self) -> Any:
         """The element state that goes with ``x`` (the DKT's frames), or None."""
         ...
+
+
+def inadmissible(model: Model, q) -> str | None:
+    """Why a converged state ``q`` is not on the plate's path but on a spurious branch of the
+    element (a DKT director tilted past ``max_director_tilt`` from its cell: ``Directors``), or
+    None. Newton cuts such an increment, and a time step is cut, rather than take it."""
+    if not isinstance(model.element_type, Directors):
+        return None
+    tilt = model.max_cells(q, lambda el, qc: el.director_tilt(qc))
+    if tilt <= model.element_type.max_director_tilt:
+        return None
+    return (f"a nodal director {np.degrees(tilt):.3g} degrees off its cell's facet (allowed: up to "
+            f"{np.degrees(model.element_type.max_director_tilt):.3g}, where the bending strain stops resisting): a "
+            "spurious branch of the element")
 
 
 def scaled_to_speed(phi, u, A):
@@ -336,6 +350,11 @@ class PlateSystem:
         if not isinstance(self.el, NodeRotations):
             return q, v, a, abar
         return _rebase(self.el, q, v, a, abar, self.el.rotation_dofs)
+
+    def inadmissible(self, q) -> str | None:
+        """Why the state ``q`` (the plate's coordinates first) lies on a spurious branch of the
+        element (:func:`inadmissible`), or None: the integrator cuts such a step."""
+        return inadmissible(self.model, np.asarray(q)[:self.el.n_dofs])
 
     def state(self):
         return self.el.state()

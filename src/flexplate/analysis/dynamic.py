@@ -453,7 +453,8 @@ def _grid_step(sysm, red, prescribe, mon, settings: DynamicSettings, coef, jac, 
             out = ec_step(sysm, red, prescribe, q, v, a, t, h, settings, mu)
         else:
             out = _generalized_alpha_step(sysm, red, prescribe, q, v, a, abar, t, h, coef, settings, jac)
-        why = (sysm.last_failure or "Newton did not converge") if out is None else mon.try_accept(out, t + h, h)
+        why = (sysm.last_failure or "Newton did not converge") if out is None else \
+            (sysm.inadmissible(out[0]) or mon.try_accept(out, t + h, h))
         if why is not None:
             sysm.last_failure = None
             if h / 2 < h_min * (1 - 1e-9):

@@ -64,7 +64,7 @@ class _Problem:
         return self.model.kernel.state()
 
     def inadmissible(self, q):
-        from .static import inadmissible
+        from ..system import inadmissible
 
         return inadmissible(self.model, q)
 

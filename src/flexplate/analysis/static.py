@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ..elements.base import Directors, RigidKinematics, require
+from ..elements.base import RigidKinematics, require
 from ..errors import SingularModelError
 from ..model import Model
 from ..solvers import factorize, resolve
@@ -114,20 +114,6 @@ def check_restrained(model: Model, what: str = "static", load=None) -> None:
             f"the {what} problem is not restrained: {parts} (boundary conditions {model.bc!r}, sub-problem "
             f"{model.subproblem!r}); fix more edges or node sets"
         )
-
-
-def inadmissible(model: Model, q) -> str | None:
-    """Why a converged state ``q`` is not on the plate's path but on a spurious branch of the
-    element (a DKT director tilted past ``max_director_tilt`` from its cell: ``Directors``), or
-    None. Newton cuts such an increment rather than take it."""
-    if not isinstance(model.element_type, Directors):
-        return None
-    tilt = model.max_cells(q, lambda el, qc: el.director_tilt(qc))
-    if tilt <= model.element_type.max_director_tilt:
-        return None
-    return (f"a nodal director {np.degrees(tilt):.3g} degrees off its cell's facet (allowed: up to "
-            f"{np.degrees(model.element_type.max_director_tilt):.3g}, where the bending strain stops resisting): a "
-            "spurious branch of the element")
 
 
 def linear_static(model: Model, load: np.ndarray, solver: str = "auto") -> np.ndarray:
