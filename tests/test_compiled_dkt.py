@@ -127,8 +127,7 @@ def test_the_dkt_result_does_not_depend_on_the_thread_count():
         E, dE, ddE = np.empty((m, 3, 3)), np.empty((m, 3, 3, 3)), np.empty((m, 3, 3, 3, 3))
         dkt.node_axes(psi, el.frames, dkt.COEFFS, dkt.LIMIT, 2, E, dE, ddE, nt)
         W, f, K = np.empty(n), np.empty((n, 18)), np.empty((n, 18, 18))
-        dkt.cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, True, True, W, f, K, nt, False, False, dkt._NO_ANDES,
-                  dkt._NO_ANDES)
+        dkt.cells(cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, True, True, W, f, K, nt, False, False, dkt._NO_ANDES)
         TC, Wm = dkt_inertia._inertia_arrays(el)
         inertia = [np.empty((n, 18, 18)), np.empty((n, 18)), np.empty((n, 18, 18)), np.empty((n, 18)),
                    np.empty((n, 18, 18)), np.empty((n, 18)), np.empty((n, 18)), np.empty(n), np.empty((n, 18))]

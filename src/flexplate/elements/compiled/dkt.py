@@ -137,8 +137,8 @@ def node_axes(psi, frames, coef, limit, order, E, dE, ddE, nt=1):
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
 def _strains(c, cn, x, E, L, unit, r, l, eps, ub):
-    """Positions ``r``, edges ``l`` and strains ``eps`` (9,) of cell ``c`` (nodes ``cn[c]``); per
-    bending strain ``ub[k] = (ez.l, c_k, 1 / |l|^2 or 0)``."""
+    """Positions ``r``, edges ``l`` and strains ``eps`` (9,) of cell ``c`` (nodes ``cn[c]``); with
+    ``unit``, per bending strain ``ub[k] = (ez.l, c_k, 1 / |l|^2)`` (not written otherwise)."""
     for p in range(3):
         for d in range(3):
             r[p, d] = x[c, 6 * p + d]
@@ -151,15 +151,15 @@ def _strains(c, cn, x, E, L, unit, r, l, eps, ub):
     for k in range(6):
         v, e = cn[c, _NODE[k]], _EDGE[k]
         u = E[v, 2, 0] * l[e, 0] + E[v, 2, 1] * l[e, 1] + E[v, 2, 2] * l[e, 2]
-        ub[k, 0], ub[k, 1], ub[k, 2] = u, 1.0, 0.0
         if unit:
             r2 = l[e, 0] * l[e, 0] + l[e, 1] * l[e, 1] + l[e, 2] * l[e, 2]
-            ub[k, 1], ub[k, 2] = L[c, e] / math.sqrt(r2), 1.0 / r2
-        eps[3 + k] = _SIGN[k] * ub[k, 1] * u
+            ub[k, 0], ub[k, 1], ub[k, 2] = u, L[c, e] / math.sqrt(r2), 1.0 / r2
+            u *= ub[k, 1]
+        eps[3 + k] = _SIGN[k] * u
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _rows(c, cn, E, dE, L, l, ub, gm, gb, hb):
+def _rows(c, cn, E, dE, L, l, unit, ub, gm, gb, hb):
     """The strain gradients in the edge and rotation coordinates ``y = (l_0, l_1, l_2, psi_0,
     psi_1, psi_2)``: ``d eps_e / d l_e = gm[e]``, ``d eps_3+k / d l_EDGE[k] = gb[k]`` and
     ``d eps_3+k / d psi_NODE[k] = hb[k]`` (every other entry zero)."""
@@ -167,8 +167,10 @@ def _rows(c, cn, E, dE, L, l, ub, gm, gb, hb):
         for d in range(3):
             gm[e, d] = l[e, d] / L[c, e]
     for k in range(6):
-        e, s = _EDGE[k], _SIGN[k] * ub[k, 1]
-        w = ub[k, 0] * ub[k, 2]  # the scale's share: d(c u)/dl = c (ez - u l / |l|^2)
+        e, s = _EDGE[k], _SIGN[k]
+        w = 0.0
+        if unit:  # the scale's share: d(c u)/dl = c (ez - u l / |l|^2)
+            s, w = s * ub[k, 1], ub[k, 0] * ub[k, 2]
         v = cn[c, _NODE[k]]  # (indices, not views: a view costs Numba a reference count)
         for d in range(3):
             gb[k, d] = s * (E[v, 2, d] - w * l[e, d])
@@ -218,11 +220,12 @@ def _geometric(c0, cn, E, dE, ddE, L, l, ub, unit, sig, Ky):
         for d in range(3):
             Ky[3 * e + d, 3 * e + d] += c
     for k in range(6):
-        e, sk = 3 * _EDGE[k], _SIGN[k] * sig[3 + k] * ub[k, 1]
+        e, sk = 3 * _EDGE[k], _SIGN[k] * sig[3 + k]
         rc = 9 + 3 * _NODE[k]
         v, b = cn[c0, _NODE[k]], _EDGE[k]
         l0, l1, l2 = l[b, 0], l[b, 1], l[b, 2]
         if unit:
+            sk *= ub[k, 1]
             u, r2 = ub[k, 0], ub[k, 2]
             for a in range(3):
                 for d in range(3):
@@ -232,13 +235,17 @@ def _geometric(c0, cn, E, dE, ddE, L, l, ub, unit, sig, Ky):
                         val -= u
                     Ky[e + a, e + d] += sk * r2 * val
         for i in range(3):
-            lg = 0.0
             if unit:  # the scale's part of d2(c u)/dl dpsi: -c l (l . dez/dpsi) / |l|^2
                 lg = ub[k, 2] * (l0 * dE[v, 2, 0, i] + l1 * dE[v, 2, 1, i] + l2 * dE[v, 2, 2, i])
-            for a in range(3):
-                g = sk * (dE[v, 2, a, i] - lg * l[b, a])
-                Ky[e + a, rc + i] += g
-                Ky[rc + i, e + a] += g
+                for a in range(3):
+                    g = sk * (dE[v, 2, a, i] - lg * l[b, a])
+                    Ky[e + a, rc + i] += g
+                    Ky[rc + i, e + a] += g
+            else:
+                for a in range(3):
+                    g = sk * dE[v, 2, a, i]
+                    Ky[e + a, rc + i] += g
+                    Ky[rc + i, e + a] += g
             for j in range(3):
                 Ky[rc + i, rc + j] += sk * (l0 * ddE[v, 2, 0, i, j] + l1 * ddE[v, 2, 1, i, j] + l2 * ddE[v, 2, 2, i, j])
 
@@ -333,19 +340,19 @@ def _d2z(c, i, v, dE, ddE, Wr, Wi, cz, w0, w1, w2, Ky):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _andes_angles(c, cn, E, dE, l, Wr, Wi, zr, zi, Zr3, Zi3, phi, zw):
-    """The drilling angles ``phi`` (3,) of the cell and, per node, ``dz_i / z_i`` on its 12
-    coordinates (9 edges, its 3 rotations) into ``Zr3 + i Zi3`` (3, 12); ``zw[i] = (1 / z_i, Wl_i)``
-    (3, 4, complex) for :func:`_d2z`."""
+def _andes_angles(c, cn, E, dE, l, Wr, Wi, zr, zi, za, zw):
+    """The drilling angles of the cell into ``za[:, 24]`` and, per node, ``dz_i / z_i`` on its 12
+    coordinates (9 edges, its 3 rotations) into ``za[i, :12] + i za[i, 12:24]``; ``zw[i] = (1 / z_i,
+    Wl_i)`` (3, 4, complex) for :func:`_d2z`."""
     for i in range(3):
         v = cn[c, i]
         z, u, w0, w1, w2 = _drill_node(c, i, v, E, dE, l, Wr, Wi, zr, zi)
-        phi[i] = math.atan2(z.imag, z.real)
+        za[i, 24] = math.atan2(z.imag, z.real)
         zw[i, 0], zw[i, 1], zw[i, 2], zw[i, 3] = u, w0, w1, w2
         for t in range(9):
-            Zr3[i, t], Zi3[i, t] = zr[t], zi[t]
+            za[i, t], za[i, 12 + t] = zr[t], zi[t]
         for j in range(3):
-            Zr3[i, 9 + j], Zi3[i, 9 + j] = zr[9 + 3 * i + j], zi[9 + 3 * i + j]
+            za[i, 9 + j], za[i, 21 + j] = zr[9 + 3 * i + j], zi[9 + 3 * i + j]
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
@@ -355,7 +362,7 @@ def _yi(i, t):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", inline="always")
-def _andes(c, cn, dE, ddE, Wr, Wi, Sep, Spp, eps, gm, phi, Zr3, Zi3, zw, want_tangent, fy, Ky):
+def _andes(c, cn, dE, ddE, Wr, Wi, Sop, eps, gm, za, zw, want_tangent, fy, Ky):
     """The OPT membrane's drilling terms (``elements.dkt.andes``): energy ``e^T S_ep phi +
     phi^T S_pp phi / 2`` (returned), force ``dphi^T sphi`` (``sphi = S_ep^T e + S_pp phi``) into
     ``fy`` and, with ``want_tangent``, ``dphi^T S_pp dphi``, the coupling ``De^T S_ep dphi`` and its
@@ -365,34 +372,34 @@ def _andes(c, cn, dE, ddE, Wr, Wi, Sep, Spp, eps, gm, phi, Zr3, Zi3, zw, want_ta
     for i in range(3):
         acc = 0.0
         for e in range(3):
-            W += eps[e] * Sep[c, e, i] * phi[i]
-            acc += Sep[c, e, i] * eps[e]
+            W += eps[e] * Sop[c, 0, e, i] * za[i, 24]
+            acc += Sop[c, 0, e, i] * eps[e]
         for j in range(3):
-            W += 0.5 * phi[i] * Spp[c, i, j] * phi[j]
-            acc += Spp[c, i, j] * phi[j]
+            W += 0.5 * za[i, 24] * Sop[c, 1, i, j] * za[j, 24]
+            acc += Sop[c, 1, i, j] * za[j, 24]
         for t in range(12):
-            fy[_yi(i, t)] += acc * Zi3[i, t]
+            fy[_yi(i, t)] += acc * za[i, 12 + t]
         if not want_tangent:
             continue
         for s in range(12):  # -Im(sphi_i dz dz^T / z^2)
             x = _yi(i, s)
             for t in range(12):
-                Ky[x, _yi(i, t)] -= acc * (Zr3[i, s] * Zi3[i, t] + Zi3[i, s] * Zr3[i, t])
+                Ky[x, _yi(i, t)] -= acc * (za[i, s] * za[i, 12 + t] + za[i, 12 + s] * za[i, t])
         _d2z(c, i, cn[c, i], dE, ddE, Wr, Wi, acc * zw[i, 0], zw[i, 1], zw[i, 2], zw[i, 3], Ky)
         for j in range(3):
-            k = Spp[c, i, j]
+            k = Sop[c, 1, i, j]
             for s in range(12):
-                x, a = _yi(i, s), k * Zi3[i, s]
+                x, a = _yi(i, s), k * za[i, 12 + s]
                 for t in range(12):
-                    Ky[x, _yi(j, t)] += a * Zi3[j, t]
+                    Ky[x, _yi(j, t)] += a * za[j, 12 + t]
         for e in range(3):
-            k = Sep[c, e, i]
+            k = Sop[c, 0, e, i]
             for d in range(3):
                 g = k * gm[e, d]
                 for t in range(12):
                     y = _yi(i, t)
-                    Ky[3 * e + d, y] += g * Zi3[i, t]
-                    Ky[y, 3 * e + d] += g * Zi3[i, t]
+                    Ky[3 * e + d, y] += g * za[i, 12 + t]
+                    Ky[y, 3 * e + d] += g * za[i, 12 + t]
     return W
 
 
@@ -427,15 +434,14 @@ def _to_nodes(c, fy, Ky, want_tangent, f, K, Kx):
 
 
 @njit(cache=True, fastmath=False, error_model="numpy", parallel=True)
-def cells(cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, W, f, K, nt, unit, andes, Sep,
-          Spp):
+def cells(cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, W, f, K, nt, unit, andes, Sop):
     """Energy ``W`` (n,), force ``f`` (n, 18) and, with ``want_tangent``, tangent ``K``
     (n, 18, 18) of every cell, written in place. ``cells_nodes`` (n, 3) the cells' nodes into
     the nodal axes ``E``, ``dE``, ``ddE`` of :func:`node_axes`; ``x`` (n, 18) the cells'
     coordinates; ``L`` (n, 3) the reference edge lengths, ``Sm`` (n, 3, 3) and ``Sb`` (n, 6, 6)
     the stiffnesses, ``kd`` (n,) the drilling stiffness and ``Wr + i Wi`` (n, 3, 3) its complex
     edge weights; ``unit`` the unit-edge bending strain; ``andes`` the OPT membrane with its
-    matrices ``Sep``, ``Spp`` (n, 3, 3; ``elements.dkt.andes``) in place of the drilling penalty. The
+    matrices ``Sop = (S_ep, S_pp)`` (n, 2, 3, 3; ``elements.dkt.andes``) in place of the drilling penalty. The
     cells are split into ``nt`` contiguous ranges, one per thread."""
     n = x.shape[0]
     nt = max(1, min(nt, n))
@@ -444,7 +450,7 @@ def cells(cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tang
         gb, hb = np.empty((6, 3)), np.empty((6, 3))
         eps, sig = np.empty(9), np.empty(9)
         ub = np.empty((6, 3))
-        Zr3, Zi3, phi = np.empty((3, 12)), np.empty((3, 12)), np.empty(3)
+        za = np.empty((3, 25))
         zw = np.empty((3, 4), dtype=np.complex128)
         fy = np.empty(18)
         zr, zi = np.empty(18), np.empty(18)
@@ -454,13 +460,12 @@ def cells(cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tang
         Kx = np.empty((18, 18))
         for c in range(t * n // nt, (t + 1) * n // nt):
             W[c] = _cell(c, cells_nodes, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f, K,
-                         r, l, gm, gb, hb, eps, sig, fy, zr, zi, idx, SV, Ky, Kx, unit, ub, andes, Sep, Spp, Zr3,
-                         Zi3, phi, zw)
+                         r, l, gm, gb, hb, eps, sig, fy, zr, zi, idx, SV, Ky, Kx, unit, ub, andes, Sop, za, zw)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
 def _cell(c, cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f, K, r, l, gm, gb, hb, eps, sig, fy,
-          zr, zi, idx, SV, Ky, Kx, unit, ub, andes, Sep, Spp, Zr3, Zi3, phi, zw):
+          zr, zi, idx, SV, Ky, Kx, unit, ub, andes, Sop, za, zw):
     """Cell ``c``: returns its energy, writes its force ``f[c]`` and (``want_tangent``) tangent
     ``K[c]``, computed in the edge and rotation coordinates ``y`` (each strain depends on one
     edge). Indices, not views (``x[c]``): a view costs Numba a reference count."""
@@ -477,10 +482,10 @@ def _cell(c, cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f
         Wc += eps[a] * sig[a]
     Wc *= 0.5
     if andes:  # the OPT membrane: the drilling angles' share of the membrane stresses first
-        _andes_angles(c, cn, E, dE, l, Wr, Wi, zr, zi, Zr3, Zi3, phi, zw)
+        _andes_angles(c, cn, E, dE, l, Wr, Wi, zr, zi, za, zw)
         for a in range(3):
-            sig[a] += Sep[c, a, 0] * phi[0] + Sep[c, a, 1] * phi[1] + Sep[c, a, 2] * phi[2]
-    _rows(c, cn, E, dE, L, l, ub, gm, gb, hb)
+            sig[a] += Sop[c, 0, a, 0] * za[0, 24] + Sop[c, 0, a, 1] * za[1, 24] + Sop[c, 0, a, 2] * za[2, 24]
+    _rows(c, cn, E, dE, L, l, unit, ub, gm, gb, hb)
     fy[:] = 0.0
     for d in range(3):
         for e in range(3):
@@ -492,7 +497,7 @@ def _cell(c, cn, x, E, dE, ddE, L, Sm, Sb, kd, Wr, Wi, drilling, want_tangent, f
         _material(c, Sm, Sb, gm, gb, hb, SV, Ky)
         _geometric(c, cn, E, dE, ddE, L, l, ub, unit, sig, Ky)
     if andes:
-        Wc += _andes(c, cn, dE, ddE, Wr, Wi, Sep, Spp, eps, gm, phi, Zr3, Zi3, zw, want_tangent, fy, Ky)
+        Wc += _andes(c, cn, dE, ddE, Wr, Wi, Sop, eps, gm, za, zw, want_tangent, fy, Ky)
     elif drilling:
         Wc += _drilling(c, cn, E, dE, ddE, l, kd[c], Wr, Wi, want_tangent, fy, Ky, zr, zi, idx)
     _to_nodes(c, fy, Ky, want_tangent, f, K, Kx)
@@ -512,7 +517,7 @@ def _arrays(el):
     return a
 
 
-_NO_ANDES = np.zeros((1, 3, 3))  # the OPT matrices' placeholder for the other membrane
+_NO_ANDES = np.zeros((1, 2, 3, 3))  # the OPT matrices' placeholder for the other membrane
 
 #: nodes up to which the axes of the last state are kept (a Newton iteration evaluates the
 #: stiffness, the mass, the convective and the gravity terms of one element, or one chunk, at one
@@ -544,9 +549,9 @@ def axes(el, q, order):
 
 
 def options(el) -> tuple:
-    """The element options' arguments of :func:`cells`: ``(unit, andes, Sep, Spp)``."""
-    Sep, Spp = (el.S_ep, el.S_pp) if el.andes else (_NO_ANDES, _NO_ANDES)
-    return bool(el.unit_edge), bool(el.andes), np.ascontiguousarray(Sep), np.ascontiguousarray(Spp)
+    """The element options' arguments of :func:`cells`: ``(unit, andes, Sop)``."""
+    Sop = np.ascontiguousarray(np.stack([el.S_ep, el.S_pp], 1)) if el.andes else _NO_ANDES
+    return bool(el.unit_edge), bool(el.andes), Sop
 
 
 def kernel(el, q, want_tangent):
