@@ -161,10 +161,7 @@ class _ConstrainedProblem:
         return self.system.state()
 
     def inadmissible(self, x):
-        from ..system import inadmissible
-
-        model = self.system.model  # a PlateSystem or Multibody: the plate's coordinates come first
-        return inadmissible(model, x[:model.kernel.n_dofs])
+        return self.system.inadmissible(x[:self.n])
 
 
 @dataclass(frozen=True, eq=False)

@@ -53,8 +53,8 @@ class Example:
         given = dict(given)
         if self.options is None:
             if given:
-                raise InputError(f"example {self.name!r} takes no element options; got --option "
-                                 f"{next(iter(given))}={given[next(iter(given))]}")
+                name, value = next(iter(given.items()))
+                raise InputError(f"example {self.name!r} takes no element options; got --option {name}={value}")
             return {}
         known = element_class(element).options
         return {**{k: v for k, v in self.options.items() if k in known}, **given}

@@ -263,9 +263,11 @@ def build(spec: ModelSpec) -> ModelSpec:
         if getattr(spec, key) is not None and key not in element_class(spec.element_name).options:
             raise src.error(key, f"element {spec.element_name!r} has no {key} option; it applies to the triangles "
                             "(dkt-spacar, dkt-batoz)")
-    if spec.membrane == "andes" and spec.drilling not in (None, 0.0, 1.0):
-        raise src.error("drilling", f"drilling = {spec.drilling!r} is not allowed with membrane = 'andes', whose "
-                        "drilling stiffness is Felippa's OPT element's own; allowed: 1 (the default) or 0")
+    given = {k: getattr(spec, k) for k in ("drilling", "bending_strain", "membrane") if getattr(spec, k) is not None}
+    try:  # the element's own rules of its options together (e.g. no drilling factor with OPT)
+        element_class(spec.element_name).options_for("full", given)
+    except InputError as exc:
+        raise src.error(next((k for k in given if str(exc).startswith(k)), "element"), str(exc)) from None
     _check_boundary(spec, dof_names)
     spec.load_terms = _load_terms(spec)
     for a in spec.analyses:

@@ -550,8 +550,7 @@ def axes(el, q, order):
 
 def options(el) -> tuple:
     """The element options' arguments of :func:`cells`: ``(unit, andes, Sop)``."""
-    Sop = np.ascontiguousarray(np.stack([el.S_ep, el.S_pp], 1)) if el.andes else _NO_ANDES
-    return bool(el.unit_edge), bool(el.andes), Sop
+    return bool(el.unit_edge), bool(el.andes), el.S_opt if el.andes else _NO_ANDES
 
 
 def kernel(el, q, want_tangent):

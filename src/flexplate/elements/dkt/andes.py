@@ -99,6 +99,8 @@ class AndesMembrane:
         self.B_opt = B  # the basic part's strain per drilling angle (n, 3, 3)
         self.S_ep = Ah * np.swapaxes(Tc, 1, 2) @ E @ B
         self.S_pp = Ah * np.swapaxes(B, 1, 2) @ E @ B + Kh
+        #: both, packed for the compiled kernel (n, 2, 3, 3)
+        self.S_opt = np.ascontiguousarray(np.stack([self.S_ep, self.S_pp], 1))
 
     def _andes_energy(self, em, phi):
         """The coupling and drilling energy per cell: ``e^T S_ep phi + phi^T S_pp phi / 2``."""

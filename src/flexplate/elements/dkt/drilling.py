@@ -27,21 +27,6 @@ class DrillingEnergy:
         Z = self.drill_reference[..., 0] + 1j * self.drill_reference[..., 1]
         return self.drill_weights[:, None, :] * Z
 
-    #: ``Directors``: a bending strain ``L sin theta`` resists the tilt ``theta`` of a director
-    #: against its cell with a moment of ``sin 2 theta``, largest at 45 degrees and falling beyond
-    max_director_tilt = np.pi / 4
-
-    def director_tilt(self, q):
-        """Angle per cell node (n_cells, 3) [rad] between the node's director ``ez`` and the
-        normal of the cell's facet (NaN for a collapsed facet). The bending strains (2) are the
-        same for the director mirrored about an edge: Newton's path can land on that branch."""
-        r, _ = self._split(q)
-        (ez, _, _), = self._triad(q, order=1)
-        n = np.cross(r[:, 1] - r[:, 0], r[:, 2] - r[:, 0])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            n = n / np.linalg.norm(n, axis=1, keepdims=True)
-        return np.arccos(np.clip(np.einsum("nic,nc->ni", ez, n), -1.0, 1.0))
-
     def drilling_strains(self, q):
         """Drilling angle per cell node (n_cells, 3) [rad]: the node triad's rotation
         about the normal relative to the cell's polar rotation,

@@ -142,7 +142,7 @@ class DKTInertia:
         ``split`` in their place ``inertia = M(q) a + h - f_g`` (one product per cell); with
         ``tangent`` the matrices (n, 18, 18) ``tangent``, ``convective_tangent``, ``mass`` and
         ``gravity_stiffness`` (None without gravity). What is not asked for is None."""
-        if self._compiled():
+        if compiled.enabled(self.mesh.n_cells):
             from ..compiled import dkt_inertia
 
             return dkt_inertia.motion_terms(self, q, v, a, g, tangent, split)

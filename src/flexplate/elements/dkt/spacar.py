@@ -328,6 +328,21 @@ class DKTSpacar(DKTInertia, DrillingEnergy, AndesMembrane, Element):
         return (np.broadcast_to(em[:, None], (n, 3, 3)), kappa,
                 np.broadcast_to(self.area[:, None] / 3.0, (n, 3)), mid)
 
+    #: ``Directors``: a bending strain ``L sin theta`` resists the tilt ``theta`` of a director
+    #: against its cell with a moment of ``sin 2 theta``, largest at 45 degrees and falling beyond
+    max_director_tilt = np.pi / 4
+
+    def director_tilt(self, q):
+        """Angle per cell node (n_cells, 3) [rad] between the node's director ``ez`` and the
+        normal of the cell's facet (NaN for a collapsed facet). The bending strains (2) are the
+        same for the director mirrored about an edge: Newton's path can land on that branch."""
+        r, _ = self._split(q)
+        (ez, _, _), = self._triad(q, order=1)
+        n = np.cross(r[:, 1] - r[:, 0], r[:, 2] - r[:, 0])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            n = n / np.linalg.norm(n, axis=1, keepdims=True)
+        return np.arccos(np.clip(np.einsum("nic,nc->ni", ez, n), -1.0, 1.0))
+
     def _stress(self, eps):
         return np.concatenate(
             [
@@ -337,12 +352,8 @@ class DKTSpacar(DKTInertia, DrillingEnergy, AndesMembrane, Element):
             axis=1,
         )
 
-    def _compiled(self):
-        """The compiled kernel serves this element (``elements.compiled``)."""
-        return compiled.enabled(self.mesh.n_cells)
-
     def strain_energy(self, q):
-        if self._compiled():
+        if compiled.enabled(self.mesh.n_cells):
             from ..compiled import dkt
 
             return dkt.kernel(self, q, False)[0]
@@ -354,15 +365,15 @@ class DKTSpacar(DKTInertia, DrillingEnergy, AndesMembrane, Element):
             W = W + 0.5 * self.drill_stiffness * np.einsum("ni,ni->n", *(2 * [self.drilling_strains(q)]))
         return W
 
-    def _strain_jacobian(self, r, ez, G, l):
-        """D = d eps / d x, (n, 9, 3 nodes, 6)."""
+    def _strain_jacobian(self, r, ez, G, l, bend):
+        """D = d eps / d x, (n, 9, 3 nodes, 6); ``bend`` is :meth:`_bending`'s."""
         n = len(r)
         Dm = np.zeros((n, 9, 3, 6))
         for e in range(3):
             g = l[:, e] / self.length[:, e, None]
             Dm[:, e, _EDGE_PLUS[e], :3] += g
             Dm[:, e, _EDGE_MINUS[e], :3] -= g
-        _, u, c, ir2 = self._bending(ez, l)
+        _, u, c, ir2 = bend
         for k in range(6):
             e, nd, s = _BEND_EDGE[k], _BEND_NODE[k], _BEND_SIGN[k]
             sc = (s * c[:, k])[:, None]
@@ -374,7 +385,7 @@ class DKTSpacar(DKTInertia, DrillingEnergy, AndesMembrane, Element):
         return Dm
 
     def _kernel(self, q, want_tangent=True):
-        if self._compiled():  # the same, compiled (elements.compiled.dkt)
+        if compiled.enabled(self.mesh.n_cells):  # the same, compiled (elements.compiled.dkt)
             from ..compiled import dkt
 
             return dkt.kernel(self, q, want_tangent)[1:]
@@ -382,10 +393,11 @@ class DKTSpacar(DKTInertia, DrillingEnergy, AndesMembrane, Element):
         (ez, G, H), = self._triad(q, order=2 if want_tangent else 1)
         l = self._edges(r)
         em = (np.einsum("nek,nek->ne", l, l) - self.length**2) / (2 * self.length)
-        eps = np.concatenate([em, self._bending(ez, l)[0]], axis=1)
+        bend = self._bending(ez, l)
+        eps = np.concatenate([em, bend[0]], axis=1)
         sig = self._stress(eps)
         n = len(r)
-        D = self._strain_jacobian(r, ez, G, l).reshape(n, 9, 18)
+        D = self._strain_jacobian(r, ez, G, l, bend).reshape(n, 9, 18)
         Kd = None
         if self.andes:  # the OPT membrane's coupling to the drilling angles, its stresses in sig
             dsig, fd, Kd = self._andes(q, r, l, em, D[:, :3], want_tangent)
@@ -401,11 +413,12 @@ class DKTSpacar(DKTInertia, DrillingEnergy, AndesMembrane, Element):
         Dm, Db = D[:, :3], D[:, 3:]
         K = np.swapaxes(Dm, 1, 2) @ (self.S_membrane @ Dm)
         K += np.swapaxes(Db, 1, 2) @ (self.S_bending @ Db)
-        K = K + self._geometric(sig, l, ez, G, H)
+        K = K + self._geometric(sig, l, ez, G, H, bend)
         return f, (K if Kd is None else K + Kd)
 
-    def _geometric(self, sig, l, ez, G, H):
-        """``sum_i s_i d2e_i/dx2`` (the second term of Eq. 18) for the stresses ``sig`` (n, 9)."""
+    def _geometric(self, sig, l, ez, G, H, bend):
+        """``sum_i s_i d2e_i/dx2`` (the second term of Eq. 18) for the stresses ``sig`` (n, 9);
+        ``bend`` is :meth:`_bending`'s."""
         n = len(sig)
         Kg = np.zeros((n, 3, 6, 3, 6))
         I3 = np.eye(3)
@@ -416,7 +429,7 @@ class DKTSpacar(DKTInertia, DrillingEnergy, AndesMembrane, Element):
             Kg[:, m, :3, m, :3] += c
             Kg[:, p, :3, m, :3] -= c
             Kg[:, m, :3, p, :3] -= c
-        _, u, cu, ir2 = self._bending(ez, l)
+        _, u, cu, ir2 = bend
         for k in range(6):
             e, nd, s = _BEND_EDGE[k], _BEND_NODE[k], _BEND_SIGN[k]
             sk = (s * sig[:, 3 + k] * cu[:, k])[:, None, None]
@@ -448,15 +461,16 @@ class DKTSpacar(DKTInertia, DrillingEnergy, AndesMembrane, Element):
         (ez, G, H), = self._triad(q, order=2)
         l = self._edges(r)
         n = len(r)
-        D = self._strain_jacobian(r, ez, G, l).reshape(n, 9, 18)
+        bend = self._bending(ez, l)
+        D = self._strain_jacobian(r, ez, G, l, bend).reshape(n, 9, 18)
         dx = self.gather(du)
         de = (D @ dx[..., None])[..., 0]
         sig = self._stress(de)
         if self.andes:
             dsig, _, Kd = self._andes(q, r, l, de[:, :3], D[:, :3], True, du=dx)
             sig[:, :3] += dsig
-            return self._geometric(sig, l, ez, G, H) + Kd
-        K = self._geometric(sig, l, ez, G, H)
+            return self._geometric(sig, l, ez, G, H, bend) + Kd
+        K = self._geometric(sig, l, ez, G, H, bend)
         if self.drilling:
             K = K + self._drilling(q, r, l, True, du=dx)[1]
         return K
